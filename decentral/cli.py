@@ -1,0 +1,58 @@
+"""The `decentral` command line: one sub-command per job, each defined in `decentral/commands/`.
+
+Every module in `decentral.commands` exposes `register(subparsers)`, which adds its parser and sets
+`func` (called with the parsed arguments). A `UserError` becomes one line on stderr and exit code 2;
+`--debug` shows the traceback instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from decentral import __version__
+from decentral.errors import UserError
+
+COMMAND_MODULES = ("train", "evaluate", "ablate", "connectome", "reference", "bench")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="decentral",
+        description=(
+            "Train connectome-constrained, decentralised controllers (one BrainRNN per joint of "
+            "BipedalWalker plus a coordination BrainRNN) with shared-critic PPO."
+        ),
+    )
+    parser.add_argument("--version", action="version", version=f"decentral {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show full tracebacks instead of one-line errors")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    import importlib
+
+    for name in COMMAND_MODULES:
+        module = importlib.import_module(f"decentral.commands.{name}")
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 0
+    try:
+        return int(args.func(args) or 0)
+    except UserError as error:
+        if args.debug:
+            raise
+        print(f"decentral {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"decentral {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
