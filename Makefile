@@ -1,0 +1,32 @@
+# The two set-up commands of the README. Both create (or update) the same virtual environment first.
+#   make demo   install, then train the default decentral controller on the embedded default connectome
+#   make test   install, then run the test suite
+VENV ?= .venv
+PYTHON ?= python3
+BIN := $(VENV)/bin
+DEMO_RUN ?= runs/demo
+DEMO_ITERATIONS ?= 60
+
+.PHONY: demo test install clean-venv
+
+install: $(VENV)/.installed
+
+# torch is pinned here so that pip takes the local CPU build instead of a multi-GB CUDA one.
+$(VENV)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet torch==2.13.0
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $@
+
+demo: install
+	$(BIN)/decentral --help
+	$(BIN)/decentral connectome summary --synthetic
+	$(BIN)/decentral train --config configs/default.yaml --run-dir $(DEMO_RUN) --set run.iterations=$(DEMO_ITERATIONS)
+	$(BIN)/decentral evaluate $(DEMO_RUN) --episodes 3
+
+test: install
+	$(BIN)/python -m pytest -q
+
+clean-venv:
+	rm -rf $(VENV)

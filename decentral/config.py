@@ -1,0 +1,471 @@
+"""Typed, validated configuration: YAML files under `configs/` -> nested dataclasses.
+
+One dataclass per concern (`connectome`, `brain`, `env`, `reward`, `schedule`, `ppo`, `run`). Loading
+checks every key and every value against the dataclass fields, so a misspelt key or a wrong type fails
+at start-up with a message naming the file, the full key path and what was expected, instead of being
+silently ignored hours into a run. `--set section.key=value` overrides are parsed with the field's type.
+The fully resolved config is written into each run folder (`to_yaml`), and loading that file alone
+reproduces the run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import re
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+from decentral.errors import UserError
+
+
+@dataclass
+class ConnectomeConfig:
+    """Where the wiring comes from and how subgraphs are selected from it."""
+
+    source: str = "synthetic"
+    """`synthetic` (the embedded, deterministic MANC-like default) or a path to a MANC/neuPrint export."""
+    synthetic_seed: int = 0
+    """Seed of the synthetic generator (same seed, same files)."""
+    synthetic_legs: int = 2
+    """Legs the synthetic generator builds: 2 (one left/right pair) or 6."""
+    min_weight: int = 5
+    """Edges with fewer synapses than this are dropped (the report used 5)."""
+    k_hops: int = 2
+    """Premotor interneurons within this many synaptic hops upstream of a joint's motor pools join it."""
+    leg_neuropils: dict[int, str] = field(default_factory=lambda: {0: "LegNpT1_L", 1: "LegNpT1_R"})
+    """Walker leg number -> fly leg neuropil its joint networks are taken from."""
+
+
+@dataclass
+class BrainConfig:
+    """How each BrainRNN is built from its subgraph, and which controller is used."""
+
+    controller: Literal["decentral", "mlp_per_joint", "mlp"] = "decentral"
+    """`decentral`: one BrainRNN per joint (+ coordination); `mlp_per_joint`: an MLP per joint with about the
+    same parameter count; `mlp`: rsl_rl's own MLP actor-critic on the whole observation (baseline)."""
+    coordination: Literal["connectome", "none", "rewired", "random"] = "connectome"
+    """Coordination network: the inter-leg subgraph, none (independent legs), a degree-preserving rewiring
+    of it, or an Erdos-Renyi graph of the same size and density."""
+    init: Literal["connectome", "pytorch", "dale"] = "connectome"
+    """Weight initialisation: report 3.1.4 (synapse-count scaled), PyTorch uniform, or Dale's law signs."""
+    hidden_init: Literal["normal", "zeros"] = "zeros"
+    """Hidden state at episode start: zeros or N(0, 1) (the report retained N(0, 1))."""
+    activation: Literal["tanh", "relu", "elu", "sigmoid"] = "tanh"
+    """Neuron activation function."""
+    p_in: float = 0.5
+    """Fraction of each joint network's nodes that receive the observation (seeded choice)."""
+    motor_last: bool = True
+    """Force motor neurons (the readout) into the last layer, as the report does."""
+    coloring: str = "largest_first"
+    """networkx greedy colouring strategy used to layer the graph."""
+    dale_signs: dict[str, float] = field(
+        default_factory=lambda: {"acetylcholine": 1.0, "gaba": -1.0, "glutamate": -1.0, "unknown": 1.0}
+    )
+    """Sign of a neuron's outgoing weights by transmitter, for `init: dale`."""
+    mlp_hidden_dims: list[int] = field(default_factory=lambda: [64, 64])
+    """Hidden sizes of the `mlp` baseline actor (and of each `mlp_per_joint` MLP, rescaled to match)."""
+    critic_hidden_dims: list[int] = field(default_factory=lambda: [256, 256])
+    """Hidden sizes of the centralised critic MLP."""
+    seed: int = 0
+    """Seed for input-node choice and weight initialisation."""
+
+
+@dataclass
+class EnvConfig:
+    """The per-joint walker and how many copies run per rollout."""
+
+    num_envs: int = 16
+    """Environment copies stepped together."""
+    workers: int = 1
+    """Processes stepping them (1 = in-process; faster on 2 cores)."""
+    hardcore: bool = False
+    """BipedalWalkerHardcore terrain."""
+    max_cycles: int = 1600
+    """Steps before an episode is truncated (BipedalWalker-v3's own limit is 1600)."""
+    neighbourhood_k: int = 1
+    """Each agent also sees the joints within k hops in the body graph (0 = its own joint only)."""
+    lidar: bool = False
+    """Give every agent the 10 lidar readings."""
+    reference: str = "default"
+    """Reference gait `.npz` for imitation rewards and frozen agents; `default` = the shipped one."""
+    include_phase_in_state: bool = False
+    """Append the reference phase to the critic's global state."""
+
+
+@dataclass
+class RewardConfig:
+    """Default per-agent reward weights (report 3.2.2); schedule phases may override them per joint."""
+
+    native: float = 1.0
+    """Weight of BipedalWalker's own (shared) reward: forward progress, torque cost, fall penalty."""
+    goal: float = 0.0
+    """w_G: weight of the goal reward (equation 2)."""
+    imitation: float = 0.0
+    """w_I: weight of the imitation reward (equation 1)."""
+    pose: float = 0.7
+    """w_P: pose term inside the imitation reward."""
+    velocity: float = 0.3
+    """w_V: velocity term inside the imitation reward."""
+
+
+@dataclass
+class PhaseConfig:
+    """One phase of a per-joint reward schedule, active from `start_iteration` until the next phase."""
+
+    start_iteration: int = 0
+    """First training iteration of this phase."""
+    learn: list[str] = field(default_factory=lambda: ["hip", "knee"])
+    """Agents (`hip_0`) or joint groups (`hip`, `knee`, `all`) that learn in this phase; others are frozen."""
+    weights: dict[str, dict[str, float]] = field(default_factory=dict)
+    """Per agent or group reward-weight overrides, e.g. `{knee: {native: 0.5}}`."""
+
+
+@dataclass
+class ScheduleConfig:
+    """Per-joint reward schedule: phases by training iteration."""
+
+    phases: list[PhaseConfig] = field(
+        default_factory=lambda: [
+            PhaseConfig(start_iteration=0, learn=["hip"]),
+            PhaseConfig(start_iteration=50, learn=["hip", "knee"]),
+        ]
+    )
+    """Phases in order of `start_iteration`; the first must start at 0."""
+    frozen_action: Literal["reference", "zero"] = "reference"
+    """What a frozen agent does: the reference gait's action at the current phase, or 0."""
+
+
+@dataclass
+class PPOConfig:
+    """Shared-critic PPO hyper-parameters (names follow rsl_rl's PPO)."""
+
+    num_steps_per_env: int = 64
+    """Rollout length per environment per iteration."""
+    learning_rate: float = 3e-4
+    """Adam learning rate."""
+    schedule: Literal["fixed", "adaptive"] = "fixed"
+    """`adaptive` changes the learning rate to keep the KL near `desired_kl`."""
+    desired_kl: float = 0.01
+    """Target KL for the adaptive schedule."""
+    num_learning_epochs: int = 5
+    """Passes over each rollout."""
+    num_mini_batches: int = 4
+    """Mini-batches per epoch (split over environments for recurrent actors)."""
+    clip_param: float = 0.2
+    """PPO ratio clipping."""
+    gamma: float = 0.99
+    """Discount factor."""
+    lam: float = 0.95
+    """GAE lambda."""
+    value_loss_coef: float = 1.0
+    """Weight of the value loss."""
+    use_clipped_value_loss: bool = True
+    """Clip the value update like the policy update."""
+    entropy_coef: float = 0.0
+    """Entropy bonus."""
+    max_grad_norm: float = 1.0
+    """Gradient-norm clipping."""
+    init_noise_std: float = 0.5
+    """Initial action standard deviation."""
+    obs_normalization: bool = True
+    """Running mean/std normalisation of observations (actor and critic)."""
+
+
+@dataclass
+class RunConfig:
+    """Budget, seeding, logging and checkpoints of one training run."""
+
+    name: str = "default"
+    """Run folder name under `runs/` when `--run-dir` is not given."""
+    iterations: int = 200
+    """Training iterations (each = num_envs * num_steps_per_env env steps)."""
+    seed: int = 0
+    """Seed for torch, numpy and the environments."""
+    save_interval: int = 25
+    """Write a checkpoint every this many iterations (and at the end, and on Ctrl-C)."""
+    torch_threads: int = 1
+    """torch intra-op threads (1 is fastest for these small networks)."""
+    export: bool = True
+    """Export the trained policy (TorchScript) at the end."""
+    progress: bool = True
+    """Show a progress bar."""
+
+
+@dataclass
+class Config:
+    """The whole configuration of a run."""
+
+    connectome: ConnectomeConfig = field(default_factory=ConnectomeConfig)
+    brain: BrainConfig = field(default_factory=BrainConfig)
+    env: EnvConfig = field(default_factory=EnvConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    schedule: ScheduleConfig = field(default_factory=ScheduleConfig)
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    run: RunConfig = field(default_factory=RunConfig)
+
+
+# --------------------------------------------------------------------------------------------------
+# Conversion of plain YAML data into the dataclasses, with errors that name the key path.
+
+
+def _type_name(tp: Any) -> str:
+    origin = typing.get_origin(tp)
+    if origin is Literal:
+        return " | ".join(repr(a) for a in typing.get_args(tp))
+    if origin in (list, dict):
+        return f"{origin.__name__}[{', '.join(_type_name(a) for a in typing.get_args(tp))}]"
+    if origin in (typing.Union, types.UnionType):
+        return " | ".join(_type_name(a) for a in typing.get_args(tp))
+    if dataclasses.is_dataclass(tp):
+        return "mapping"
+    return getattr(tp, "__name__", str(tp))
+
+
+_FLOAT_RE = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
+
+
+class _ConfigValueError(Exception):
+    def __init__(self, key: str, message: str):
+        super().__init__(message)
+        self.key = key
+
+
+def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
+    """Convert `value` to type `tp`, raising `_ConfigValueError` naming `key` on mismatch."""
+    origin = typing.get_origin(tp)
+
+    def fail() -> typing.NoReturn:
+        raise _ConfigValueError(key, f"`{key}` expects {_type_name(tp)}, got {value!r}")
+
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            fail()
+        return _build_dataclass(tp, value, key, source)
+    if origin is Literal:
+        if value not in typing.get_args(tp):
+            fail()
+        return value
+    if origin is list:
+        if not isinstance(value, list):
+            fail()
+        (item_tp,) = typing.get_args(tp)
+        return [_convert(v, item_tp, f"{key}[{i}]", source) for i, v in enumerate(value)]
+    if origin is dict:
+        if not isinstance(value, dict):
+            fail()
+        key_tp, val_tp = typing.get_args(tp)
+        return {
+            _convert(k, key_tp, f"{key}.{k}", source): _convert(v, val_tp, f"{key}.{k}", source)
+            for k, v in value.items()
+        }
+    if tp is bool:
+        if not isinstance(value, bool):
+            fail()
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            fail()
+        return value
+    if tp is float:
+        # PyYAML reads `1e-3` (no dot) as a string; accept what Python reads as a number.
+        if isinstance(value, str) and _FLOAT_RE.fullmatch(value.strip()):
+            return float(value)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            fail()
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            fail()
+        return value
+    raise TypeError(f"unsupported config field type {tp!r} at {key}")
+
+
+def _build_dataclass(cls: type, data: dict, prefix: str, source: str) -> Any:
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    kwargs = {}
+    for name, value in data.items():
+        key = f"{prefix}.{name}" if prefix else str(name)
+        if name not in hints:
+            close = difflib.get_close_matches(str(name), names, n=1, cutoff=0.5)
+            hint = f"; did you mean `{prefix + '.' if prefix else ''}{close[0]}`?" if close else (
+                f"; valid keys: {', '.join(names)}"
+            )
+            raise UserError(f"unknown key `{key}` in {source}{hint}")
+        try:
+            kwargs[name] = _convert(value, hints[name], key, source)
+        except _ConfigValueError as error:
+            raise UserError(f"{error} in {source}") from None
+    return cls(**kwargs)
+
+
+def _merge(base: dict, update: dict) -> dict:
+    """Recursively merge mapping `update` into a copy of `base` (lists and scalars are replaced)."""
+    out = dict(base)
+    for key, value in update.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict) and key != "weights":
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def config_to_dict(config: Config) -> dict:
+    return dataclasses.asdict(config)
+
+
+def config_from_dict(data: dict, source: str = "<dict>") -> Config:
+    """Validate a plain mapping (as read from YAML) into a `Config`; missing keys take defaults."""
+    if not isinstance(data, dict):
+        raise UserError(f"{source} must hold a mapping of sections, got {type(data).__name__}")
+    config = _build_dataclass(Config, data, "", source)
+    validate(config, source)
+    return config
+
+
+def validate(config: Config, source: str) -> None:
+    """Checks that span several fields (single values are checked by type above)."""
+    phases = config.schedule.phases
+    if not phases or phases[0].start_iteration != 0:
+        raise UserError(f"`schedule.phases` in {source} must start with a phase at start_iteration 0")
+    starts = [p.start_iteration for p in phases]
+    if starts != sorted(set(starts)):
+        raise UserError(f"`schedule.phases` in {source} must have strictly increasing start_iteration, got {starts}")
+    groups = {"hip", "knee", "all", "hip_0", "knee_0", "hip_1", "knee_1"}
+    weight_keys = {f.name for f in dataclasses.fields(RewardConfig)}
+    for i, phase in enumerate(phases):
+        for name in phase.learn:
+            if name not in groups:
+                raise UserError(f"`schedule.phases[{i}].learn` in {source}: unknown agent or group {name!r}; "
+                                f"expected one of {sorted(groups)}")
+        for name, weights in phase.weights.items():
+            if name not in groups:
+                raise UserError(f"`schedule.phases[{i}].weights.{name}` in {source}: unknown agent or group; "
+                                f"expected one of {sorted(groups)}")
+            for wkey in weights:
+                if wkey not in weight_keys:
+                    close = difflib.get_close_matches(wkey, sorted(weight_keys), n=1)
+                    hint = f"; did you mean `{close[0]}`?" if close else ""
+                    raise UserError(f"unknown key `schedule.phases[{i}].weights.{name}.{wkey}` in {source}{hint}")
+    positive = {
+        "env.num_envs": config.env.num_envs, "env.workers": config.env.workers,
+        "ppo.num_steps_per_env": config.ppo.num_steps_per_env, "run.save_interval": config.run.save_interval,
+        "ppo.num_mini_batches": config.ppo.num_mini_batches, "run.torch_threads": config.run.torch_threads,
+    }
+    for key, value in positive.items():
+        if value < 1:
+            raise UserError(f"`{key}` in {source} must be >= 1, got {value}")
+    if config.env.num_envs % config.ppo.num_mini_batches:
+        raise UserError(f"`env.num_envs` ({config.env.num_envs}) in {source} must be divisible by "
+                        f"`ppo.num_mini_batches` ({config.ppo.num_mini_batches}) for recurrent mini-batches")
+    if not 0.0 < config.brain.p_in <= 1.0:
+        raise UserError(f"`brain.p_in` in {source} must be in (0, 1], got {config.brain.p_in}")
+
+
+def read_yaml(path: str | Path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise UserError(f"config file {path} not found")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark else ""
+        raise UserError(f"{path} is not valid YAML{where}: {getattr(error, 'problem', error)}") from None
+    return {} if data is None else data
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """`section.key=value` -> (["section", "key"], YAML-parsed value)."""
+    if "=" not in text:
+        raise UserError(f"--set expects section.key=value, got {text!r}")
+    key, raw = text.split("=", 1)
+    parts = key.strip().split(".")
+    if len(parts) < 2 or not all(parts):
+        raise UserError(f"--set expects section.key=value, got {text!r}")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else ""
+    except yaml.YAMLError:
+        value = raw
+    return parts, value
+
+
+def _coerce_override(parts: list[str], value: Any) -> Any:
+    """YAML reads `--set run.name=123` as an int; give str fields their string back."""
+    cls: Any = Config
+    for part in parts:
+        if not dataclasses.is_dataclass(cls):
+            return value
+        hints = typing.get_type_hints(cls)
+        if part not in hints:
+            return value
+        cls = hints[part]
+    if cls is str and not isinstance(value, str):
+        return str(value)
+    return value
+
+
+def load_config(path: str | Path | None = None, overrides: list[str] | None = None) -> Config:
+    """Load `path` (or the defaults when None), apply `--set` overrides, validate everything."""
+    data = read_yaml(path) if path is not None else {}
+    source = str(path) if path is not None else "the default config"
+    if not isinstance(data, dict):
+        raise UserError(f"{source} must hold a mapping of sections, got {type(data).__name__}")
+    for text in overrides or []:
+        parts, value = parse_override(text)
+        value = _coerce_override(parts, value)
+        nested: Any = value
+        for part in reversed(parts):
+            nested = {part: nested}
+        data = _merge(data, nested)
+        source_note = f"{source} (with --set {text})"
+        _build_dataclass(Config, data, "", source_note)  # fail early, naming the override
+    return config_from_dict(data, source)
+
+
+def to_yaml(config: Config) -> str:
+    return yaml.safe_dump(config_to_dict(config), sort_keys=False, default_flow_style=None)
+
+
+def save_config(config: Config, path: str | Path) -> None:
+    """Write the resolved config atomically (a run folder's `config.yaml`)."""
+    from decentral.io import atomic_write_text
+
+    atomic_write_text(path, "# Fully resolved decentral config: `decentral train --config` this file "
+                            "reproduces the run.\n" + to_yaml(config))
+
+
+def describe_config() -> str:
+    """Markdown table of every key with type, default and docstring (for the README and `--help`)."""
+    import ast
+    import inspect
+
+    rows = ["| key | type | default | meaning |", "|---|---|---|---|"]
+
+    def field_docs(cls: type) -> dict[str, str]:
+        tree = ast.parse(inspect.getsource(cls))
+        body = tree.body[0].body  # type: ignore[attr-defined]
+        docs = {}
+        for node, nxt in zip(body, body[1:]):
+            if isinstance(node, ast.AnnAssign) and isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant):
+                docs[node.target.id] = " ".join(str(nxt.value.value).split())  # type: ignore[attr-defined]
+        return docs
+
+    defaults = Config()
+    for section in dataclasses.fields(Config):
+        cls = typing.get_type_hints(Config)[section.name]
+        docs = field_docs(cls)
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            default = getattr(getattr(defaults, section.name), f.name)
+            if f.name == "phases":
+                default = "hips, then hips+knees at 50"
+            rows.append(f"| `{section.name}.{f.name}` | {_type_name(hints[f.name])} | `{default}` | "
+                        f"{docs.get(f.name, '')} |")
+    return "\n".join(rows)

@@ -1,0 +1,40 @@
+"""The CLI: `decentral --help` and each sub-command's `--help` exit 0 in a subprocess; errors are one line."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from decentral.cli import COMMAND_MODULES
+
+
+def run_cli(*args: str, **kwargs) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "decentral.cli", *args], capture_output=True, text=True,
+                          timeout=120, **kwargs)
+
+
+def test_top_level_help_lists_every_command():
+    result = run_cli("--help")
+    assert result.returncode == 0, result.stderr
+    for name in COMMAND_MODULES:
+        assert name in result.stdout
+
+
+@pytest.mark.parametrize("command", COMMAND_MODULES)
+def test_subcommand_help(command):
+    result = run_cli(command, "--help")
+    assert result.returncode == 0, result.stderr
+    assert "usage: decentral " + command in result.stdout
+
+
+def test_config_error_is_one_line_and_exit_2(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("ppo:\n  lerning_rate: 0.1\n")
+    result = run_cli("train", "--config", str(bad), "--run-dir", str(tmp_path / "run"))
+    assert result.returncode == 2
+    assert result.stderr.strip().count("\n") == 0, result.stderr
+    assert "did you mean `ppo.learning_rate`?" in result.stderr
+    assert "Traceback" not in result.stderr
+    assert not (tmp_path / "run").exists()
