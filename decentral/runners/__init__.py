@@ -1,0 +1,1 @@
+"""Training runs: the runner (rollout + update loop), schedule, checkpoints and metrics."""

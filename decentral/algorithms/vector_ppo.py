@@ -1,0 +1,185 @@
+"""Shared-critic PPO with one reward, return, advantage and ratio per agent (a subclass of rsl_rl's PPO).
+
+rsl_rl's PPO treats the policy as one agent with one scalar reward. Here the actor is the decentral
+controller (one action dimension per joint agent) and the critic is centralised: it sees the global
+state and outputs one value per agent. What changes relative to rsl_rl:
+
+- rewards, values, returns and advantages carry an agent column (`VectorRolloutStorage`); GAE runs per
+  agent (rsl_rl's recursion broadcasts over that column unchanged), advantages are normalised per agent;
+- each agent's probability ratio comes from its own action dimensions only, and the loss is the sum of
+  the per-agent clipped surrogate losses (plus the value loss of every agent's return);
+- agents that do not learn yet (reward schedule) contribute no surrogate term, and the gradients of their
+  parameters are dropped before the optimiser step, so a frozen agent's network does not change.
+
+With one agent and all rewards equal this reduces exactly to rsl_rl's PPO update (tested).
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import torch
+import torch.nn as nn
+from rsl_rl.algorithms import PPO
+from rsl_rl.env import VecEnv
+from rsl_rl.utils import resolve_class, resolve_obs_groups
+from tensordict import TensorDict
+from torch.distributions import Normal
+
+from decentral.storage import VectorRolloutStorage
+
+
+class VectorPPO(PPO):
+    """PPO for A agents with a centralised critic (MAPPO-style), built on rsl_rl's PPO and storage."""
+
+    def __init__(self, actor, critic, storage: VectorRolloutStorage, agent_of_action: list[int], **kwargs) -> None:
+        if kwargs.get("rnd_cfg") or kwargs.get("symmetry_cfg"):
+            raise ValueError("VectorPPO supports neither RND nor symmetry augmentation")
+        super().__init__(actor, critic, storage, **kwargs)
+        self.agent_of_action = torch.as_tensor(agent_of_action, dtype=torch.long, device=self.device)
+        self.num_agents = int(self.agent_of_action.max()) + 1
+        self.learning = torch.ones(self.num_agents, dtype=torch.bool, device=self.device)
+        """Which agents learn in the current schedule phase."""
+
+    # -- per-agent log-probabilities ------------------------------------------------------------------
+
+    def per_agent_log_prob(self, actions: torch.Tensor) -> torch.Tensor:
+        """Log-probability of `actions` under the actor's current Gaussian, summed per agent: (..., A)."""
+        per_dim = Normal(self.actor.output_mean, self.actor.output_std).log_prob(actions)
+        out = per_dim.new_zeros(*per_dim.shape[:-1], self.num_agents)
+        return out.index_add_(-1, self.agent_of_action, per_dim)
+
+    def act(self, obs: TensorDict) -> torch.Tensor:
+        actions = super().act(obs)
+        self.transition.actions_log_prob = self.per_agent_log_prob(actions).detach()
+        return actions
+
+    def process_env_step(self, obs: TensorDict, rewards: torch.Tensor, dones: torch.Tensor, extras: dict) -> None:
+        # Bootstrap time-outs per agent here (the parent's version assumes one value column).
+        rewards = rewards.reshape(-1, self.num_agents).to(self.device)
+        if "time_outs" in extras:
+            time_outs = extras["time_outs"].reshape(-1, 1).to(self.device)
+            rewards = rewards + self.gamma * self.transition.values * time_outs
+            extras = {key: value for key, value in extras.items() if key != "time_outs"}
+        super().process_env_step(obs, rewards, dones, extras)
+
+    def compute_returns(self, obs: TensorDict) -> None:
+        super().compute_returns(obs)  # GAE; rsl_rl's recursion broadcasts over the agent column
+        advantages = self.storage.returns - self.storage.values
+        if not self.normalize_advantage_per_mini_batch:
+            advantages = _normalise_per_agent(advantages)
+        self.storage.advantages = advantages
+
+    # -- the update ----------------------------------------------------------------------------------
+
+    def update(self) -> dict[str, float]:
+        if self.actor.is_recurrent or self.critic.is_recurrent:
+            batches = self.storage.recurrent_mini_batch_generator(self.num_mini_batches, self.num_learning_epochs)
+        else:
+            batches = self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs)
+        learning = self.learning.to(torch.float32)
+        totals: dict[str, float] = defaultdict(float)
+        num_updates = 0
+
+        for batch in batches:
+            advantages = batch.advantages
+            if self.normalize_advantage_per_mini_batch:
+                advantages = _normalise_per_agent(advantages)
+
+            # Re-evaluate the stored actions under the current parameters.
+            self.actor(batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[0],
+                       stochastic_output=True)
+            log_prob = self.per_agent_log_prob(batch.actions)
+            values = self.critic(batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[1])
+            entropy = self.actor.output_entropy
+
+            if self.desired_kl is not None and self.schedule == "adaptive":
+                self._adapt_learning_rate(batch.old_distribution_params, self.actor.output_distribution_params)
+
+            # One clipped surrogate per agent, from that agent's own ratio; summed over learning agents.
+            ratio = torch.exp(log_prob - batch.old_actions_log_prob)
+            surrogate = torch.max(
+                -advantages * ratio,
+                -advantages * torch.clamp(ratio, 1.0 - self.clip_param, 1.0 + self.clip_param),
+            )
+            surrogate_per_agent = surrogate.reshape(-1, self.num_agents).mean(0)
+            surrogate_loss = (surrogate_per_agent * learning).sum()
+
+            # The critic regresses every agent's return (frozen agents included: their values still matter).
+            if self.use_clipped_value_loss:
+                value_clipped = batch.values + (values - batch.values).clamp(-self.clip_param, self.clip_param)
+                value_losses = torch.max((values - batch.returns).pow(2), (value_clipped - batch.returns).pow(2))
+            else:
+                value_losses = (batch.returns - values).pow(2)
+            value_loss = value_losses.reshape(-1, self.num_agents).mean(0).sum()
+
+            loss = surrogate_loss + self.value_loss_coef * value_loss - self.entropy_coef * entropy.mean()
+
+            self.optimizer.zero_grad()
+            loss.backward()
+            self._drop_frozen_gradients()
+            nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
+            nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
+            self.optimizer.step()
+
+            num_updates += 1
+            totals["value"] += value_loss.item()
+            totals["surrogate"] += surrogate_loss.item()
+            totals["entropy"] += entropy.mean().item()
+            for agent, value in enumerate(surrogate_per_agent.tolist()):
+                totals[f"surrogate_agent_{agent}"] += value
+
+        obs = self.storage.observations.flatten(0, 1)
+        self.actor.update_normalization(obs)
+        self.critic.update_normalization(obs)
+        self.storage.clear()
+        return {key: value / max(num_updates, 1) for key, value in totals.items()}
+
+    def _adapt_learning_rate(self, old_params: tuple, new_params: tuple) -> None:
+        """rsl_rl's adaptive schedule: shrink the step when the KL overshoots, grow it when it undershoots."""
+        with torch.inference_mode():
+            kl_mean = self.actor.get_kl_divergence(old_params, new_params).mean()
+            if kl_mean > self.desired_kl * 2.0:
+                self.learning_rate = max(1e-5, self.learning_rate / 1.5)
+            elif 0.0 < kl_mean < self.desired_kl / 2.0:
+                self.learning_rate = min(1e-2, self.learning_rate * 1.5)
+        for group in self.optimizer.param_groups:
+            group["lr"] = self.learning_rate
+
+    def _drop_frozen_gradients(self) -> None:
+        """A frozen agent gets no update: drop the gradients that reach its parameters through other agents."""
+        frozen = (~self.learning).nonzero().flatten().tolist()
+        if not frozen:
+            return
+        agent_parameters = getattr(self.actor, "agent_parameters", None)
+        for agent in frozen:
+            for param in agent_parameters(agent) if agent_parameters else ():
+                param.grad = None
+        std = getattr(self.actor.distribution, "std_param", None)
+        if std is None:
+            std = getattr(self.actor.distribution, "log_std_param", None)
+        if std is not None and std.grad is not None:
+            dims = torch.isin(self.agent_of_action, torch.as_tensor(frozen, device=self.device))
+            std.grad[dims] = 0.0
+
+    # -- construction from an rsl_rl-style config ---------------------------------------------------
+
+    @staticmethod
+    def construct_algorithm(obs: TensorDict, env: VecEnv, cfg: dict, device: str) -> "VectorPPO":
+        """Like `PPO.construct_algorithm`, but with one critic output and one reward column per agent."""
+        alg_class, alg_cfg = resolve_class(cfg["algorithm"])
+        actor_class, actor_cfg = resolve_class(cfg["actor"])
+        critic_class, critic_cfg = resolve_class(cfg["critic"])
+        cfg["obs_groups"] = resolve_obs_groups(obs, cfg["obs_groups"], ["actor", "critic"])
+        num_agents = env.num_agents  # type: ignore[attr-defined]
+        actor = actor_class(obs, cfg["obs_groups"], "actor", env.num_actions, **actor_cfg).to(device)
+        critic = critic_class(obs, cfg["obs_groups"], "critic", num_agents, **critic_cfg).to(device)
+        storage = VectorRolloutStorage(env.num_envs, cfg["num_steps_per_env"], obs, [env.num_actions], num_agents,
+                                       device)
+        return alg_class(actor, critic, storage, agent_of_action=env.agent_of_action,  # type: ignore[attr-defined]
+                         device=device, **alg_cfg, multi_gpu_cfg=cfg.get("multi_gpu"))
+
+
+def _normalise_per_agent(advantages: torch.Tensor) -> torch.Tensor:
+    flat = advantages.reshape(-1, advantages.shape[-1])
+    return (advantages - flat.mean(0)) / (flat.std(0) + 1e-8)

@@ -1,0 +1,19 @@
+"""Options shared by sub-commands (config file and `--set` overrides)."""
+
+from __future__ import annotations
+
+import argparse
+
+from decentral.config import Config, load_config
+
+
+def add_config_options(parser: argparse.ArgumentParser, default: str | None = "configs/default.yaml") -> None:
+    parser.add_argument("--config", default=default, metavar="FILE",
+                        help=f"YAML config (default: {default}); every key is documented in the README")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                        help="override one config key, parsed with the key's type (repeatable), "
+                             "e.g. --set ppo.learning_rate=1e-3")
+
+
+def config_from_args(args: argparse.Namespace) -> Config:
+    return load_config(args.config, args.overrides)

@@ -1,0 +1,203 @@
+"""The decentral controller as an rsl_rl actor model (class `DecentralActor`, given to rsl_rl by class name).
+
+One BrainRNN per joint agent plus (optionally) one coordination BrainRNN, evaluated together in one
+block-structured pass per environment step (`BrainRNNUnion`). Agent i's network reads only agent i's
+observation group; the coordination network reads no observation, only the joint networks' interface
+neurons, and writes back into them along the connectome's interface edges, always with a one-tick delay.
+So agent i's action depends on agent i's observation, its own network's state and what arrives through
+the coordination network, and nothing else.
+
+rsl_rl contract: the hidden state is one tensor `(1, num_envs, total_nodes)` (shaped like a one-layer GRU
+state so rsl_rl's storage saves it and cuts recurrent mini-batches from it); rollout mode keeps it
+inside the model, batch mode (`masks` given) runs padded trajectories from their saved start states.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn as nn
+from rsl_rl.modules import EmpiricalNormalization
+from rsl_rl.modules.distribution import Distribution
+from rsl_rl.utils import resolve_class, unpad_trajectories
+from tensordict import TensorDict
+
+from decentral.brain import BrainRNN, BrainRNNUnion
+
+
+class DecentralActor(nn.Module):
+    """Per-joint BrainRNNs (+ coordination) with a Gaussian over the joint actions."""
+
+    is_recurrent: bool = True
+
+    def __init__(
+        self,
+        obs: TensorDict,
+        obs_groups: dict[str, list[str]],
+        obs_set: str,
+        output_dim: int,
+        controller: dict | None = None,
+        obs_normalization: bool = True,
+        distribution_cfg: dict | None = None,
+    ) -> None:
+        super().__init__()
+        if controller is None:
+            raise ValueError("DecentralActor needs a `controller` spec (see decentral.controller.build)")
+        self.controller_spec = controller
+        self.agents: list[str] = list(controller["agents"])
+        self.obs_groups = list(obs_groups[obs_set])
+        if self.obs_groups != self.agents:
+            raise ValueError(f"actor obs groups {self.obs_groups} must be the agents {self.agents}, in order")
+        if output_dim != len(self.agents):
+            raise ValueError(f"one action per agent expected: {len(self.agents)} agents, {output_dim} actions")
+
+        nets = [BrainRNN.from_wiring(w) for w in controller["networks"]]
+        self.union = BrainRNNUnion(nets, delayed_edges=[tuple(e) for e in controller.get("delayed_edges", [])])
+        self.agent_net: list[int] = list(controller["agent_net"])
+        self.num_nets = len(nets)
+        for agent, net in zip(self.agents, self.agent_net):
+            if nets[net].n_outputs != 1 or nets[net].n_inputs != obs[agent].shape[-1]:
+                raise ValueError(f"network for {agent} has {nets[net].n_inputs} inputs / {nets[net].n_outputs} "
+                                 f"outputs; expected {obs[agent].shape[-1]} / 1")
+
+        # Per-agent normalisers: normalising jointly would be a path from one agent's observation to another's.
+        self.obs_normalization = obs_normalization
+        self.normalizers = nn.ModuleList(
+            EmpiricalNormalization(obs[agent].shape[-1]) if obs_normalization else nn.Identity()
+            for agent in self.agents
+        )
+        dist_class, dist_cfg = resolve_class(distribution_cfg or {"class_name": "GaussianDistribution"})
+        self.distribution: Distribution = dist_class(output_dim, **dist_cfg)
+        self.hidden_state: torch.Tensor | None = None
+
+    # -- core ---------------------------------------------------------------------------------------
+
+    @property
+    def hidden_size(self) -> int:
+        return self.union.hidden_size
+
+    def _net_inputs(self, obs: TensorDict) -> list[torch.Tensor]:
+        """Observation of each network, in union order (empty for networks that read none)."""
+        inputs: list[torch.Tensor | None] = [None] * self.num_nets
+        for agent, net, norm in zip(self.agents, self.agent_net, self.normalizers):
+            inputs[net] = norm(obs[agent])
+        template = obs[self.agents[0]]
+        return [x if x is not None else template.new_zeros(*template.shape[:-1], 0) for x in inputs]
+
+    def _actions_from(self, outputs: list[torch.Tensor]) -> torch.Tensor:
+        return torch.cat([outputs[net] for net in self.agent_net], dim=-1)
+
+    def tick(self, obs: TensorDict, hidden: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """One environment step for all agents: (action means (B, A), new hidden (B, H))."""
+        outputs, hidden = self.union(self._net_inputs(obs), hidden)
+        return self._actions_from(outputs), hidden
+
+    def forward(
+        self,
+        obs: TensorDict,
+        masks: torch.Tensor | None = None,
+        hidden_state: torch.Tensor | None = None,
+        stochastic_output: bool = False,
+    ) -> torch.Tensor:
+        if masks is not None:  # batch mode: padded trajectories (T, N, ...) from their saved start states
+            if hidden_state is None:
+                raise ValueError("hidden states not passed to DecentralActor during the policy update")
+            hidden = hidden_state[0]
+            inputs = self._net_inputs(obs)
+            means = []
+            for t in range(masks.shape[0]):
+                outputs, hidden = self.union([x[t] for x in inputs], hidden)
+                means.append(self._actions_from(outputs))
+            mean = unpad_trajectories(torch.stack(means), masks)
+        else:
+            batch = obs.batch_size[0]
+            if self.hidden_state is None:
+                self.hidden_state = self.union.initial_state(batch).unsqueeze(0)
+            mean, hidden = self.tick(obs, self.hidden_state[0])
+            self.hidden_state = hidden.unsqueeze(0)
+        if stochastic_output:
+            self.distribution.update(mean)
+            return self.distribution.sample()
+        return self.distribution.deterministic_output(mean)
+
+    # -- recurrent-state protocol used by rsl_rl --------------------------------------------------------
+
+    def reset(self, dones: torch.Tensor | None = None, hidden_state: torch.Tensor | None = None) -> None:
+        if dones is None:
+            self.hidden_state = hidden_state
+            return
+        if self.hidden_state is None:
+            return
+        done = dones.reshape(-1).bool()
+        if done.any():
+            fresh = self.union.initial_state(int(done.sum())).to(self.hidden_state)
+            self.hidden_state[0, done] = fresh
+
+    def get_hidden_state(self) -> torch.Tensor | None:
+        return self.hidden_state
+
+    def detach_hidden_state(self, dones: torch.Tensor | None = None) -> None:
+        if self.hidden_state is not None:
+            self.hidden_state = self.hidden_state.detach()
+
+    def agent_parameters(self, agent: int) -> list[nn.Parameter]:
+        """Parameters that belong to agent `agent` alone (its BrainRNN), for freezing by the schedule."""
+        return list(self.union.nets[self.agent_net[agent]].parameters())
+
+    # -- distribution and normalisation accessors (rsl_rl's MLPModel interface) ---------------------
+
+    @property
+    def output_mean(self) -> torch.Tensor:
+        return self.distribution.mean
+
+    @property
+    def output_std(self) -> torch.Tensor:
+        return self.distribution.std
+
+    @property
+    def output_entropy(self) -> torch.Tensor:
+        return self.distribution.entropy
+
+    @property
+    def output_distribution_params(self) -> tuple[torch.Tensor, ...]:
+        return self.distribution.params
+
+    def get_output_log_prob(self, outputs: torch.Tensor) -> torch.Tensor:
+        return self.distribution.log_prob(outputs)
+
+    def get_kl_divergence(self, old_params: tuple, new_params: tuple) -> torch.Tensor:
+        return self.distribution.kl_divergence(old_params, new_params)
+
+    def update_normalization(self, obs: TensorDict) -> None:
+        if self.obs_normalization:
+            for agent, norm in zip(self.agents, self.normalizers):
+                norm.update(obs[agent])
+
+    # -- export --------------------------------------------------------------------------------------
+
+    def as_jit(self) -> nn.Module:
+        return _ExportedDecentralPolicy(self)
+
+    def as_onnx(self, verbose: bool = False) -> nn.Module:
+        return _ExportedDecentralPolicy(self)
+
+
+class _ExportedDecentralPolicy(nn.Module):
+    """Deterministic one-step policy for export: (concatenated agent observations, hidden) -> (actions, hidden).
+
+    The agent observations are concatenated in agent order; `obs_dims` says where each one ends.
+    """
+
+    def __init__(self, actor: DecentralActor) -> None:
+        super().__init__()
+        import copy
+
+        self.actor = copy.deepcopy(actor).cpu().eval()
+        self.obs_dims = [n.n_inputs for n in (self.actor.union.nets[i] for i in self.actor.agent_net)]
+
+    def forward(self, obs: torch.Tensor, hidden: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        parts = torch.split(obs, self.obs_dims, dim=-1)
+        mean, hidden = self.actor.tick(dict(zip(self.actor.agents, parts)), hidden)  # type: ignore[arg-type]
+        return mean, hidden
+
+    def get_dummy_inputs(self) -> tuple[torch.Tensor, torch.Tensor]:
+        return torch.zeros(1, sum(self.obs_dims)), torch.zeros(1, self.actor.hidden_size)

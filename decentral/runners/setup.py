@@ -1,0 +1,93 @@
+"""Config -> the objects of a run: the environments, the controller spec and rsl_rl's train config."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from decentral.config import Config
+from decentral.errors import UserError
+from envs.joint_walker import (
+    AGENTS,
+    JointWalkerSpec,
+    JointWalkerVecEnv,
+    RewardWeights,
+    default_reference_gait,
+    load_reference_gait,
+)
+
+
+def load_reference(config: Config):
+    if config.env.reference == "default":
+        return default_reference_gait()
+    path = Path(config.env.reference)
+    if not path.is_file():
+        raise UserError(f"reference gait {path} (env.reference) not found")
+    return load_reference_gait(path)
+
+
+def make_vec_env(config: Config, num_envs: int | None = None, seed: int | None = None) -> JointWalkerVecEnv:
+    env = config.env
+    return JointWalkerVecEnv(
+        num_envs=num_envs or env.num_envs,
+        seed=config.run.seed if seed is None else seed,
+        workers=env.workers,
+        hardcore=env.hardcore,
+        max_cycles=env.max_cycles,
+        neighbourhood_k=env.neighbourhood_k,
+        lidar=env.lidar,
+        reward_weights=RewardWeights(**dataclasses.asdict(config.reward)),
+        reference=load_reference(config),
+        include_phase_in_state=env.include_phase_in_state,
+    )
+
+
+def controller_spec_for(config: Config) -> dict | None:
+    """The decentral controller's spec (None for the `mlp` baseline, which rsl_rl builds itself)."""
+    if config.brain.controller == "mlp":
+        return None
+    spec = JointWalkerSpec(neighbourhood_k=config.env.neighbourhood_k, lidar=config.env.lidar)
+    obs_dims = {agent: spec.obs_dim(agent) for agent in AGENTS}
+    if config.brain.controller == "mlp_per_joint":
+        from decentral.controller.mlp_per_joint import mlp_per_joint_spec
+
+        return mlp_per_joint_spec(config, obs_dims)
+    from decentral.controller import build_controller_spec, load_wiring
+
+    return build_controller_spec(config.brain, load_wiring(config.connectome), list(AGENTS), obs_dims)
+
+
+def rsl_train_cfg(config: Config, controller_spec: dict | None) -> dict:
+    """rsl_rl's train config: model and algorithm classes by `class_name`, obs groups, PPO settings."""
+    ppo, brain = config.ppo, config.brain
+    algorithm = {
+        "learning_rate": ppo.learning_rate, "schedule": ppo.schedule, "desired_kl": ppo.desired_kl,
+        "num_learning_epochs": ppo.num_learning_epochs, "num_mini_batches": ppo.num_mini_batches,
+        "clip_param": ppo.clip_param, "gamma": ppo.gamma, "lam": ppo.lam,
+        "value_loss_coef": ppo.value_loss_coef, "use_clipped_value_loss": ppo.use_clipped_value_loss,
+        "entropy_coef": ppo.entropy_coef, "max_grad_norm": ppo.max_grad_norm,
+    }
+    distribution = {"class_name": "GaussianDistribution", "init_std": ppo.init_noise_std}
+    critic = {"class_name": "MLPModel", "hidden_dims": list(brain.critic_hidden_dims), "activation": "elu",
+              "obs_normalization": ppo.obs_normalization}
+    if controller_spec is None:  # rsl_rl's own single-agent PPO + MLP actor-critic
+        actor = {"class_name": "MLPModel", "hidden_dims": list(brain.mlp_hidden_dims), "activation": "elu",
+                 "obs_normalization": ppo.obs_normalization, "distribution_cfg": distribution}
+        algorithm["class_name"] = "PPO"
+        obs_groups = {"actor": ["state"], "critic": ["state"]}
+    else:
+        actor = {"class_name": controller_spec["actor_class"] if "actor_class" in controller_spec
+                 else "decentral.models.decentral_actor:DecentralActor",
+                 "controller": controller_spec, "obs_normalization": ppo.obs_normalization,
+                 "distribution_cfg": distribution}
+        algorithm["class_name"] = "decentral.algorithms.vector_ppo:VectorPPO"
+        obs_groups = {"actor": list(AGENTS), "critic": ["state"]}
+    return {
+        "num_steps_per_env": ppo.num_steps_per_env,
+        "save_interval": config.run.save_interval,
+        "obs_groups": obs_groups,
+        "algorithm": algorithm,
+        "actor": actor,
+        "critic": critic,
+        "check_for_nan": True,
+    }

@@ -1,0 +1,220 @@
+"""The training loop: rsl_rl's `OnPolicyRunner` with a reward schedule, run folder, checkpoints and resume.
+
+One iteration, top to bottom (`train`):
+1. apply the schedule phase of this iteration (which agents learn, their reward weights);
+2. roll out `num_steps_per_env` steps in every environment (`alg.act` -> `env.step` -> `alg.process_env_step`);
+3. compute per-agent returns and advantages (`alg.compute_returns`) and update (`alg.update`);
+4. log a row to `metrics.csv` / TensorBoard, advance the progress bar, checkpoint every `save_interval`.
+
+The algorithm, storage, models, observation normalisation and export come from rsl_rl (plus the
+vector-reward subclasses); this runner replaces only rsl_rl's `learn` loop, whose console logger would
+fight a progress bar and which has no notion of schedule phases or exact resume.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import signal
+import statistics
+import time
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+import torch
+from rsl_rl.runners import OnPolicyRunner
+from tqdm import tqdm
+
+from decentral.adapters.rsl_vec_env import JointWalkerRslEnv
+from decentral.config import Config, save_config
+from decentral.runners.checkpoint import (
+    checkpoint_path,
+    latest_checkpoint,
+    load_checkpoint,
+    rng_state,
+    save_checkpoint,
+    set_rng_state,
+)
+from decentral.runners.metrics import MetricsLogger
+from decentral.runners.schedule import RewardSchedule
+from decentral.runners.setup import controller_spec_for, make_vec_env, rsl_train_cfg
+from envs.joint_walker import AGENTS
+
+
+class DecentralRunner(OnPolicyRunner):
+    """Builds the run from a `Config` and trains it into `run_dir`."""
+
+    def __init__(self, config: Config, run_dir: Path | None, controller_spec: dict | None = None,
+                 num_envs: int | None = None) -> None:
+        torch.set_num_threads(config.run.torch_threads)
+        torch.manual_seed(config.run.seed)
+        np.random.seed(config.run.seed)
+        self.config = config
+        self.run_dir = Path(run_dir) if run_dir is not None else None
+        self.controller_kind = config.brain.controller
+        self.controller_spec = controller_spec if controller_spec is not None else controller_spec_for(config)
+        multi_agent = self.controller_spec is not None
+        env = JointWalkerRslEnv(make_vec_env(config, num_envs=num_envs), multi_agent=multi_agent,
+                                frozen_action=config.schedule.frozen_action)
+        env.reset(seed=config.run.seed)
+        super().__init__(env, rsl_train_cfg(config, self.controller_spec), log_dir=None, device="cpu")
+        self.env: JointWalkerRslEnv
+        self.schedule = RewardSchedule(config.schedule, config.reward)
+        self.phase: int | None = None
+        self.env_steps = 0
+        self.returns_window: deque[float] = deque(maxlen=100)
+
+    # -- schedule ---------------------------------------------------------------------------------
+
+    def apply_phase(self, iteration: int, metrics: MetricsLogger | None = None) -> None:
+        phase = self.schedule.phase_index(iteration)
+        if phase == self.phase:
+            return
+        self.phase = phase
+        if self.env.multi_agent:
+            learning = self.schedule.learning(phase)
+            self.env.set_learning(learning)
+            self.env.set_reward_weights(self.schedule.reward_weights(phase))
+            self.alg.learning = torch.as_tensor(learning)
+        message = self.schedule.describe(phase) if self.env.multi_agent else "single-agent baseline: no schedule"
+        tqdm.write(f"[iteration {iteration}] {message}")
+        if metrics is not None:
+            metrics.text("schedule", message, iteration)
+
+    # -- checkpoints --------------------------------------------------------------------------------
+
+    def checkpoint_payload(self) -> dict:
+        return {
+            "iteration": self.current_learning_iteration,
+            "algorithm": self.alg.save(),
+            "phase": self.phase,
+            "rng": rng_state(),
+            "env_steps": self.env_steps,
+            "returns_window": list(self.returns_window),
+            "controller_kind": self.controller_kind,
+            "controller_spec": self.controller_spec,
+            "config": dataclasses.asdict(self.config),
+        }
+
+    def save_checkpoint(self) -> Path:
+        assert self.run_dir is not None
+        path = checkpoint_path(self.run_dir, self.current_learning_iteration)
+        save_checkpoint(path, self.checkpoint_payload())
+        return path
+
+    def load_checkpoint(self, path: Path, restore_rng: bool = True) -> None:
+        payload = load_checkpoint(path)
+        self.alg.load(payload["algorithm"], load_cfg=None, strict=True)
+        self.current_learning_iteration = int(payload["iteration"])
+        self.env_steps = int(payload.get("env_steps", 0))
+        self.returns_window.extend(payload.get("returns_window", []))
+        if restore_rng:
+            set_rng_state(payload["rng"])
+            # Box2D worlds cannot be saved: the environments start fresh episodes, seeded by the iteration.
+            self.env.reset(seed=self.config.run.seed + 1_000_003 * self.current_learning_iteration)
+            self.alg.actor.reset(hidden_state=None)
+            self.alg.critic.reset(hidden_state=None)
+
+    # -- training -----------------------------------------------------------------------------------
+
+    def train(self, total_iterations: int, resume: bool = False) -> Path | None:
+        """Train until `total_iterations` iterations are done (counting those of a resumed run)."""
+        assert self.run_dir is not None
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        save_config(self.config, self.run_dir / "config.yaml")
+        if resume and (last := latest_checkpoint(self.run_dir)) is not None:
+            self.load_checkpoint(last)
+            tqdm.write(f"resuming {self.run_dir} from {last.name} (iteration {self.current_learning_iteration})")
+        metrics = MetricsLogger(self.run_dir)
+        metrics.truncate_after(self.current_learning_iteration - 1)
+        previous_sigterm = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
+        bar = tqdm(total=total_iterations, initial=self.current_learning_iteration, unit="it",
+                   disable=not self.config.run.progress, dynamic_ncols=True)
+        last_saved = None
+        try:
+            obs = self.env.get_observations()
+            self.alg.train_mode()
+            while self.current_learning_iteration < total_iterations:
+                iteration = self.current_learning_iteration
+                self.apply_phase(iteration, metrics)
+                start = time.perf_counter()
+                with torch.inference_mode():
+                    for _ in range(self.cfg["num_steps_per_env"]):
+                        actions = self.alg.act(obs)
+                        obs, rewards, dones, extras = self.env.step(actions)
+                        self.alg.process_env_step(obs, rewards, dones, extras)
+                    collect_time = time.perf_counter() - start
+                    self.alg.compute_returns(obs)
+                losses = self.alg.update()
+                iteration_time = time.perf_counter() - start
+                self.env_steps += self.env.num_envs * self.cfg["num_steps_per_env"]
+                self.current_learning_iteration = iteration + 1
+
+                row = self._metrics_row(iteration, losses, collect_time, iteration_time)
+                metrics.log(row)
+                bar.update(1)
+                bar.set_postfix(steps=self.env_steps, sps=f"{row['steps_per_s']:.0f}",
+                                ret=f"{row['mean_return']:.1f}", phase=self.phase)
+                if self.current_learning_iteration % self.config.run.save_interval == 0:
+                    last_saved = self.save_checkpoint()
+        except KeyboardInterrupt:
+            bar.close()
+            path = self.save_checkpoint()
+            tqdm.write(f"interrupted: saved {path} (iteration {self.current_learning_iteration}); "
+                       f"continue with --resume")
+            raise
+        finally:
+            bar.close()
+            metrics.close()
+            signal.signal(signal.SIGTERM, previous_sigterm)
+        if last_saved is None or last_saved != checkpoint_path(self.run_dir, self.current_learning_iteration):
+            last_saved = self.save_checkpoint()
+        if self.config.run.export:
+            self.export_policy(self.run_dir / "exported")
+        return last_saved
+
+    def _metrics_row(self, iteration: int, losses: dict, collect_time: float, iteration_time: float) -> dict:
+        stats = self.env.pop_episode_stats()
+        self.returns_window.extend(stats["returns"])
+        steps = self.env.num_envs * self.cfg["num_steps_per_env"]
+        row = {
+            "iteration": iteration,
+            "env_steps": self.env_steps,
+            "phase": self.phase,
+            "steps_per_s": steps / iteration_time,
+            "collect_s": collect_time,
+            "learn_s": iteration_time - collect_time,
+            "mean_return": statistics.fmean(self.returns_window) if self.returns_window else float("nan"),
+            "episodes": len(stats["returns"]),
+            "episode_length": statistics.fmean(stats["lengths"]) if stats["lengths"] else float("nan"),
+            "learning_rate": self.alg.learning_rate,
+            "action_std": float(self.alg.get_policy().distribution.std_param.mean()),
+        }
+        shaped = np.array(stats["shaped_returns"]) if stats["shaped_returns"] else None
+        for k, agent in enumerate(AGENTS):
+            row[f"shaped_return.{agent}"] = float(shaped[:, k].mean()) if shaped is not None else float("nan")
+        row.update({f"loss.{key}": value for key, value in losses.items()})
+        return row
+
+    # -- export ---------------------------------------------------------------------------------------
+
+    def export_policy(self, folder: Path) -> Path:
+        """TorchScript export of the deterministic policy (rsl_rl's path for the MLP; traced for BrainRNNs)."""
+        folder.mkdir(parents=True, exist_ok=True)
+        policy = self.alg.get_policy()
+        target = folder / "policy.pt"
+        if self.controller_spec is None:
+            self.export_policy_to_jit(str(folder), "policy.pt")
+            return target
+        module = policy.as_jit().eval()
+        with torch.no_grad():
+            traced = torch.jit.trace(module, module.get_dummy_inputs(), check_trace=False)
+        from decentral.io import atomic_path
+
+        with atomic_path(target) as tmp:
+            traced.save(str(tmp))
+        return target
+
+
+def _raise_keyboard_interrupt(signum, frame):  # SIGTERM -> the same save-and-exit path as Ctrl-C
+    raise KeyboardInterrupt

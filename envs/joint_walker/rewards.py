@@ -1,0 +1,156 @@
+"""Per-agent rewards: native task, goal (report eq. 2) and per-joint imitation (eq. 1).
+
+For agent ``i`` (its own joint ``j(i)``), at every step::
+
+    r_i = w_native * r_native
+        + w_goal * r_G
+        + w_imitation * (w_pose * r_P,i + w_velocity * r_V,i)
+
+    r_native = BipedalWalker's own reward (shared, undivided: with w_native = 1
+               every agent's return equals the single-agent gym return)
+    r_G      = exp(-4 * max(v_ref - v_x, 0))                               (eq. 2)
+    r_P,i    = exp(-[(cos th - cos th_ref)^2 + (sin th - sin th_ref)^2])   (eq. 1, joint j(i))
+    r_V,i    = exp(-1.5 * (dth - dth_ref)^2)                               (eq. 1, joint j(i))
+
+All quantities are in gym observation units: ``v_x`` is observation entry 2,
+``th``/``dth`` the joint's angle/speed entries (knee angles carry gym's +1
+offset, which cancels in eq. 1 because only the angle difference matters), and
+the reference values come from a :class:`~envs.joint_walker.reference.ReferenceGait`
+at the current phase.
+
+Eq. 2 variant: the report's text uses the *linear* shortfall
+``max(v_ref - v_x, 0)``; its code squared it. We implement the text (linear):
+it keeps a non-vanishing gradient close to the target speed, where the squared
+form is flat, and it is the equation the report documents.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+
+from .spec import AGENTS
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights of one agent's reward terms (see the module docstring).
+
+    The default is the native BipedalWalker task. The report's best imitation
+    settings were ``imitation`` in [0.7, 0.9], ``goal`` in [0.1, 0.3],
+    ``pose = 0.7``, ``velocity = 0.3`` (see :data:`SEED_IMITATION_WEIGHTS`).
+    """
+
+    native: float = 1.0
+    goal: float = 0.0
+    imitation: float = 0.0
+    pose: float = 0.7
+    velocity: float = 0.3
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not isinstance(value, (int, float, np.floating, np.integer)) or isinstance(value, bool):
+                raise TypeError(f"RewardWeights.{f.name} must be a number, got {value!r}")
+            if not np.isfinite(value):
+                raise ValueError(f"RewardWeights.{f.name} must be finite, got {value!r}")
+            object.__setattr__(self, f.name, float(value))
+
+    @classmethod
+    def coerce(cls, value: RewardWeights | Mapping[str, float]) -> RewardWeights:
+        """Accept a RewardWeights or a mapping of its fields (e.g. from a YAML config)."""
+        if isinstance(value, RewardWeights):
+            return value
+        if isinstance(value, Mapping):
+            unknown = set(value) - {f.name for f in fields(cls)}
+            if unknown:
+                raise ValueError(f"unknown reward weight(s) {sorted(unknown)}; known: {[f.name for f in fields(cls)]}")
+            return cls(**value)
+        raise TypeError(f"expected RewardWeights or a mapping of its fields, got {type(value).__name__}")
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+#: The report's best imitation setting (section 3.2.2), middle of its ranges, no native reward.
+SEED_IMITATION_WEIGHTS = RewardWeights(native=0.0, goal=0.2, imitation=0.8, pose=0.7, velocity=0.3)
+
+_FIELD_NAMES = frozenset(f.name for f in fields(RewardWeights))
+
+
+def resolve_weights(
+    weights: RewardWeights | Mapping | None,
+    current: Mapping[str, RewardWeights] | None = None,
+) -> dict[str, RewardWeights]:
+    """Per-agent weights from one RewardWeights (all agents) or a per-agent mapping.
+
+    A per-agent mapping may name only some agents; the others keep ``current``
+    (or the default weights). A mapping whose keys are RewardWeights fields is
+    read as one RewardWeights for every agent.
+    """
+    out = dict(current) if current is not None else {a: RewardWeights() for a in AGENTS}
+    if weights is None:
+        return out
+    if isinstance(weights, RewardWeights) or (
+        isinstance(weights, Mapping) and weights and set(weights) <= _FIELD_NAMES
+    ):
+        one = RewardWeights.coerce(weights)
+        return {a: one for a in AGENTS}
+    if not isinstance(weights, Mapping):
+        raise TypeError(f"reward weights must be RewardWeights or dict[agent, RewardWeights], got {type(weights).__name__}")
+    unknown = set(weights) - set(AGENTS)
+    if unknown:
+        raise ValueError(f"reward weights for unknown agent(s) {sorted(unknown)}; agents are {list(AGENTS)}")
+    for agent, w in weights.items():
+        out[agent] = RewardWeights.coerce(w)
+    return out
+
+
+class WeightTable:
+    """Per-agent weights as arrays in AGENTS order, pre-multiplied for the hot path."""
+
+    __slots__ = ("native", "goal", "pose", "velocity", "weights")
+
+    def __init__(self, weights: Mapping[str, RewardWeights]):
+        self.weights = dict(weights)
+        w = [self.weights[a] for a in AGENTS]
+        self.native = np.array([x.native for x in w])
+        self.goal = np.array([x.goal for x in w])
+        # w_I * w_P and w_I * w_V: the imitation weight folds into the two terms.
+        self.pose = np.array([x.imitation * x.pose for x in w])
+        self.velocity = np.array([x.imitation * x.velocity for x in w])
+
+
+def goal_reward(vx: np.ndarray | float, mean_speed: float) -> np.ndarray:
+    """Eq. 2 (the report's text, linear shortfall): ``exp(-4 max(v_ref - v_x, 0))``."""
+    return np.exp(-4.0 * np.maximum(mean_speed - np.asarray(vx, dtype=np.float64), 0.0))
+
+
+def pose_reward(angle: np.ndarray, ref_angle: np.ndarray) -> np.ndarray:
+    """Eq. 1 pose term for single joints: ``exp(-[(cos a - cos r)^2 + (sin a - sin r)^2])``.
+
+    Computed as ``exp(2 cos(a - r) - 2)``: the squared chord between two unit
+    vectors is ``2 - 2 cos(a - r)``, one cosine instead of four trig calls.
+    """
+    return np.exp(2.0 * np.cos(np.asarray(angle, dtype=np.float64) - ref_angle) - 2.0)
+
+
+def velocity_reward(speed: np.ndarray, ref_speed: np.ndarray) -> np.ndarray:
+    """Eq. 1 velocity term for single joints: ``exp(-1.5 (v - v_ref)^2)``."""
+    d = np.asarray(speed, dtype=np.float64) - ref_speed
+    return np.exp(-1.5 * d * d)
+
+
+def combine(
+    table: WeightTable,
+    native: np.ndarray,
+    goal: np.ndarray,
+    pose: np.ndarray,
+    velocity: np.ndarray,
+) -> np.ndarray:
+    """Per-agent rewards ``(..., 4)`` from shared ``native``/``goal`` ``(...)`` and per-joint terms ``(..., 4)``."""
+    native = np.asarray(native, dtype=np.float64)[..., None]
+    goal = np.asarray(goal, dtype=np.float64)[..., None]
+    return table.native * native + table.goal * goal + table.pose * pose + table.velocity * velocity
