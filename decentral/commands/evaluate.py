@@ -1,16 +1,69 @@
-"""`decentral evaluate`: placeholder until its issue lands."""
+"""`decentral evaluate`: deterministic episodes of a trained run, with statistics, figures and a video."""
 
 from __future__ import annotations
 
 import argparse
+import json
+from pathlib import Path
+
+from decentral.errors import UserError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser("evaluate", help="(not implemented yet)", description="(not implemented yet)")
+    parser = subparsers.add_parser(
+        "evaluate", help="evaluate a trained run (statistics, figures, video)",
+        description=(
+            "Run the deterministic policy of RUN_DIR's latest checkpoint for N episodes and report mean/std "
+            "return, distance walked, falls and episode length. Writes into RUN_DIR/eval/: summary.json, "
+            "training.png (return and losses over training), joint_angles.png, phase_portraits.png and "
+            "actions.png (trained agent vs reference gait), and with --video an episode.gif."
+        ),
+    )
+    parser.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a run folder written by `decentral train`")
+    parser.add_argument("--episodes", type=int, default=5, help="evaluation episodes (default 5)")
+    parser.add_argument("--seed", type=int, default=12345, help="seed of the first episode; episode i uses seed+i")
+    parser.add_argument("--checkpoint", type=Path, default=None, help="a specific checkpoint (default: latest)")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.add_argument("--video", action="store_true", help="also write eval/episode.gif of the first episode")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from decentral.errors import UserError
+    if args.episodes < 1:
+        raise UserError(f"--episodes must be >= 1, got {args.episodes}")
+    from decentral.evaluation import figures
+    from decentral.evaluation.policy import load_trained_policy
+    from decentral.evaluation.rollout import run_episode, summarise
+    from decentral.io import atomic_write_text
+    from decentral.runners.setup import load_reference
 
-    raise UserError("`decentral evaluate` is not implemented yet")
+    policy = load_trained_policy(args.run_dir, args.checkpoint)
+    episodes = [run_episode(policy, seed=args.seed + i, record_frames=args.video and i == 0)
+                for i in range(args.episodes)]
+    summary = summarise(episodes)
+    summary.update({"run_dir": str(args.run_dir), "checkpoint": str(policy.checkpoint),
+                    "iteration": policy.iteration, "seed": args.seed})
+    out = Path(args.run_dir) / "eval"
+    out.mkdir(parents=True, exist_ok=True)
+    reference = load_reference(policy.config)
+    first = episodes[0]
+    written = [
+        figures.joint_angles(first, reference, out / "joint_angles.png"),
+        figures.phase_portraits(first, reference, out / "phase_portraits.png"),
+        figures.actions(first, reference, out / "actions.png"),
+    ]
+    metrics = Path(args.run_dir) / "metrics.csv"
+    if metrics.is_file():
+        written.append(figures.training_curves(metrics, out / "training.png"))
+    if args.video:
+        written.append(figures.write_gif(first.frames, out / "episode.gif"))
+    summary["files"] = [str(p) for p in written]
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(f"{args.run_dir} (iteration {policy.iteration}): return {summary['mean_return']:.1f} "
+              f"+- {summary['std_return']:.1f} over {summary['episodes']} episodes, distance "
+              f"{summary['mean_distance']:.1f}, falls {summary['falls']}, length {summary['mean_length']:.0f}")
+        print(f"wrote {out}/: " + ", ".join(p.name for p in written) + ", summary.json")
+    return 0

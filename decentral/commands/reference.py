@@ -1,16 +1,73 @@
-"""`decentral reference`: placeholder until its issue lands."""
+"""`decentral reference`: record a reference gait from a trained run, or convert the seed's arrays."""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+
+from decentral.errors import UserError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser("reference", help="(not implemented yet)", description="(not implemented yet)")
-    parser.set_defaults(func=run)
+    parser = subparsers.add_parser(
+        "reference", help="record or convert reference gaits (.npz)",
+        description="Reference gaits in the joint_walker .npz format (see README, 'Reference gait').",
+    )
+    sub = parser.add_subparsers(dest="reference_command", metavar="ACTION", required=True)
+    record = sub.add_parser(
+        "record", help="record the gait of a trained run",
+        description=("Run RUN_DIR's deterministic policy in BipedalWalker, skip the start-up, estimate the gait "
+                     "period by autocorrelation and write one cycle (angles, speeds, hull velocity, actions)."))
+    record.add_argument("run_dir", type=Path, metavar="RUN_DIR")
+    record.add_argument("--out", type=Path, required=True, metavar="FILE.npz")
+    record.add_argument("--seed", type=int, default=0, help="environment seed (default 0)")
+    record.add_argument("--steps", type=int, default=800, help="steps to run (default 800)")
+    record.add_argument("--skip", type=int, default=200, help="start-up steps left out (default 200)")
+    record.set_defaults(func=run_record)
+    convert = sub.add_parser(
+        "convert", help="convert the seed project's states/actions .npy arrays",
+        description="Convert BW_ref_states2.npy (501 x 24) and BW_ref_actions2.npy (500 x 4) into a gait .npz.")
+    convert.add_argument("--states", type=Path, required=True)
+    convert.add_argument("--actions", type=Path, required=True)
+    convert.add_argument("--out", type=Path, required=True, metavar="FILE.npz")
+    convert.add_argument("--whole-episode", action="store_true", help="keep all 500 steps as the 'cycle'")
+    convert.set_defaults(func=run_convert)
 
 
-def run(args: argparse.Namespace) -> int:
-    from decentral.errors import UserError
+def run_record(args: argparse.Namespace) -> int:
+    import numpy as np
 
-    raise UserError("`decentral reference` is not implemented yet")
+    from decentral.evaluation.policy import load_trained_policy
+    from envs.joint_walker import JointWalkerSpec
+    from envs.joint_walker.reference import record_gait
+
+    policy = load_trained_policy(args.run_dir)
+    if policy.config.env.include_phase_in_state:
+        raise UserError("reference record: runs trained with env.include_phase_in_state are not supported")
+    spec = JointWalkerSpec(neighbourhood_k=policy.config.env.neighbourhood_k, lidar=policy.config.env.lidar)
+    policy.reset()
+    zeros = np.zeros(4, dtype=np.float32)
+    try:
+        gait = record_gait(lambda obs: policy.act(spec.split_observation(obs), obs, zeros), seed=args.seed,
+                           steps=args.steps, skip=args.skip,
+                           source=f"recorded from {args.run_dir} (iteration {policy.iteration}), seed {args.seed}")
+    except (RuntimeError, ValueError) as error:
+        raise UserError(f"reference record: {error}") from None
+    gait.save(args.out)
+    print(f"wrote {args.out}: {gait.cycle_length}-step cycle, mean forward speed {gait.mean_forward_speed:.3f}")
+    return 0
+
+
+def run_convert(args: argparse.Namespace) -> int:
+    from envs.joint_walker.reference import convert_seed_reference
+
+    for path in (args.states, args.actions):
+        if not path.is_file():
+            raise UserError(f"reference convert: {path} not found")
+    try:
+        gait = convert_seed_reference(args.states, args.actions, whole_episode=args.whole_episode)
+    except ValueError as error:
+        raise UserError(f"reference convert: {error}") from None
+    gait.save(args.out)
+    print(f"wrote {args.out}: {gait.cycle_length}-step cycle, mean forward speed {gait.mean_forward_speed:.3f}")
+    return 0

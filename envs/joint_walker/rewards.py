@@ -26,12 +26,13 @@ form is flat, and it is the equation the report documents.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
-from .spec import AGENTS
+from .spec import AGENTS, HULL_VX, JOINT_ANGLE, JOINT_SPEED
 
 
 @dataclass(frozen=True)
@@ -111,7 +112,7 @@ def resolve_weights(
 class WeightTable:
     """Per-agent weights as arrays in AGENTS order, pre-multiplied for the hot path."""
 
-    __slots__ = ("native", "goal", "pose", "velocity", "weights")
+    __slots__ = ("native", "goal", "pose", "velocity", "weights", "rows")
 
     def __init__(self, weights: Mapping[str, RewardWeights]):
         self.weights = dict(weights)
@@ -121,6 +122,9 @@ class WeightTable:
         # w_I * w_P and w_I * w_V: the imitation weight folds into the two terms.
         self.pose = np.array([x.imitation * x.pose for x in w])
         self.velocity = np.array([x.imitation * x.velocity for x in w])
+        # The same numbers as Python floats, one (native, goal, pose, velocity) row per agent,
+        # for the single-environment path.
+        self.rows = tuple(zip(*(v.tolist() for v in (self.native, self.goal, self.pose, self.velocity))))
 
 
 def goal_reward(vx: np.ndarray | float, mean_speed: float) -> np.ndarray:
@@ -154,3 +158,36 @@ def combine(
     native = np.asarray(native, dtype=np.float64)[..., None]
     goal = np.asarray(goal, dtype=np.float64)[..., None]
     return table.native * native + table.goal * goal + table.pose * pose + table.velocity * velocity
+
+
+_JOINT_ANGLE = tuple(JOINT_ANGLE.tolist())
+_JOINT_SPEED = tuple(JOINT_SPEED.tolist())
+
+
+def step_rewards(
+    table: WeightTable,
+    obs: Sequence[float],
+    native: float,
+    ref_angles: Sequence[float],
+    ref_speeds: Sequence[float],
+    mean_speed: float,
+) -> tuple[list[float], float, list[float], list[float]]:
+    """One environment's rewards with Python floats: ``(per-agent totals, goal, pose, velocity)``.
+
+    The same equations as :func:`goal_reward`, :func:`pose_reward`,
+    :func:`velocity_reward` and :func:`combine` (tests hold them equal). NumPy's
+    per-call overhead on 4-element arrays is several times the arithmetic, and
+    the single-environment ``parallel_env`` is held to 0.9x the raw
+    BipedalWalker's speed; the vector env uses the array versions.
+    """
+    exp, cos = math.exp, math.cos
+    goal = exp(-4.0 * max(mean_speed - obs[HULL_VX], 0.0))
+    totals, pose, vel = [], [], []
+    for (w_native, w_goal, w_pose, w_vel), ia, isp, ra, rs in zip(table.rows, _JOINT_ANGLE, _JOINT_SPEED, ref_angles, ref_speeds):
+        p = exp(2.0 * cos(obs[ia] - ra) - 2.0)
+        d = obs[isp] - rs
+        v = exp(-1.5 * d * d)
+        pose.append(p)
+        vel.append(v)
+        totals.append(w_native * native + w_goal * goal + w_pose * p + w_vel * v)
+    return totals, goal, pose, vel

@@ -1,0 +1,97 @@
+"""Ablation files: a base config, a budget, seeds, and named variants that are config overlays.
+
+```yaml
+base: configs/default.yaml        # relative to this file's folder or the working directory
+budget: 300000                    # env steps per run
+seeds: 3
+threshold: 100.0                  # return that counts as "reached" for steps-to-threshold
+jobs: 1                           # runs trained in parallel
+variants:
+  full: {}
+  no_coordination: {brain.coordination: none}
+```
+Each overlay maps `section.key` to a value, exactly like `--set`; every variant is validated before
+anything trains, so a misspelt key fails at once.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from decentral.config import Config, load_config, read_yaml
+from decentral.errors import UserError
+
+KEYS = ("base", "budget", "seeds", "threshold", "jobs", "variants")
+
+
+@dataclass
+class AblationSpec:
+    path: Path
+    base: Path
+    budget: int
+    seeds: int
+    threshold: float
+    jobs: int
+    variants: dict[str, dict[str, object]] = field(default_factory=dict)
+
+    def overrides(self, variant: str, seed: int) -> list[str]:
+        sets = [f"{key}={_yaml_scalar(value)}" for key, value in self.variants[variant].items()]
+        return sets + [f"run.seed={seed}", f"brain.seed={seed}"]
+
+    def config(self, variant: str, seed: int) -> Config:
+        config = load_config(self.base, self.overrides(variant, seed))
+        config.run.iterations = self.iterations(config)
+        return config
+
+    def iterations(self, config: Config) -> int:
+        return max(1, math.ceil(self.budget / (config.env.num_envs * config.ppo.num_steps_per_env)))
+
+
+def _yaml_scalar(value: object) -> str:
+    import yaml
+
+    return yaml.safe_dump(value, default_flow_style=True).strip().removesuffix("...").strip()
+
+
+def load_ablation(path: Path, seeds: int | None = None, budget: int | None = None) -> AblationSpec:
+    data = read_yaml(path)
+    if not isinstance(data, dict):
+        raise UserError(f"{path} must hold a mapping with keys {', '.join(KEYS)}")
+    for key in data:
+        if key not in KEYS:
+            close = difflib.get_close_matches(str(key), KEYS, n=1)
+            raise UserError(f"unknown key `{key}` in {path}" + (f"; did you mean `{close[0]}`?" if close else ""))
+    base = Path(str(data.get("base", "configs/default.yaml")))
+    if not base.is_file() and (Path(path).parent / base).is_file():
+        base = Path(path).parent / base
+    variants = data.get("variants")
+    if not isinstance(variants, dict) or not variants:
+        raise UserError(f"`variants` in {path} must be a non-empty mapping of name -> overlay")
+    for name, overlay in variants.items():
+        if overlay is None:
+            variants[name] = {}
+        elif not isinstance(overlay, dict):
+            raise UserError(f"`variants.{name}` in {path} must be a mapping of section.key -> value")
+
+    def number(key, default, kind):
+        value = data.get(key, default)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or (kind is int and value != int(value)):
+            raise UserError(f"`{key}` in {path} expects {kind.__name__}, got {value!r}")
+        return kind(value)
+
+    spec = AblationSpec(path=Path(path), base=base,
+                        budget=budget if budget is not None else number("budget", 300_000, int),
+                        seeds=seeds if seeds is not None else number("seeds", 3, int),
+                        threshold=number("threshold", 100.0, float), jobs=number("jobs", 1, int),
+                        variants={str(k): dict(v or {}) for k, v in variants.items()})
+    if spec.seeds < 1 or spec.budget < 1 or spec.jobs < 1:
+        raise UserError(f"`seeds`, `budget` and `jobs` in {path} must be >= 1")
+    for name in spec.variants:  # validate every overlay before training anything
+        try:
+            spec.config(name, 0)
+        except UserError as error:
+            raise UserError(f"variant `{name}` of {path}: {error}") from None
+    return spec

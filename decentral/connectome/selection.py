@@ -1,0 +1,417 @@
+"""From a connectome to the walker's wiring: one subgraph per joint plus a coordination subgraph.
+
+Rules (the README repeats them):
+
+- A walker leg is mapped to a fly leg neuropil (`{0: "LegNpT1_L", 1: "LegNpT1_R"}`); each walker
+  leg needs its own neuropil.
+- Joint pool: the motor neurons whose home is that neuropil and whose MANC type starts with one of
+  `JOINT_MN_TYPES[joint]` (walker hip <- thorax-coxa pools, knee <- femur-tibia pools). No pool
+  neuron means an empty selection, which is an error.
+- Joint subgraph: the pool plus the leg's *local* interneurons (non-motor, home = that neuropil,
+  not inter-leg) with a path of at most `k_hops` edges (each >= `min_weight` synapses) to the pool
+  through local interneurons of the same joint.
+- Shared neurons: a neuron reachable from both joints of a leg joins exactly one. The hop search
+  runs for both joints together, one hop at a time, so a neuron goes to the joint it reaches in
+  fewer hops; at equal hops, to the joint receiving more of its synapses onto the previous hop's
+  neurons (for hop 1, the motor pool itself); at equal synapses, to the hip. Every selected
+  neuron therefore keeps a path to its own pool inside its own subgraph.
+- Coordination subgraph: the inter-leg neurons (outputs in >= 2 leg neuropils) that reach at least
+  one mapped neuropil and have at least one edge to or from a joint subgraph.
+- Interface edges: every edge between the coordination subgraph and a joint subgraph, both ways.
+  Edges between two different joint subgraphs are dropped (the controller has no direct
+  joint-to-joint path) and counted in `WalkerWiring.dropped`.
+
+Node order in a joint subgraph: interneurons from the farthest hop to hop 1 (then by bodyId), then
+motor neurons by pool order and bodyId, so the adjacency reads roughly feed-forward.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from decentral.connectome.annotate import leg_neuropil, leg_neuropil_sort_key
+from decentral.connectome.model import Connectome
+from decentral.errors import UserError
+
+JOINTS = ("hip", "knee")
+# Walker joint -> MANC motor-neuron type prefixes (case-insensitive), with the pool's role.
+JOINT_MN_TYPES: dict[str, tuple[str, ...]] = {
+    "hip": ("Sternal anterior rotator", "Sternal posterior rotator", "Pleural remotor/abductor"),
+    "knee": ("Ti extensor", "Ti flexor", "Acc. ti flexor"),
+}
+MN_POOL_ROLES: dict[str, str] = {
+    "Sternal anterior rotator": "swing",
+    "Sternal posterior rotator": "stance",
+    "Pleural remotor/abductor": "stance",
+    "Ti extensor": "extensor",
+    "Ti flexor": "flexor",
+    "Acc. ti flexor": "flexor",
+}
+COORDINATION = "coordination"
+DEFAULT_LEG_NEUROPILS = {0: "LegNpT1_L", 1: "LegNpT1_R"}
+
+
+@dataclass(frozen=True, eq=False)
+class Subgraph:
+    """One network's wiring as plain numpy data (what a BrainRNN is built from).
+
+    adjacency[i, j] = synapses from node i (pre) to node j (post); 0 = no edge.
+    mn_pool: the MN type prefix of each motor neuron ("" for interneurons);
+    hops: shortest path length to the joint's motor pool (0 for motor neurons, -1 in coordination).
+    """
+
+    name: str
+    body_ids: np.ndarray
+    adjacency: np.ndarray
+    types: list[str]
+    transmitters: list[str]
+    is_motor: np.ndarray
+    mn_pool: list[str] = field(default_factory=list)
+    hops: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+
+    @property
+    def n_nodes(self) -> int:
+        return int(len(self.body_ids))
+
+    @property
+    def n_edges(self) -> int:
+        return int(np.count_nonzero(self.adjacency))
+
+    def pool_roles(self) -> list[str]:
+        """Per node: "swing"/"stance"/"extensor"/"flexor" for pool motor neurons, "" otherwise."""
+        return [MN_POOL_ROLES.get(pool, "") for pool in self.mn_pool]
+
+
+@dataclass(frozen=True)
+class InterfaceEdge:
+    """An edge between the coordination network and a joint network (local node indices)."""
+
+    src_net: str
+    src_index: int
+    dst_net: str
+    dst_index: int
+    weight: float
+
+
+@dataclass(frozen=True, eq=False)
+class WalkerWiring:
+    joints: dict[str, Subgraph]
+    coordination: Subgraph
+    interface_edges: list[InterfaceEdge]
+    leg_neuropils: dict[int, str]
+    k_hops: int
+    min_weight: float
+    dropped: dict[str, int]
+    source: str = ""
+    synthetic: bool = False
+
+    def networks(self) -> dict[str, Subgraph]:
+        return {**self.joints, COORDINATION: self.coordination}
+
+    def summary(self) -> dict:
+        """Counts for the CLI: neurons/edges per network, interface edges, what was left out."""
+        to_coord = sum(1 for e in self.interface_edges if e.dst_net == COORDINATION)
+        joints = {}
+        for name, sub in self.joints.items():
+            leg = int(name.rsplit("_", 1)[1])
+            joints[name] = {
+                "neuropil": self.leg_neuropils[leg],
+                "neurons": sub.n_nodes,
+                "motor_neurons": int(sub.is_motor.sum()),
+                "interneurons": int((~sub.is_motor).sum()),
+                "edges": sub.n_edges,
+                "synapses": int(sub.adjacency.sum()),
+                "motor_pools": {p: sub.mn_pool.count(p) for p in dict.fromkeys(q for q in sub.mn_pool if q)},
+            }
+        return {
+            "source": self.source,
+            "synthetic": self.synthetic,
+            "leg_neuropils": {str(k): v for k, v in self.leg_neuropils.items()},
+            "k_hops": self.k_hops,
+            "min_weight": self.min_weight,
+            "joints": joints,
+            "coordination": {
+                "neurons": self.coordination.n_nodes,
+                "edges": self.coordination.n_edges,
+                "synapses": int(self.coordination.adjacency.sum()),
+            },
+            "interface_edges": {
+                "total": len(self.interface_edges),
+                "joint_to_coordination": to_coord,
+                "coordination_to_joint": len(self.interface_edges) - to_coord,
+            },
+            "dropped": dict(self.dropped),
+        }
+
+
+def joint_pool(cell_type: str, joint: str) -> str | None:
+    """The `JOINT_MN_TYPES[joint]` prefix a motor-neuron type belongs to, or None.
+
+    Prefix matching keeps `Acc. ti flexor MN` out of the `Ti flexor` pool and accepts suffixes
+    such as `Ti flexor MN` or `Ti flexor MN (T1)`.
+    """
+    lowered = cell_type.strip().lower()
+    for prefix in JOINT_MN_TYPES[joint]:
+        p = prefix.lower()
+        if lowered == p or (lowered.startswith(p) and not lowered[len(p)].isalpha()):
+            return prefix
+    return None
+
+
+def _check_joint(joint: str) -> None:
+    if joint not in JOINT_MN_TYPES:
+        raise UserError(f"unknown joint {joint!r} (expected one of: {', '.join(JOINT_MN_TYPES)})")
+
+
+def _check_neuropil(connectome: Connectome, neuropil: str) -> str:
+    name = leg_neuropil(neuropil)
+    if name is None:
+        raise UserError(f"{neuropil!r} is not a leg neuropil name (expected e.g. LegNpT1_L or LegNp(T1)(L))")
+    return name
+
+
+def _check_k_hops(k_hops: int) -> int:
+    if isinstance(k_hops, bool) or not isinstance(k_hops, (int, np.integer)) or k_hops < 0:
+        raise UserError(f"k_hops {k_hops!r} must be an integer >= 0")
+    return int(k_hops)
+
+
+def _check_selection_weight(connectome: Connectome, min_weight: float) -> float:
+    try:
+        value = float(min_weight)
+    except (TypeError, ValueError):
+        raise UserError(f"min_weight {min_weight!r} is not a number") from None
+    if value < connectome.min_weight:
+        raise UserError(
+            f"selection min_weight {min_weight} is below the loader's {connectome.min_weight:g}: "
+            "those edges were already dropped; reload with a lower min_weight"
+        )
+    return value
+
+
+def _pool_members(connectome: Connectome, neuropil: str, joint: str) -> dict[int, str]:
+    neurons = connectome.neurons
+    motor = neurons[neurons["is_motor"] & (neurons["home_neuropil"] == neuropil)]
+    pools = {int(b): joint_pool(t, joint) for b, t in zip(motor["bodyId"], motor["type"])}
+    pools = {b: p for b, p in pools.items() if p is not None}
+    if not pools:
+        present = ", ".join(connectome.leg_neuropils()) or "none"
+        raise UserError(
+            f"{connectome.label}: no {joint} motor neurons ({', '.join(JOINT_MN_TYPES[joint])}) in {neuropil}; "
+            f"leg neuropils with motor neurons: {present}"
+        )
+    return pools
+
+
+def _local_interneurons(connectome: Connectome, neuropil: str) -> set[int]:
+    n = connectome.neurons
+    mask = ~n["is_motor"] & ~n["is_interleg"] & (n["home_neuropil"] == neuropil)
+    return set(int(b) for b in n.loc[mask, "bodyId"])
+
+
+def _hop_search(
+    edges: pd.DataFrame, pools: dict[str, dict[int, str]], eligible: set[int], k_hops: int
+) -> dict[str, dict[int, int]]:
+    """Competitive upstream search: see the module docstring for the shared-neuron rule."""
+    claimed: dict[str, dict[int, int]] = {j: {b: 0 for b in pool} for j, pool in pools.items()}
+    frontier = {j: set(pool) for j, pool in pools.items()}
+    unclaimed = set(eligible) - {b for pool in pools.values() for b in pool}
+    order = {j: i for i, j in enumerate(pools)}
+    pre = edges["bodyId_pre"].to_numpy()
+    post = edges["bodyId_post"].to_numpy()
+    weight = edges["weight"].to_numpy(dtype=np.float64)
+    for hop in range(1, k_hops + 1):
+        scores: dict[int, dict[str, float]] = {}
+        candidate = np.isin(pre, list(unclaimed)) if unclaimed else np.zeros(len(pre), dtype=bool)
+        for joint, nodes in frontier.items():
+            mask = candidate & np.isin(post, list(nodes))
+            if not mask.any():
+                continue
+            sums = pd.Series(weight[mask]).groupby(pre[mask]).sum()
+            for body, total in sums.items():
+                scores.setdefault(int(body), {})[joint] = float(total)
+        frontier = {j: set() for j in pools}
+        for body, by_joint in scores.items():
+            best = min(by_joint, key=lambda j: (-by_joint[j], order[j]))
+            claimed[best][body] = hop
+            frontier[best].add(body)
+            unclaimed.discard(body)
+        if not scores:
+            break
+    return claimed
+
+
+def _subgraph(connectome: Connectome, name: str, members: dict[int, int], pools: dict[int, str], min_weight: float) -> Subgraph:
+    neurons = connectome.neurons
+    pool_order = {p: i for i, p in enumerate(MN_POOL_ROLES)}
+    inter = sorted((b for b in members if b not in pools), key=lambda b: (-members[b], b))
+    motor = sorted((b for b in members if b in pools), key=lambda b: (pool_order.get(pools[b], 99), b))
+    ids = np.array(inter + motor, dtype=np.int64)
+    rows = neurons.loc[ids]
+    return Subgraph(
+        name=name,
+        body_ids=ids,
+        adjacency=connectome.adjacency(ids, min_weight),
+        types=[str(t) for t in rows["type"]],
+        transmitters=[str(t) for t in rows["transmitter"]],
+        is_motor=rows["is_motor"].to_numpy(dtype=bool),
+        mn_pool=[pools.get(int(b), "") for b in ids],
+        hops=np.array([members[int(b)] for b in ids], dtype=np.int64),
+    )
+
+
+def _selection_edges(connectome: Connectome, min_weight: float) -> pd.DataFrame:
+    edges = connectome.edges
+    return edges[edges["weight"] >= min_weight]
+
+
+def partition_leg(
+    connectome: Connectome, neuropil: str, k_hops: int = 2, min_weight: float = 5
+) -> dict[str, Subgraph]:
+    """Both joint subgraphs of one leg neuropil, disjoint by the shared-neuron rule."""
+    neuropil = _check_neuropil(connectome, neuropil)
+    k_hops = _check_k_hops(k_hops)
+    min_weight = _check_selection_weight(connectome, min_weight)
+    pools = {joint: _pool_members(connectome, neuropil, joint) for joint in JOINTS}
+    members = _hop_search(_selection_edges(connectome, min_weight), pools, _local_interneurons(connectome, neuropil), k_hops)
+    return {joint: _subgraph(connectome, joint, members[joint], pools[joint], min_weight) for joint in JOINTS}
+
+
+def select_joint_subgraph(
+    connectome: Connectome,
+    neuropil: str,
+    joint: str,
+    k_hops: int = 2,
+    min_weight: float = 5,
+    exclude: Iterable[int] | None = None,
+) -> Subgraph:
+    """One joint's subgraph in one leg neuropil.
+
+    exclude=None (default) applies the shared-neuron rule against the leg's other joint, so the
+    result equals that joint in `select_walker_wiring`. An iterable of bodyIds instead searches for
+    this joint alone, never entering those neurons (`exclude=()` returns every neuron within
+    `k_hops`, shared ones included).
+    """
+    _check_joint(joint)
+    if exclude is None:
+        return partition_leg(connectome, neuropil, k_hops, min_weight)[joint]
+    neuropil = _check_neuropil(connectome, neuropil)
+    k_hops = _check_k_hops(k_hops)
+    min_weight = _check_selection_weight(connectome, min_weight)
+    excluded = {int(b) for b in exclude}
+    pool = {b: p for b, p in _pool_members(connectome, neuropil, joint).items() if b not in excluded}
+    if not pool:
+        raise UserError(f"{connectome.label}: every {joint} motor neuron in {neuropil} is excluded")
+    eligible = _local_interneurons(connectome, neuropil) - excluded
+    members = _hop_search(_selection_edges(connectome, min_weight), {joint: pool}, eligible, k_hops)[joint]
+    return _subgraph(connectome, joint, members, pool, min_weight)
+
+
+def _check_leg_map(connectome: Connectome, leg_neuropils: dict[int, str]) -> dict[int, str]:
+    if not leg_neuropils:
+        raise UserError("leg_neuropils is empty: map each walker leg to a leg neuropil, e.g. {0: 'LegNpT1_L', 1: 'LegNpT1_R'}")
+    mapping: dict[int, str] = {}
+    for leg, neuropil in sorted(leg_neuropils.items()):
+        if isinstance(leg, bool) or not isinstance(leg, (int, np.integer)) or leg < 0:
+            raise UserError(f"walker leg {leg!r} must be an integer >= 0")
+        mapping[int(leg)] = _check_neuropil(connectome, neuropil)
+    seen: dict[str, int] = {}
+    for leg, neuropil in mapping.items():
+        if neuropil in seen:
+            raise UserError(
+                f"walker legs {seen[neuropil]} and {leg} are both mapped to {neuropil}: each walker leg needs its own "
+                f"leg neuropil (a neuron belongs to one joint subgraph); {connectome.label} has: "
+                f"{', '.join(connectome.leg_neuropils()) or 'none'}"
+            )
+        seen[neuropil] = leg
+    return mapping
+
+
+def select_walker_wiring(
+    connectome: Connectome, leg_neuropils: dict[int, str] | None = None, k_hops: int = 2, min_weight: float = 5
+) -> WalkerWiring:
+    """Joint subgraphs `hip_<leg>`/`knee_<leg>` for each mapped walker leg, plus coordination.
+
+    Any number of walker legs may be mapped (the shared single-leg excerpt supports `{0: "LegNpT1_L"}`);
+    BipedalWalker needs legs 0 and 1, which the controller checks.
+    """
+    mapping = _check_leg_map(connectome, DEFAULT_LEG_NEUROPILS if leg_neuropils is None else leg_neuropils)
+    k_hops = _check_k_hops(k_hops)
+    min_weight = _check_selection_weight(connectome, min_weight)
+    joints: dict[str, Subgraph] = {}
+    for leg, neuropil in mapping.items():
+        for joint, sub in partition_leg(connectome, neuropil, k_hops, min_weight).items():
+            name = f"{joint}_{leg}"
+            joints[name] = Subgraph(name, sub.body_ids, sub.adjacency, sub.types, sub.transmitters,
+                                    sub.is_motor, sub.mn_pool, sub.hops)
+
+    owner = pd.Series(
+        np.concatenate([np.full(s.n_nodes, n, dtype=object) for n, s in joints.items()]),
+        index=np.concatenate([s.body_ids for s in joints.values()]),
+    )
+    local = pd.Series(np.concatenate([np.arange(s.n_nodes) for s in joints.values()]), index=owner.index)
+    edges = _selection_edges(connectome, min_weight)
+    neurons = connectome.neurons
+    mapped = set(mapping.values())
+    candidates = neurons[neurons["is_interleg"] & neurons["leg_neuropils"].map(lambda legs: bool(mapped & set(legs)))]
+    candidate_ids = candidates["bodyId"].to_numpy(dtype=np.int64)
+    pre, post = edges["bodyId_pre"].to_numpy(), edges["bodyId_post"].to_numpy()
+    in_joint_pre, in_joint_post = np.isin(pre, owner.index), np.isin(post, owner.index)
+    touching = (np.isin(pre, candidate_ids) & in_joint_post) | (np.isin(post, candidate_ids) & in_joint_pre)
+    touched = set(pre[touching]) | set(post[touching])
+    coord_ids = [int(b) for b in sorted(candidate_ids) if b in touched]
+    if not coord_ids:
+        raise UserError(
+            f"{connectome.label}: no inter-leg neurons touch the selected joint subgraphs of "
+            f"{', '.join(mapping.values())} (inter-leg = outputs in >= 2 leg neuropils; this needs per-ROI "
+            "connections or outputRois/roiInfo/seed_rois columns)"
+        )
+    coordination = _subgraph(connectome, COORDINATION, {b: -1 for b in coord_ids}, {}, min_weight)
+    coord_index = pd.Series(np.arange(len(coord_ids)), index=coord_ids)
+
+    interface: list[InterfaceEdge] = []
+    up = np.isin(pre, coord_ids) & in_joint_post
+    down = in_joint_pre & np.isin(post, coord_ids)
+    for a, b, w in zip(pre[up], post[up], edges["weight"].to_numpy()[up]):
+        interface.append(InterfaceEdge(COORDINATION, int(coord_index[a]), owner[b], int(local[b]), float(w)))
+    for a, b, w in zip(pre[down], post[down], edges["weight"].to_numpy()[down]):
+        interface.append(InterfaceEdge(owner[a], int(local[a]), COORDINATION, int(coord_index[b]), float(w)))
+    net_order = {n: i for i, n in enumerate([*joints, COORDINATION])}
+    interface.sort(key=lambda e: (net_order[e.src_net], e.src_index, net_order[e.dst_net], e.dst_index))
+
+    both = in_joint_pre & in_joint_post
+    cross = both.copy()
+    cross[both] = owner.loc[pre[both]].to_numpy() != owner.loc[post[both]].to_numpy()
+    dropped: dict[str, int] = {
+        "joint_to_joint_edges": int(cross.sum()),
+        "joint_to_joint_synapses": int(edges["weight"].to_numpy()[cross].sum()),
+    }
+    for a, b in zip(owner.loc[pre[cross]].to_numpy(), owner.loc[post[cross]].to_numpy()):
+        key = f"{a}->{b}"
+        dropped[key] = dropped.get(key, 0) + 1
+    dropped["inter_leg_neurons_without_interface"] = int(len(candidate_ids) - len(coord_ids))
+    leg_local = set().union(*(_local_interneurons(connectome, n) for n in mapping.values()))
+    dropped["local_interneurons_beyond_k_hops"] = int(len(leg_local - set(owner.index)))
+    return WalkerWiring(
+        joints=joints,
+        coordination=coordination,
+        interface_edges=interface,
+        leg_neuropils=mapping,
+        k_hops=k_hops,
+        min_weight=min_weight,
+        dropped=dropped,
+        source=connectome.source,
+        synthetic=connectome.synthetic,
+    )
+
+
+def default_leg_map(connectome: Connectome) -> dict[int, str]:
+    """Walker leg i -> the i-th leg neuropil with motor neurons (T1_L, T1_R, T2_L, ...)."""
+    legs = connectome.leg_neuropils()
+    if not legs:
+        raise UserError(f"{connectome.label}: no motor neurons with a leg neuropil, so no joint can be selected")
+    return dict(enumerate(sorted(legs, key=leg_neuropil_sort_key)))

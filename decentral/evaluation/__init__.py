@@ -1,0 +1,1 @@
+"""Evaluation of trained runs: deterministic episodes, summary statistics, figures and video."""

@@ -1,0 +1,108 @@
+"""Figures of the kind the report used (section 4.2), drawn for a trained agent against the reference gait.
+
+- `training.png`: mean return and losses over training (from `metrics.csv`);
+- `joint_angles.png`: each joint's angle over time;
+- `phase_portraits.png`: hip 0 vs hip 1, knee 0 vs knee 1, and each joint's angle vs angular velocity;
+- `actions.png`: each joint's action (torque command) over time.
+Trained agent solid, reference gait dashed. Every file is written atomically.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from decentral.evaluation.rollout import EpisodeTrace  # noqa: E402
+from decentral.io import atomic_path  # noqa: E402
+from envs.joint_walker import AGENTS  # noqa: E402
+
+
+def _save(fig, path: Path) -> Path:
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def _tile(reference: np.ndarray, length: int) -> np.ndarray:
+    reps = int(np.ceil(length / len(reference)))
+    return np.tile(reference, (reps, 1))[:length]
+
+
+def training_curves(metrics_csv: Path, out: Path) -> Path:
+    data = pd.read_csv(metrics_csv)
+    fig, axes = plt.subplots(1, 3, figsize=(14, 3.8))
+    axes[0].plot(data["env_steps"], data["mean_return"])
+    axes[0].set(title="mean return (last 100 episodes)", xlabel="env steps")
+    shaped = [c for c in data.columns if c.startswith("shaped_return.")]
+    for column in shaped:
+        axes[1].plot(data["env_steps"], data[column], label=column.split(".", 1)[1], lw=0.8)
+    axes[1].set(title="per-agent shaped return", xlabel="env steps")
+    if shaped:
+        axes[1].legend(fontsize=7)
+    for column, label in (("loss.value", "value loss"), ("loss.surrogate", "surrogate loss")):
+        if column in data:
+            axes[2].plot(data["env_steps"], data[column], label=label)
+    axes[2].set(title="losses", xlabel="env steps", yscale="symlog")
+    axes[2].legend(fontsize=7)
+    for boundary in data.index[data["phase"].diff().fillna(0) != 0]:
+        for ax in axes:
+            ax.axvline(data["env_steps"][boundary], color="grey", ls=":", lw=0.8)
+    return _save(fig, out)
+
+
+def joint_angles(trace: EpisodeTrace, reference, out: Path) -> Path:
+    ref = _tile(reference.joint_angles, trace.length)
+    fig, axes = plt.subplots(len(AGENTS), 1, figsize=(10, 7), sharex=True)
+    for k, (ax, agent) in enumerate(zip(axes, AGENTS)):
+        ax.plot(trace.joint_angles[:, k], label="trained")
+        ax.plot(ref[:, k], "--", label="reference", alpha=0.7)
+        ax.set_ylabel(f"{agent}\nangle")
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel("step")
+    return _save(fig, out)
+
+
+def phase_portraits(trace: EpisodeTrace, reference, out: Path) -> Path:
+    ref_a, ref_v = reference.joint_angles, reference.joint_speeds
+    a, v = trace.joint_angles, trace.joint_speeds
+    fig, axes = plt.subplots(2, 3, figsize=(13, 8))
+    pairs = [(axes[0, 0], 0, 2, "hip 0 vs hip 1 (angle)"), (axes[1, 0], 1, 3, "knee 0 vs knee 1 (angle)")]
+    for ax, i, j, title in pairs:
+        ax.plot(a[:, i], a[:, j], lw=0.8, label="trained")
+        ax.plot(ref_a[:, i], ref_a[:, j], "--", lw=1.2, label="reference")
+        ax.set(title=title, xlabel=AGENTS[i], ylabel=AGENTS[j])
+    for ax, k in zip([axes[0, 1], axes[0, 2], axes[1, 1], axes[1, 2]], range(len(AGENTS))):
+        ax.plot(a[:, k], v[:, k], lw=0.8, label="trained")
+        ax.plot(ref_a[:, k], ref_v[:, k], "--", lw=1.2, label="reference")
+        ax.set(title=f"{AGENTS[k]}: angle vs angular velocity", xlabel="angle", ylabel="angular velocity")
+    axes[0, 0].legend(fontsize=7)
+    return _save(fig, out)
+
+
+def actions(trace: EpisodeTrace, reference, out: Path) -> Path:
+    ref = _tile(reference.actions, trace.length)
+    fig, axes = plt.subplots(len(AGENTS), 1, figsize=(10, 7), sharex=True)
+    for k, (ax, agent) in enumerate(zip(axes, AGENTS)):
+        ax.plot(trace.actions[:, k], lw=0.8, label="trained")
+        ax.plot(ref[:, k], "--", lw=0.8, label="reference", alpha=0.7)
+        ax.set(ylabel=f"{agent}\naction", ylim=(-1.1, 1.1))
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel("step")
+    return _save(fig, out)
+
+
+def write_gif(frames: list[np.ndarray], out: Path, every: int = 2, fps: int = 25) -> Path:
+    """An animated GIF of the rendered frames (every `every`-th frame, half resolution)."""
+    import imageio.v2 as imageio
+
+    small = [f[::2, ::2] for f in frames[::every]]
+    with atomic_path(out) as tmp:
+        imageio.mimsave(tmp, small, format="GIF", duration=1000 / fps, loop=0)
+    return out

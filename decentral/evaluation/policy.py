@@ -1,0 +1,79 @@
+"""A trained policy rebuilt from a run folder's checkpoint, acting deterministically in one environment."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from rsl_rl.utils import resolve_class
+from tensordict import TensorDict
+
+from decentral.config import Config, config_from_dict
+from decentral.errors import UserError
+from decentral.runners.checkpoint import latest_checkpoint, load_checkpoint
+from decentral.runners.schedule import RewardSchedule
+from decentral.runners.setup import rsl_train_cfg
+from envs.joint_walker import AGENTS, JointWalkerSpec
+
+
+@dataclass
+class TrainedPolicy:
+    """The actor of a checkpoint plus what it needs to act: the agent split and the frozen agents."""
+
+    config: Config
+    actor: torch.nn.Module
+    multi_agent: bool
+    learning: np.ndarray
+    iteration: int
+    checkpoint: Path
+
+    def reset(self) -> None:
+        self.actor.reset(hidden_state=None)
+
+    @torch.no_grad()
+    def act(self, obs: dict[str, np.ndarray], state: np.ndarray, reference_actions: np.ndarray) -> np.ndarray:
+        """Deterministic actions (4,) in agent order; frozen agents hold their fixed action, as in training."""
+        groups = {agent: torch.as_tensor(obs[agent], dtype=torch.float32).reshape(1, -1) for agent in AGENTS}
+        groups["state"] = torch.as_tensor(state, dtype=torch.float32).reshape(1, -1)
+        actions = self.actor(TensorDict(groups, batch_size=[1])).reshape(-1).numpy().copy()
+        if self.multi_agent and not self.learning.all():
+            fixed = reference_actions if self.config.schedule.frozen_action == "reference" else np.zeros(4)
+            actions[~self.learning] = fixed[~self.learning]
+        return np.clip(actions, -1.0, 1.0)
+
+
+def resolve_checkpoint(run_dir: Path, checkpoint: Path | None = None) -> Path:
+    run_dir = Path(run_dir)
+    if checkpoint is not None:
+        return Path(checkpoint)
+    if not run_dir.is_dir():
+        raise UserError(f"run folder {run_dir} not found")
+    last = latest_checkpoint(run_dir)
+    if last is None:
+        raise UserError(f"run folder {run_dir} has no checkpoint in {run_dir / 'checkpoints'} (train it first)")
+    return last
+
+
+def load_trained_policy(run_dir: Path, checkpoint: Path | None = None) -> TrainedPolicy:
+    path = resolve_checkpoint(run_dir, checkpoint)
+    payload = load_checkpoint(path)
+    config = config_from_dict(payload["config"], source=f"{path} (stored config)")
+    spec = payload["controller_spec"]
+    cfg = rsl_train_cfg(config, spec)
+    env_spec = JointWalkerSpec(neighbourhood_k=config.env.neighbourhood_k, lidar=config.env.lidar,
+                               include_phase_in_state=config.env.include_phase_in_state)
+    # The models only need the observation shapes to be built.
+    shapes = {agent: torch.zeros(1, env_spec.obs_dim(agent)) for agent in AGENTS}
+    shapes["state"] = torch.zeros(1, env_spec.state_dim)
+    obs = TensorDict(shapes, batch_size=[1])
+    actor_class, actor_cfg = resolve_class(cfg["actor"])
+    actor = actor_class(obs, cfg["obs_groups"], "actor", len(AGENTS), **actor_cfg)
+    actor.load_state_dict(payload["algorithm"]["actor_state_dict"])
+    actor.eval()
+    schedule = RewardSchedule(config.schedule, config.reward)
+    phase = payload.get("phase")
+    learning = schedule.learning(phase if phase is not None else 0)
+    return TrainedPolicy(config=config, actor=actor, multi_agent=spec is not None, learning=learning,
+                         iteration=int(payload["iteration"]), checkpoint=path)

@@ -1,0 +1,81 @@
+"""Deterministic evaluation episodes in the PettingZoo environment, recorded step by step."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from decentral.evaluation.policy import TrainedPolicy
+from decentral.runners.setup import load_reference
+from envs.joint_walker import AGENTS, parallel_env
+from envs.joint_walker.spec import JOINT_ANGLE, JOINT_SPEED
+
+
+@dataclass
+class EpisodeTrace:
+    """One episode: per-step joint angles, speeds and actions (agent order), hull x, and its summary."""
+
+    joint_angles: np.ndarray
+    joint_speeds: np.ndarray
+    actions: np.ndarray
+    hull_velocity: np.ndarray
+    hull_x: np.ndarray
+    native_return: float
+    length: int
+    fell: bool
+    frames: list[np.ndarray] = field(default_factory=list, repr=False)
+
+    @property
+    def distance(self) -> float:
+        return float(self.hull_x[-1] - self.hull_x[0])
+
+
+def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, max_frames: int = 600) -> EpisodeTrace:
+    env_cfg = policy.config.env
+    env = parallel_env(hardcore=env_cfg.hardcore, max_cycles=env_cfg.max_cycles,
+                       neighbourhood_k=env_cfg.neighbourhood_k, lidar=env_cfg.lidar,
+                       reference=load_reference(policy.config),
+                       include_phase_in_state=env_cfg.include_phase_in_state,
+                       render_mode="rgb_array" if record_frames else None)
+    obs, _ = env.reset(seed=seed)
+    policy.reset()
+    walker = env.unwrapped_walker
+    angles, speeds, actions, velocity, hull_x, frames = [], [], [], [], [walker.hull.position.x], []
+    total, fell = 0.0, False
+    try:
+        while env.agents:
+            full = env.unwrapped_walker  # the raw observation lives in the env; read it from the state
+            state = env.state()
+            reference = np.concatenate([env.reference_actions()[a] for a in AGENTS])
+            action = policy.act(obs, state, reference)
+            if record_frames and len(frames) < max_frames:
+                frames.append(env.render())
+            obs, rewards, terminations, truncations, infos = env.step(
+                {agent: action[i : i + 1] for i, agent in enumerate(AGENTS)})
+            raw = env.state()[:24]
+            angles.append(raw[JOINT_ANGLE])
+            speeds.append(raw[JOINT_SPEED])
+            velocity.append(raw[2:4])
+            actions.append(action)
+            hull_x.append(full.hull.position.x)
+            total += infos[AGENTS[0]]["reward_native"]
+            fell = bool(full.game_over or full.hull.position.x < 0)
+    finally:
+        env.close()
+    return EpisodeTrace(joint_angles=np.array(angles), joint_speeds=np.array(speeds), actions=np.array(actions),
+                        hull_velocity=np.array(velocity), hull_x=np.array(hull_x), native_return=total,
+                        length=len(actions), fell=fell, frames=frames)
+
+
+def summarise(episodes: list[EpisodeTrace]) -> dict:
+    returns = np.array([e.native_return for e in episodes])
+    return {
+        "episodes": len(episodes),
+        "mean_return": float(returns.mean()),
+        "std_return": float(returns.std()),
+        "mean_distance": float(np.mean([e.distance for e in episodes])),
+        "falls": int(sum(e.fell for e in episodes)),
+        "mean_length": float(np.mean([e.length for e in episodes])),
+        "returns": returns.round(2).tolist(),
+    }

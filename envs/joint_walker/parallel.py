@@ -1,0 +1,227 @@
+"""PettingZoo ParallelEnv: BipedalWalker-v3 with one agent per joint."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from gymnasium import logger
+from gymnasium.envs.box2d.bipedal_walker import BipedalWalker
+from pettingzoo import ParallelEnv
+from pettingzoo.utils import wrappers
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+
+from . import rewards as R
+from .reference import ReferenceGait, default_reference_gait, load_reference_gait
+from .spec import AGENTS, JointWalkerSpec
+
+metadata = {
+    "render_modes": ["rgb_array"],
+    "name": "joint_walker_v0",
+    "is_parallelizable": True,
+    "render_fps": 50,
+}
+
+#: BipedalWalker-v3's registered time limit.
+DEFAULT_MAX_CYCLES = 1600
+
+
+def resolve_reference(reference: ReferenceGait | str | os.PathLike | None) -> ReferenceGait:
+    """A ReferenceGait from a gait, a path to a ``.npz`` gait, or None (the default gait)."""
+    if reference is None:
+        return default_reference_gait()
+    if isinstance(reference, ReferenceGait):
+        return reference
+    if isinstance(reference, (str, os.PathLike)):
+        return load_reference_gait(reference)
+    raise TypeError(f"reference must be a ReferenceGait, a path or None, got {type(reference).__name__}")
+
+
+class JointWalkerParallelEnv(ParallelEnv):
+    """BipedalWalker-v3 split into four agents, ``hip_0, knee_0, hip_1, knee_1``.
+
+    Each agent drives one motor (``Box(-1, 1, (1,))``) and sees its own joint,
+    its leg's contact, the hull and the joints within ``neighbourhood_k`` hops
+    (see :class:`~envs.joint_walker.spec.JointWalkerSpec`). Rewards are per agent
+    (see :mod:`envs.joint_walker.rewards`); ``infos[agent]`` carries every term.
+    All agents start and end together: the episode ends when the walker falls
+    or reaches the end (terminated) or after ``max_cycles`` steps (truncated).
+
+    Args:
+        hardcore: BipedalWalker's hardcore terrain.
+        max_cycles: steps before truncation (BipedalWalker-v3's limit is 1600).
+        neighbourhood_k: body-graph hops each agent observes (0 = local only).
+        lidar: add the 10 lidar fractions to every agent's observation.
+        reward_weights: one RewardWeights for all agents or ``{agent: RewardWeights}``.
+        reference: reference gait (ReferenceGait or ``.npz`` path); None = the default gait.
+        include_phase_in_state: append the reference phase (sin, cos) to ``state()``.
+        render_mode: None or ``"rgb_array"``.
+    """
+
+    metadata = metadata
+
+    def __init__(
+        self,
+        *,
+        hardcore: bool = False,
+        max_cycles: int = DEFAULT_MAX_CYCLES,
+        neighbourhood_k: int = 1,
+        lidar: bool = False,
+        reward_weights: R.RewardWeights | Mapping | None = None,
+        reference: ReferenceGait | str | os.PathLike | None = None,
+        include_phase_in_state: bool = False,
+        render_mode: str | None = None,
+    ):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        if int(max_cycles) < 1:
+            raise ValueError(f"max_cycles must be >= 1, got {max_cycles}")
+        self.spec = JointWalkerSpec(neighbourhood_k, lidar, include_phase_in_state)
+        self.hardcore = bool(hardcore)
+        self.max_cycles = int(max_cycles)  # public: pettingzoo's parallel_api_test sets it
+        self.render_mode = render_mode
+        self.possible_agents = list(AGENTS)
+        self.agents: list[str] = []
+        self.reference = resolve_reference(reference)
+        # Reference rows as Python floats for the per-step reward arithmetic.
+        self._ref_angles = self.reference.joint_angles.astype(np.float64).tolist()
+        self._ref_speeds = self.reference.joint_speeds.astype(np.float64).tolist()
+        self._weights = R.resolve_weights(reward_weights)
+        self._table = R.WeightTable(self._weights)
+        self._pending_weights: dict[str, R.RewardWeights] | None = None
+        self._walker = BipedalWalker(render_mode=render_mode, hardcore=self.hardcore)
+        self._action = np.zeros(len(AGENTS), dtype=np.float32)
+        self._obs = np.zeros(24, dtype=np.float32)
+        self._steps = 0
+        self.state_space = self.spec.state_space
+
+    # ----- spaces --------------------------------------------------------------
+
+    def observation_space(self, agent: str):
+        return self.spec.observation_space(agent)
+
+    def action_space(self, agent: str):
+        return self.spec.action_space(agent)
+
+    # ----- reward weights -----------------------------------------------------
+
+    @property
+    def reward_weights(self) -> dict[str, R.RewardWeights]:
+        """Weights in use for the current episode."""
+        return dict(self._weights)
+
+    def set_reward_weights(self, weights: R.RewardWeights | Mapping) -> None:
+        """Schedule new weights (all agents, or ``{agent: RewardWeights}`` for some).
+
+        They take effect at the next :meth:`reset`, so an episode's return is
+        always computed with one set of weights.
+        """
+        base = self._pending_weights if self._pending_weights is not None else self._weights
+        self._pending_weights = R.resolve_weights(weights, base)
+
+    # ----- episode ------------------------------------------------------------
+
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Start an episode. ``options={"reward_weights": ...}`` sets new weights first."""
+        if options and "reward_weights" in options:
+            self.set_reward_weights(options["reward_weights"])
+        if self._pending_weights is not None:
+            self._weights, self._pending_weights = self._pending_weights, None
+            self._table = R.WeightTable(self._weights)
+        self._obs, _ = self._walker.reset(seed=seed)
+        self._steps = 0
+        self.agents = list(self.possible_agents)
+        infos = {a: {"phase": 0.0} for a in self.agents}
+        return self._observe(), infos
+
+    def step(self, actions: Mapping[str, Any]):
+        """Apply every agent's action, advance the physics one step (1/50 s)."""
+        if not self.agents:
+            raise RuntimeError("step() called with no live agents: the episode has ended, call reset()")
+        act = self._action
+        for i, agent in enumerate(AGENTS):  # action entry i drives joints[i] (spec.action_index)
+            try:
+                act[i : i + 1] = actions[agent]
+            except KeyError:
+                raise KeyError(f"missing action for agent {agent!r}; every live agent acts each step") from None
+        obs, native, terminated, _, _ = self._walker.step(act)
+        self._obs = obs
+        self._steps += 1
+        truncated = self._steps >= self.max_cycles
+
+        # Reward terms against the reference row aligned with this step.
+        p = self._steps % self.reference.cycle_length
+        native = float(native)
+        total, goal, pose, vel = R.step_rewards(
+            self._table, obs.tolist(), native, self._ref_angles[p], self._ref_speeds[p], self.reference.mean_forward_speed
+        )
+        phase = p / self.reference.cycle_length
+
+        observations = self._observe()
+        rewards = {a: total[i] for i, a in enumerate(AGENTS)}
+        terminations = dict.fromkeys(AGENTS, bool(terminated))
+        truncations = dict.fromkeys(AGENTS, truncated)
+        infos = {
+            a: {
+                "reward_native": native,
+                "reward_goal": goal,
+                "reward_pose": pose[i],
+                "reward_velocity": vel[i],
+                "phase": phase,
+            }
+            for i, a in enumerate(AGENTS)
+        }
+        if terminated or truncated:
+            self.agents = []
+        return observations, rewards, terminations, truncations, infos
+
+    def _observe(self) -> dict[str, np.ndarray]:
+        obs = self._obs
+        return {a: obs[idx] for a, idx in self.spec.obs_indices.items()}
+
+    def state(self) -> np.ndarray:
+        """The full 24-dim gym observation (+ sin/cos of the reference phase) for a shared critic."""
+        return self.spec.build_state(self._obs, self.reference.phase(self._steps))
+
+    @property
+    def phase(self) -> float:
+        """Reference phase in [0, 1) of the current observation."""
+        return self.reference.phase(self._steps)
+
+    def reference_actions(self) -> dict[str, np.ndarray]:
+        """The reference gait's action for each agent at the current phase (for frozen agents)."""
+        row = self.reference.actions[self.reference.phase_index(self._steps)]
+        return {a: row[i : i + 1].copy() for i, a in enumerate(AGENTS)}
+
+    def render(self):
+        if self.render_mode is None:
+            logger.warn("render() called without a render_mode; create the env with render_mode='rgb_array'")
+            return None
+        return self._walker.render()
+
+    def close(self) -> None:
+        self._walker.close()
+
+    @property
+    def unwrapped_walker(self) -> BipedalWalker:
+        """The underlying gymnasium BipedalWalker (for inspection and tests)."""
+        return self._walker
+
+
+def parallel_env(**kwargs) -> JointWalkerParallelEnv:
+    """The per-joint walker as a PettingZoo ParallelEnv (see :class:`JointWalkerParallelEnv`)."""
+    return JointWalkerParallelEnv(**kwargs)
+
+
+def raw_env(**kwargs):
+    """AEC version without wrappers (PettingZoo's parallel-to-AEC converter)."""
+    return parallel_to_aec_wrapper(JointWalkerParallelEnv(**kwargs))
+
+
+def env(**kwargs):
+    """AEC version with PettingZoo's usual wrappers (action clipping, call-order checks)."""
+    aec = raw_env(**kwargs)
+    aec = wrappers.ClipOutOfBoundsWrapper(aec)
+    return wrappers.OrderEnforcingWrapper(aec)

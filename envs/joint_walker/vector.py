@@ -1,0 +1,343 @@
+"""Training path: many per-joint walkers stepped together, returning batched arrays.
+
+``JointWalkerVecEnv`` runs ``num_envs`` raw gymnasium ``BipedalWalker``s (no
+gym wrappers: the time limit is its own step counter) and returns, per step,
+per-agent observation arrays, the global state, per-agent rewards, and
+terminated / truncated flags, resetting finished environments automatically.
+It uses the same :class:`~envs.joint_walker.spec.JointWalkerSpec` and the same
+reward equations as ``parallel_env``: with the same seeds and actions both give
+the same observations and rewards.
+
+Physics can run in worker processes (``workers > 1``); observation splitting
+and rewards always run in the calling process, on the whole batch at once.
+On a 2-core machine one process with 16 environments was faster than worker
+processes (pipe round-trips cost more than they save); larger machines can
+raise ``workers``.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from . import rewards as R
+from .parallel import DEFAULT_MAX_CYCLES, resolve_reference
+from .reference import ReferenceGait
+from .spec import AGENTS, GYM_OBS_DIM, HULL_VX, JOINT_ANGLE, JOINT_SPEED, JointWalkerSpec
+
+
+class WalkerBatch:
+    """``n`` raw BipedalWalkers with step counters, time-limit truncation and auto-reset.
+
+    Physics only: no rewards beyond gym's native one, no observation splitting.
+    Runs in the main process or inside a worker process.
+    """
+
+    def __init__(self, n: int, hardcore: bool = False, max_cycles: int = DEFAULT_MAX_CYCLES):
+        from gymnasium.envs.box2d.bipedal_walker import BipedalWalker
+
+        self.n = n
+        self.max_cycles = int(max_cycles)
+        self.envs = [BipedalWalker(hardcore=hardcore) for _ in range(n)]
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.returns = np.zeros(n, dtype=np.float64)
+
+    def reset(self, seeds: Sequence[int | None]) -> np.ndarray:
+        obs = np.empty((self.n, GYM_OBS_DIM), dtype=np.float32)
+        for j, (env, seed) in enumerate(zip(self.envs, seeds)):
+            obs[j] = env.reset(seed=seed)[0]
+        self.steps[:] = 0
+        self.returns[:] = 0.0
+        return obs
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Step every walker; finished ones are reset (their next reset continues their RNG).
+
+        Returns ``(stepped_obs, next_obs, native, terminated, truncated, stepped_steps,
+        next_steps, episode_return, episode_length)``: ``stepped_*`` describe the
+        observation the action led to (the final one for finished walkers),
+        ``next_*`` the observation to act on next (a new episode's first one for
+        finished walkers). Episode entries are NaN / -1 for walkers that did not finish.
+        """
+        n = self.n
+        stepped = np.empty((n, GYM_OBS_DIM), dtype=np.float32)
+        native = np.empty(n, dtype=np.float64)
+        terminated = np.empty(n, dtype=bool)
+        for j, env in enumerate(self.envs):
+            obs, reward, term, _, _ = env.step(actions[j])
+            stepped[j] = obs
+            native[j] = reward
+            terminated[j] = term
+        self.steps += 1
+        self.returns += native
+        stepped_steps = self.steps.copy()
+        truncated = stepped_steps >= self.max_cycles
+        done = terminated | truncated
+        episode_return = np.full(n, np.nan)
+        episode_length = np.full(n, -1, dtype=np.int64)
+        next_obs = stepped
+        if done.any():
+            next_obs = stepped.copy()
+            for j in np.flatnonzero(done):
+                episode_return[j] = self.returns[j]
+                episode_length[j] = self.steps[j]
+                next_obs[j] = self.envs[j].reset()[0]
+                self.steps[j] = 0
+                self.returns[j] = 0.0
+        return (
+            stepped,
+            next_obs,
+            native,
+            terminated,
+            truncated,
+            stepped_steps,
+            self.steps.copy(),
+            episode_return,
+            episode_length,
+        )
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+
+def _worker(conn, n: int, hardcore: bool, max_cycles: int) -> None:
+    """Worker process loop: owns a WalkerBatch, answers ("reset", seeds) / ("step", actions) / ("close", None)."""
+    batch = WalkerBatch(n, hardcore, max_cycles)
+    try:
+        while True:
+            cmd, payload = conn.recv()
+            if cmd == "step":
+                conn.send(batch.step(payload))
+            elif cmd == "reset":
+                conn.send(batch.reset(payload))
+            elif cmd == "close":
+                break
+            else:
+                raise ValueError(f"unknown command {cmd!r}")
+    except (EOFError, KeyboardInterrupt):
+        pass
+    finally:
+        batch.close()
+        conn.close()
+
+
+class _RemoteBatch:
+    """A WalkerBatch in a worker process, driven over a pipe."""
+
+    def __init__(self, ctx, n: int, hardcore: bool, max_cycles: int):
+        self.n = n
+        self.conn, child = ctx.Pipe()
+        self.process = ctx.Process(target=_worker, args=(child, n, hardcore, max_cycles), daemon=True)
+        self.process.start()
+        child.close()
+
+    def send(self, cmd: str, payload: Any) -> None:
+        self.conn.send((cmd, payload))
+
+    def recv(self):
+        return self.conn.recv()
+
+    def close(self) -> None:
+        try:
+            self.conn.send(("close", None))
+        except (BrokenPipeError, OSError):
+            pass
+        self.process.join(timeout=5)
+        if self.process.is_alive():
+            self.process.terminate()
+        self.conn.close()
+
+
+class JointWalkerVecEnv:
+    """``num_envs`` per-joint walkers with batched, auto-resetting steps.
+
+    Args:
+        num_envs: number of environment copies.
+        seed: env ``j`` is reset with ``seed + j`` at the first reset (later
+            episodes continue each env's RNG, exactly like repeated
+            ``parallel_env.reset()`` calls). None: unseeded.
+        workers: processes stepping the physics (1 = in this process).
+        start_method: multiprocessing start method for ``workers > 1``
+            (default ``"spawn"``: safe with torch and threads already running).
+        hardcore, max_cycles, neighbourhood_k, lidar, reward_weights, reference,
+        include_phase_in_state: as for ``parallel_env``.
+
+    ``step`` returns ``(obs, state, rewards, terminated, truncated, infos)``:
+
+    - ``obs[agent]``: ``(num_envs, spec.obs_dim(agent))`` float32;
+    - ``state``: ``(num_envs, spec.state_dim)`` float32;
+    - ``rewards``: ``(num_envs, 4)`` float32, columns in AGENTS order;
+    - ``terminated`` / ``truncated``: ``(num_envs,)`` bool (truncated = time limit);
+    - ``infos``: ``reward_native`` ``(N,)``, ``reward_goal`` ``(N,)``,
+      ``reward_pose`` ``(N, 4)``, ``reward_velocity`` ``(N, 4)``, ``phase`` ``(N,)``
+      (of the returned observation), ``final_observation`` (per-agent dict) and
+      ``final_state``: the observation each action led to (for a finished env,
+      its last one, for bootstrapping a truncated episode), ``_episode`` (N,) bool:
+      envs that finished, with ``episode_return`` (native gym return) and
+      ``episode_length``, NaN / -1 elsewhere.
+
+    For finished envs the returned ``obs`` / ``state`` already belong to the next episode.
+    """
+
+    def __init__(
+        self,
+        num_envs: int,
+        seed: int | None = None,
+        workers: int = 1,
+        hardcore: bool = False,
+        max_cycles: int = DEFAULT_MAX_CYCLES,
+        neighbourhood_k: int = 1,
+        lidar: bool = False,
+        reward_weights: R.RewardWeights | Mapping | None = None,
+        reference: ReferenceGait | str | os.PathLike | None = None,
+        include_phase_in_state: bool = False,
+        start_method: str | None = None,
+    ):
+        if int(num_envs) < 1:
+            raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        if not 1 <= int(workers) <= int(num_envs):
+            raise ValueError(f"workers must be in [1, num_envs={num_envs}], got {workers}")
+        if int(max_cycles) < 1:
+            raise ValueError(f"max_cycles must be >= 1, got {max_cycles}")
+        self.num_envs = int(num_envs)
+        self.seed = seed
+        self.spec = JointWalkerSpec(neighbourhood_k, lidar, include_phase_in_state)
+        self.agents = AGENTS
+        self.max_cycles = int(max_cycles)
+        self.reference = resolve_reference(reference)
+        self._ref_angles = self.reference.joint_angles.astype(np.float64)
+        self._ref_speeds = self.reference.joint_speeds.astype(np.float64)
+        self._weights = R.resolve_weights(reward_weights)
+        self._table = R.WeightTable(self._weights)
+        self._steps = np.zeros(self.num_envs, dtype=np.int64)
+        self._needs_reset = True
+        self._seeded = False
+
+        self._local: WalkerBatch | None = None
+        self._remotes: list[_RemoteBatch] = []
+        if int(workers) == 1:
+            self._local = WalkerBatch(self.num_envs, hardcore, self.max_cycles)
+        else:
+            ctx = mp.get_context(start_method or "spawn")
+            sizes = [len(c) for c in np.array_split(np.arange(self.num_envs), int(workers))]
+            try:
+                self._remotes = [_RemoteBatch(ctx, n, hardcore, self.max_cycles) for n in sizes]
+            except BaseException:
+                self.close()
+                raise
+        self.workers = int(workers)
+
+    # ----- reward weights -----------------------------------------------------
+
+    @property
+    def reward_weights(self) -> dict[str, R.RewardWeights]:
+        return dict(self._weights)
+
+    def set_reward_weights(self, weights: R.RewardWeights | Mapping) -> None:
+        """New weights (all agents, or ``{agent: RewardWeights}`` for some), used from the next ``step``.
+
+        Unlike ``parallel_env`` (next reset), this applies immediately: the
+        envs of a batch are at different points of their episodes, so there
+        is no common episode boundary to wait for.
+        """
+        self._weights = R.resolve_weights(weights, self._weights)
+        self._table = R.WeightTable(self._weights)
+
+    # ----- stepping -----------------------------------------------------------
+
+    def reset(self, seed: int | None = None) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """Reset every env; returns ``(obs, state)``. ``seed`` seeds env ``j`` with ``seed + j``."""
+        if seed is None and not self._seeded and self.seed is not None:
+            seed = self.seed
+        seeds = [None] * self.num_envs if seed is None else [int(seed) + j for j in range(self.num_envs)]
+        self._seeded = True
+        if self._local is not None:
+            obs = self._local.reset(seeds)
+        else:
+            start = 0
+            for remote in self._remotes:
+                remote.send("reset", seeds[start : start + remote.n])
+                start += remote.n
+            obs = np.concatenate([remote.recv() for remote in self._remotes])
+        self._steps[:] = 0
+        self._obs = obs
+        self._needs_reset = False
+        return self.spec.split_observation(obs), self.spec.build_state(obs, self.reference.phase(self._steps))
+
+    def step(self, actions: np.ndarray):
+        """Apply ``actions`` ``(num_envs, 4)`` (columns in AGENTS order, i.e. spec.action_index)."""
+        if self._needs_reset:
+            raise RuntimeError("call reset() before step()")
+        actions = np.asarray(actions, dtype=np.float32)
+        if actions.shape != (self.num_envs, len(AGENTS)):
+            raise ValueError(f"actions must have shape ({self.num_envs}, {len(AGENTS)}), got {actions.shape}")
+        if self._local is not None:
+            out = self._local.step(actions)
+        else:
+            start = 0
+            for remote in self._remotes:
+                remote.send("step", actions[start : start + remote.n])
+                start += remote.n
+            parts = [remote.recv() for remote in self._remotes]
+            out = tuple(np.concatenate(field) for field in zip(*parts))
+        stepped, next_obs, native, terminated, truncated, stepped_steps, next_steps, ep_return, ep_length = out
+
+        # Rewards of the transition, against the reference row aligned with the stepped observation.
+        p = stepped_steps % self.reference.cycle_length
+        goal = R.goal_reward(stepped[:, HULL_VX], self.reference.mean_forward_speed)
+        pose = R.pose_reward(stepped[:, JOINT_ANGLE], self._ref_angles[p])
+        vel = R.velocity_reward(stepped[:, JOINT_SPEED], self._ref_speeds[p])
+        rewards = R.combine(self._table, native, goal, pose, vel).astype(np.float32)
+
+        self._steps = next_steps
+        self._obs = next_obs
+        spec = self.spec
+        infos = {
+            "reward_native": native,
+            "reward_goal": goal,
+            "reward_pose": pose,
+            "reward_velocity": vel,
+            "phase": self.reference.phase(next_steps),
+            "final_observation": spec.split_observation(stepped),
+            "final_state": spec.build_state(stepped, p / self.reference.cycle_length),
+            "_episode": terminated | truncated,
+            "episode_return": ep_return,
+            "episode_length": ep_length,
+        }
+        obs = spec.split_observation(next_obs)
+        state = spec.build_state(next_obs, self.reference.phase(next_steps))
+        return obs, state, rewards, terminated, truncated, infos
+
+    def reference_actions(self) -> np.ndarray:
+        """``(num_envs, 4)``: the reference gait's action at each env's current phase (for frozen agents)."""
+        return self.reference.actions[self.reference.phase_index(self._steps)]
+
+    @property
+    def phase(self) -> np.ndarray:
+        """``(num_envs,)``: reference phase of the current observations."""
+        return self.reference.phase(self._steps)
+
+    def close(self) -> None:
+        if self._local is not None:
+            self._local.close()
+            self._local = None
+        for remote in self._remotes:
+            remote.close()
+        self._remotes = []
+
+    def __enter__(self) -> JointWalkerVecEnv:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass
