@@ -13,7 +13,9 @@ fight a progress bar and which has no notion of schedule phases or exact resume.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import io
 import signal
 import statistics
 import time
@@ -57,7 +59,8 @@ class DecentralRunner(OnPolicyRunner):
         env = JointWalkerRslEnv(make_vec_env(config, num_envs=num_envs), multi_agent=multi_agent,
                                 frozen_action=config.schedule.frozen_action)
         env.reset(seed=config.run.seed)
-        super().__init__(env, rsl_train_cfg(config, self.controller_spec), log_dir=None, device="cpu")
+        with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints every model it builds
+            super().__init__(env, rsl_train_cfg(config, self.controller_spec), log_dir=None, device="cpu")
         self.env: JointWalkerRslEnv
         self.schedule = RewardSchedule(config.schedule, config.reward)
         self.phase: int | None = None
@@ -188,7 +191,7 @@ class DecentralRunner(OnPolicyRunner):
             "episodes": len(stats["returns"]),
             "episode_length": statistics.fmean(stats["lengths"]) if stats["lengths"] else float("nan"),
             "learning_rate": self.alg.learning_rate,
-            "action_std": float(self.alg.get_policy().distribution.std_param.mean()),
+            "action_std": float(self.alg.get_policy().distribution.std_param.detach().mean()),
         }
         shaped = np.array(stats["shaped_returns"]) if stats["shaped_returns"] else None
         for k, agent in enumerate(AGENTS):

@@ -140,7 +140,11 @@ class _RemoteBatch:
         self.conn.send((cmd, payload))
 
     def recv(self):
-        return self.conn.recv()
+        try:
+            return self.conn.recv()
+        except (EOFError, ConnectionError) as e:
+            code = self.process.exitcode
+            raise RuntimeError(f"walker worker process {self.process.pid} died (exit code {code})") from e
 
     def close(self) -> None:
         try:

@@ -1,0 +1,95 @@
+"""Weight initialisation schemes for connectome edges (report section 3.1.4) and the small dense parts.
+
+Three schemes for the edge weights, named by `INIT_SCHEMES`:
+
+- ``"connectome"`` (the report's retained choice): sigma = 3 exp(2 (N_ij / N_max - 1)), where N_ij is the
+  edge's synapse count and N_max the largest count of the graph, and w ~ U([s sigma - 1, s sigma + 1]) with a
+  random sign s = +-1. Strong connections start with large weights of either sign.
+- ``"pytorch"``: PyTorch's default Linear scheme, w ~ U(-1/sqrt(fan_in), 1/sqrt(fan_in)), where fan_in is
+  the in-degree (number of incoming edges) of the destination node rather than a dense layer width.
+- ``"dale"`` (sign-constrained, as in flyvis): the sign of every outgoing edge of a neuron is fixed by the
+  neuron's transmitter (acetylcholine +1, GABA and glutamate -1 by default) and only the magnitude is
+  learned; the effective weight is sign * |parameter|, so the sign cannot flip during training. The
+  magnitude starts as |U([sigma - 1, sigma + 1])| with the connectome sigma.
+
+Biases, observation-input weights and the readout use PyTorch's Linear scheme under every option.
+All draws use a seeded `torch.Generator` in float64, then are cast, so a seed gives the same weights on any
+machine.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+INIT_SCHEMES = ("connectome", "pytorch", "dale")
+
+#: Default transmitter -> sign map of the Dale option. "unknown" covers missing or unlisted transmitters.
+DEFAULT_DALE_SIGNS: dict[str, float] = {"acetylcholine": 1.0, "gaba": -1.0, "glutamate": -1.0, "unknown": 1.0}
+
+
+def _uniform(shape, low, high, generator: torch.Generator) -> torch.Tensor:
+    u = torch.rand(shape, generator=generator, dtype=torch.float64)
+    return low + (high - low) * u
+
+
+def connectome_sigma(counts: np.ndarray, n_max: float) -> torch.Tensor:
+    """The report's scale sigma = 3 exp(2 (N_ij / N_max - 1)) for each edge's synapse count."""
+    counts = torch.as_tensor(np.asarray(counts, dtype=np.float64))
+    return 3.0 * torch.exp(2.0 * (counts / max(float(n_max), 1e-12) - 1.0))
+
+
+def connectome_weights(counts: np.ndarray, n_max: float, generator: torch.Generator) -> torch.Tensor:
+    """w ~ U([s sigma - 1, s sigma + 1]) with a random sign s per edge (report 3.1.4). Returns float64."""
+    sigma = connectome_sigma(counts, n_max)
+    sign = torch.where(torch.rand(sigma.shape, generator=generator, dtype=torch.float64) < 0.5, -1.0, 1.0)
+    return _uniform(sigma.shape, sign * sigma - 1.0, sign * sigma + 1.0, generator)
+
+
+def pytorch_weights(fan_in: np.ndarray, generator: torch.Generator) -> torch.Tensor:
+    """w ~ U(-1/sqrt(fan_in), 1/sqrt(fan_in)) per entry (fan_in clipped at 1). Returns float64."""
+    bound = 1.0 / torch.sqrt(torch.as_tensor(np.maximum(np.asarray(fan_in, dtype=np.float64), 1.0)))
+    return _uniform(bound.shape, -bound, bound, generator)
+
+
+def dale_magnitudes(counts: np.ndarray, n_max: float, generator: torch.Generator) -> torch.Tensor:
+    """Unsigned magnitudes |U([sigma - 1, sigma + 1])| for the Dale option. Returns float64."""
+    sigma = connectome_sigma(counts, n_max)
+    return _uniform(sigma.shape, sigma - 1.0, sigma + 1.0, generator).abs()
+
+
+def transmitter_signs(transmitters: list[str | None], dale_signs: dict[str, float] | None = None) -> np.ndarray:
+    """Map each neuron's transmitter name (case-insensitive; None/empty = "unknown") to its sign (+1 or -1)."""
+    signs = {k.lower(): float(v) for k, v in (dale_signs or DEFAULT_DALE_SIGNS).items()}
+    out = np.empty(len(transmitters), dtype=np.float64)
+    for i, name in enumerate(transmitters):
+        key = str(name).strip().lower() if name is not None and str(name).strip() and str(name) != "nan" else "unknown"
+        if key not in signs:
+            if "unknown" not in signs:
+                raise ValueError(f"transmitter {name!r} of node {i} has no sign in dale_signs and there is no 'unknown'")
+            key = "unknown"
+        value = signs[key]
+        if value not in (1.0, -1.0):
+            raise ValueError(f"dale sign of {key!r} must be +1 or -1, got {value}")
+        out[i] = value
+    return out
+
+
+def edge_init(
+    scheme: str,
+    counts: np.ndarray,
+    n_max: float,
+    fan_in: np.ndarray,
+    src_sign: np.ndarray | None,
+    generator: torch.Generator,
+) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """Initial edge parameters under `scheme`, and the fixed signs for ``"dale"`` (else None). float64."""
+    if scheme == "connectome":
+        return connectome_weights(counts, n_max, generator), None
+    if scheme == "pytorch":
+        return pytorch_weights(fan_in, generator), None
+    if scheme == "dale":
+        if src_sign is None:
+            raise ValueError("init='dale' needs the transmitter of every presynaptic neuron")
+        return dale_magnitudes(counts, n_max, generator), torch.as_tensor(np.asarray(src_sign, dtype=np.float64))
+    raise ValueError(f"unknown init scheme {scheme!r}; expected one of {INIT_SCHEMES}")
