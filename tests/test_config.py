@@ -91,3 +91,12 @@ def test_missing_file_and_bad_yaml(tmp_path):
 def test_malformed_override():
     with pytest.raises(UserError, match=r"--set expects section.key=value"):
         load_config(None, ["learning_rate"])
+
+
+def test_readme_documents_every_config_key():
+    import dataclasses
+
+    readme = (REPO / "README.md").read_text()
+    for section in dataclasses.fields(Config):
+        for f in dataclasses.fields(getattr(Config(), section.name)):
+            assert f"`{section.name}.{f.name}`" in readme, f"README lacks {section.name}.{f.name}"

@@ -24,6 +24,7 @@ from envs.joint_walker import AGENTS  # noqa: E402
 
 
 def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
     plt.close(fig)

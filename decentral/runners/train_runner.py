@@ -150,11 +150,11 @@ class DecentralRunner(OnPolicyRunner):
                     self.alg.compute_returns(obs)
                 losses = self.alg.update()
                 iteration_time = time.perf_counter() - start
-                self.env_steps += self.env.num_envs * self.cfg["num_steps_per_env"]
-                self.current_learning_iteration = iteration + 1
-
-                row = self._metrics_row(iteration, losses, collect_time, iteration_time)
+                batch = self.env.num_envs * self.cfg["num_steps_per_env"]
+                row = self._metrics_row(iteration, self.env_steps + batch, losses, collect_time, iteration_time)
                 metrics.log(row)
+                # Counted as done only once logged: an interrupt before this line redoes the iteration.
+                self.env_steps, self.current_learning_iteration = self.env_steps + batch, iteration + 1
                 bar.update(1)
                 bar.set_postfix(steps=self.env_steps, sps=f"{row['steps_per_s']:.0f}",
                                 ret=f"{row['mean_return']:.1f}", phase=self.phase)
@@ -176,13 +176,14 @@ class DecentralRunner(OnPolicyRunner):
             self.export_policy(self.run_dir / "exported")
         return last_saved
 
-    def _metrics_row(self, iteration: int, losses: dict, collect_time: float, iteration_time: float) -> dict:
+    def _metrics_row(self, iteration: int, env_steps: int, losses: dict, collect_time: float,
+                     iteration_time: float) -> dict:
         stats = self.env.pop_episode_stats()
         self.returns_window.extend(stats["returns"])
         steps = self.env.num_envs * self.cfg["num_steps_per_env"]
         row = {
             "iteration": iteration,
-            "env_steps": self.env_steps,
+            "env_steps": env_steps,
             "phase": self.phase,
             "steps_per_s": steps / iteration_time,
             "collect_s": collect_time,

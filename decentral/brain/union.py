@@ -1,0 +1,205 @@
+"""`BrainRNNUnion`: several BrainRNNs (one per joint, plus coordination) evaluated in one pass per tick.
+
+The union is one layered network over the disjoint union of the member graphs: union layer k is the
+concatenation of layer k of every member (a member with fewer layers is simply absent from the last ones).
+Since no edge joins two members inside a tick, a node still reads exactly its own network's current-tick
+layers before its layer and previous-tick layers after it, so the result equals evaluating the members one by
+one (up to float summation order). Delayed edges between members always read the previous tick's state of
+their source, so they are just more recurrent edges of the union.
+
+The parameters stay owned by the member networks (freeze one with ``net.requires_grad_(False)``); the union
+owns only the delayed-edge weights.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from decentral.brain.brain_rnn import BrainRNN
+from decentral.brain.core import LayeredCore, ValueLayout
+from decentral.brain.init import INIT_SCHEMES, edge_init, transmitter_signs
+
+DelayedEdge = tuple[int, int, int, int, float]
+
+
+class BrainRNNUnion(nn.Module):
+    """One block-structured tick over several BrainRNNs, with optional one-tick-delayed edges between them.
+
+    Args:
+        nets: the member networks; the hidden state is their states concatenated in this order
+            (`node_offsets`). All must use the same activation.
+        delayed_edges: (src_net, src_node, dst_net, dst_node, synapse_count) tuples. Each gets a trainable
+            weight that multiplies the source node's *previous-tick* state and adds to the destination node's
+            pre-activation. Unique pairs, not duplicating an edge of the member network itself.
+        init: scheme for the delayed-edge weights; default: the source network's scheme (with ``"dale"``
+            the sign comes from the source neuron's transmitter). The connectome scheme's N_max is the
+            largest synapse count over all members and delayed edges.
+        seed: seeds the delayed-edge weights.
+        backend: ``"auto"``, ``"dense"`` or ``"sparse"`` for the whole union.
+    """
+
+    def __init__(self, nets: list[BrainRNN], delayed_edges: list[DelayedEdge] | None = None, *,
+                 init: str | None = None, seed: int = 0, backend: str = "auto") -> None:
+        super().__init__()
+        nets = list(nets)
+        if not nets:
+            raise ValueError("a union needs at least one network")
+        activations = {net.activation for net in nets}
+        if len(activations) != 1:
+            raise ValueError(f"all networks of a union must share one activation, got {sorted(activations)}")
+        if init is not None and init not in INIT_SCHEMES:
+            raise ValueError(f"unknown init {init!r}; expected one of {INIT_SCHEMES}")
+        self.nets = nn.ModuleList(nets)
+        self.init, self.seed = init, int(seed)
+        self.node_offsets = tuple(int(o) for o in np.cumsum([0] + [net.n_nodes for net in nets]))
+        self.input_offsets = tuple(int(o) for o in np.cumsum([0] + [net.n_inputs for net in nets]))
+        self.output_offsets = tuple(int(o) for o in np.cumsum([0] + [net.n_outputs for net in nets]))
+        self.hidden_size = self.node_offsets[-1]
+        self.n_inputs = [net.n_inputs for net in nets]
+        self.n_outputs = [net.n_outputs for net in nets]
+
+        edges = np.asarray(delayed_edges if delayed_edges else np.zeros((0, 5)), dtype=np.float64).reshape(-1, 5)
+        self.delayed_edges: list[DelayedEdge] = [
+            (int(a), int(i), int(b), int(j), float(c)) for a, i, b, j, c in edges]
+        src_net, src_node, dst_net, dst_node = (edges[:, c].astype(np.int64) for c in range(4))
+        counts = edges[:, 4]
+        self._check_delayed(src_net, src_node, dst_net, dst_node, counts)
+        offsets = np.asarray(self.node_offsets)
+        g_src, g_dst = offsets[src_net] + src_node, offsets[dst_net] + dst_node
+        self._delayed_global = (g_src, g_dst)
+
+        # Delayed-edge weights, initialised per source network's scheme (or `init`).
+        n_max = max([counts.max(initial=0.0)] + [net._adjacency.max(initial=0.0) for net in nets] + [1.0])
+        in_degree = np.concatenate([(net._adjacency > 0).sum(0) for net in nets])
+        in_degree = in_degree + np.bincount(g_dst, minlength=self.hidden_size)
+        gen = torch.Generator().manual_seed(self.seed)
+        weight = torch.zeros(len(counts), dtype=torch.float64)
+        sign = torch.zeros(len(counts), dtype=torch.float64)  # 0 = free sign, +-1 = Dale sign
+        schemes = np.array([init or nets[a].init for a in src_net], dtype=object)
+        for scheme in INIT_SCHEMES:
+            sel = np.flatnonzero(schemes == scheme)
+            if sel.size == 0:
+                continue
+            src_sign = None
+            if scheme == "dale":
+                src_sign = np.empty(sel.size)
+                for t, e in enumerate(sel):
+                    net = nets[src_net[e]]
+                    if net.transmitters is None:
+                        raise ValueError(f"Dale sign of delayed edge {e} needs transmitters of network {src_net[e]}")
+                    src_sign[t] = transmitter_signs([net.transmitters[src_node[e]]], net.dale_signs)[0]
+            w, s = edge_init(scheme, counts[sel], n_max, in_degree[g_dst[sel]], src_sign, gen)
+            weight[sel] = w
+            if s is not None:
+                sign[sel] = s
+        dtype = torch.get_default_dtype()
+        self.delayed_weight = nn.Parameter(weight.to(dtype))
+        self.register_buffer("delayed_sign", sign.to(dtype), persistent=False)
+        self._any_dale = bool((sign != 0).any())
+
+        layout = ValueLayout()
+        for k, net in enumerate(nets):
+            net.append_layout(layout, self.node_offsets[k], self.input_offsets[k], self.output_offsets[k])
+        layout.add_edges(g_src, g_dst, delayed=True)
+        layer_of = np.concatenate([net.layer_of for net in nets])
+        self.core = LayeredCore(layer_of, layout, self.input_offsets[-1], self.output_offsets[-1],
+                                nets[0].activation, backend)
+        self._cache_key: tuple | None = None
+        self._cache_blocks: list[torch.Tensor] | None = None
+        self.manual_backward = True
+
+    def _check_delayed(self, src_net, src_node, dst_net, dst_node, counts) -> None:
+        K = len(self.nets)
+        for what, net_idx, node_idx in (("source", src_net, src_node), ("destination", dst_net, dst_node)):
+            if net_idx.size and (net_idx.min() < 0 or net_idx.max() >= K):
+                raise ValueError(f"delayed-edge {what} network index out of range [0, {K})")
+            sizes = np.array([net.n_nodes for net in self.nets])[net_idx]
+            if (node_idx < 0).any() or (node_idx >= sizes).any():
+                raise ValueError(f"delayed-edge {what} node index out of range of its network")
+        if (counts <= 0).any() or not np.isfinite(counts).all():
+            raise ValueError("delayed-edge synapse counts must be positive")
+        pairs = set()
+        for a, i, b, j in zip(src_net.tolist(), src_node.tolist(), dst_net.tolist(), dst_node.tolist()):
+            if (a, i, b, j) in pairs:
+                raise ValueError(f"delayed edge {(a, i, b, j)} is listed twice")
+            if a == b and self.nets[a]._adjacency[i, j] > 0:
+                raise ValueError(f"delayed edge {(a, i, b, j)} duplicates an edge of network {a}")
+            pairs.add((a, i, b, j))
+
+    # ----------------------------------------------------------------------------------------------------
+    def delayed_weights(self) -> torch.Tensor:
+        """Effective delayed-edge weights (Dale-signed ones are sign * |magnitude|)."""
+        if not self._any_dale:
+            return self.delayed_weight
+        return torch.where(self.delayed_sign != 0, self.delayed_sign * self.delayed_weight.abs(), self.delayed_weight)
+
+    def values(self) -> torch.Tensor:
+        return torch.cat([net.values() for net in self.nets] + [self.delayed_weights()])
+
+    def value_parameters(self) -> list[torch.Tensor]:
+        return [p for net in self.nets for p in net.value_parameters()] + [self.delayed_weight]
+
+    def blocks(self) -> list[torch.Tensor]:
+        """Materialised weight blocks of the whole union; cached while autograd is off and nothing changed."""
+        if torch.is_grad_enabled() or torch.jit.is_tracing():
+            return self.core.materialise(self.values())
+        key = tuple((p.data_ptr(), p._version) for p in self.value_parameters())
+        if key != self._cache_key:
+            self._cache_blocks = self.core.materialise(self.values())
+            self._cache_key = key
+        return self._cache_blocks
+
+    def net_state(self, h: torch.Tensor, k: int) -> torch.Tensor:
+        """The columns of the union state `h` that belong to network k."""
+        return h[..., self.node_offsets[k]:self.node_offsets[k + 1]]
+
+    def initial_state(self, batch_size: int, generator: torch.Generator | None = None) -> torch.Tensor:
+        """(B, hidden_size): every member's `initial_state`, concatenated."""
+        return torch.cat([net.initial_state(batch_size, generator) for net in self.nets], 1)
+
+    def reset_state(self, h: torch.Tensor, done: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
+        fresh = self.initial_state(h.shape[0], generator)
+        return torch.where(done.reshape(-1, 1).to(torch.bool), fresh, h)
+
+    def _cat_inputs(self, xs: list[torch.Tensor], dim: int) -> torch.Tensor:
+        if len(xs) != len(self.nets):
+            raise ValueError(f"expected {len(self.nets)} input tensors, got {len(xs)}")
+        for k, (x, width) in enumerate(zip(xs, self.n_inputs)):
+            if x.shape[-1] != width:
+                raise ValueError(f"input {k} must have {width} columns, got shape {tuple(x.shape)}")
+        return torch.cat(list(xs), dim)
+
+    def forward(self, xs: list[torch.Tensor], h: torch.Tensor, node_drive: torch.Tensor | None = None):
+        """One tick: xs[k] (B, n_inputs_k), h (B, hidden_size) -> ([actions (B, n_outputs_k)], h_new)."""
+        x = self._cat_inputs(xs, 1)
+        blocks = self.blocks()
+        if torch.is_grad_enabled() and self.manual_backward and not torch.jit.is_tracing():
+            ys, h_new = self.core.run(blocks, x.unsqueeze(0), h,
+                                      None if node_drive is None else node_drive.unsqueeze(0))
+            y = ys[0]
+        else:
+            y, h_new, _ = self.core.tick(self.core.matrices(blocks), x, h, node_drive)
+        return list(y.split(self.n_outputs, 1)), h_new
+
+    def forward_sequence(self, xs_seq: list[torch.Tensor], h0: torch.Tensor, node_drive: torch.Tensor | None = None):
+        """T ticks: xs_seq[k] (T, B, n_inputs_k), h0 (B, H) -> ([actions (T, B, n_outputs_k)], h_T)."""
+        ys, h = self.core.run(self.blocks(), self._cat_inputs(xs_seq, 2), h0, node_drive,
+                              manual_backward=self.manual_backward)
+        return list(ys.split(self.n_outputs, 2)), h
+
+    def wiring(self) -> dict[str, Any]:
+        return {"nets": [net.wiring() for net in self.nets], "delayed_edges": [list(e) for e in self.delayed_edges],
+                "init": self.init, "seed": self.seed, "backend": self.core.backend}
+
+    @classmethod
+    def from_wiring(cls, wiring: dict[str, Any]) -> "BrainRNNUnion":
+        nets = [BrainRNN.from_wiring(w) for w in wiring["nets"]]
+        return cls(nets, [tuple(e) for e in wiring["delayed_edges"]], init=wiring.get("init"),
+                   seed=wiring.get("seed", 0), backend=wiring.get("backend", "auto"))
+
+    def extra_repr(self) -> str:
+        return f"hidden_size={self.hidden_size}, delayed_edges={len(self.delayed_edges)}, backend={self.core.backend}"
