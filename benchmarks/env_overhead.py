@@ -16,8 +16,10 @@ caller's cost, the same for all):
   counted in environment steps (N per call).
 
 The contenders run interleaved in short chunks (round robin), so a load
-change on a shared machine hits all of them alike; each one's steps/s is its
-total steps over its total wall time. Target: >= 0.9x the raw environment.
+change on a shared machine hits all of them alike. Each contender's figure is
+its median over rounds of steps/s (robust to rounds where another process
+took the CPU); the mean over all steps is in the JSON output too.
+Target: >= 0.9x the raw environment.
 
     python benchmarks/env_overhead.py [--steps 4000] [--num-envs 16] [--workers 1 2] [--json out.json]
 """
@@ -112,7 +114,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--steps", type=int, default=4000, help="environment steps per contender")
     parser.add_argument("--num-envs", type=int, default=16)
     parser.add_argument("--workers", type=int, nargs="+", default=[1], help="worker counts of the vec env to measure")
-    parser.add_argument("--chunk", type=int, default=160, help="steps per contender per round (a multiple of --num-envs)")
+    parser.add_argument("--chunk", type=int, default=64, help="steps per contender per round (a multiple of --num-envs)")
     parser.add_argument("--json", type=Path, help="also write the results here")
     args = parser.parse_args(argv)
     n = args.num_envs
@@ -131,20 +133,25 @@ def main(argv: list[str] | None = None) -> dict:
     rng = np.random.default_rng(0)
     elapsed = dict.fromkeys(contenders, 0.0)
     done = dict.fromkeys(contenders, 0)
+    per_round: dict[str, list[float]] = {name: [] for name in contenders}
     for _ in range(rounds):
         actions = rng.uniform(-1, 1, (chunk, 4)).astype(np.float32)
         for name, c in contenders.items():
             payload = c.prepare(actions) if hasattr(c, "prepare") else actions
             start = time.perf_counter()
-            done[name] += c.run(payload)
-            elapsed[name] += time.perf_counter() - start
+            steps = c.run(payload)
+            dt = time.perf_counter() - start
+            done[name] += steps
+            elapsed[name] += dt
+            per_round[name].append(steps / dt)
     for c in contenders.values():
         if isinstance(c, Vec):
             c.env.close()
 
-    rate = {name: done[name] / elapsed[name] for name in contenders}
+    rate = {name: float(np.median(per_round[name])) for name in contenders}
+    mean_rate = {name: done[name] / elapsed[name] for name in contenders}
     base, base_n = rate["raw class"], rate[f"raw class x{n}"]
-    print(f"{rounds} rounds x {chunk} steps per contender, interleaved; {os.cpu_count()} CPUs")
+    print(f"{rounds} rounds x {chunk} steps per contender, interleaved; median steps/s over rounds; {os.cpu_count()} CPUs")
     print(f"{'contender':<18}{'steps/s':>10}{'/gym.make':>11}{'/raw class':>12}{f'/raw x{n}':>10}")
     for name, r in rate.items():
         print(f"{name:<18}{r:>10.0f}{r / rate['gym.make']:>11.3f}{r / base:>12.3f}{r / base_n:>10.3f}")
@@ -153,6 +160,7 @@ def main(argv: list[str] | None = None) -> dict:
         "num_envs": n,
         "cpus": os.cpu_count(),
         "steps_per_s": rate,
+        "steps_per_s_mean": mean_rate,
         "ratio_to_gym_make": {k: v / rate["gym.make"] for k, v in rate.items()},
         "ratio_to_raw_class": {k: v / base for k, v in rate.items()},
         f"ratio_to_raw_class_x{n}": {k: v / base_n for k, v in rate.items()},

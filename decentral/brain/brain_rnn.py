@@ -164,7 +164,7 @@ class BrainRNN(nn.Module):
         self.append_layout(layout, 0, 0, 0)
         self.core = LayeredCore(self.layer_of, layout, self.n_inputs, self.n_outputs, activation, backend)
         self._cache_key: tuple | None = None
-        self._cache_blocks: list[torch.Tensor] | None = None
+        self._cache: tuple | None = None
         # Tests switch this off to compare the hand-written backward with plain autograd.
         self.manual_backward = True
 
@@ -297,24 +297,26 @@ class BrainRNN(nn.Module):
 
     # ----------------------------------------------------------------------------------------------------
     # Evaluation.
-    def blocks(self) -> list[torch.Tensor]:
-        """Materialised weight blocks; cached while autograd is off and the parameters are unchanged."""
+    def materialised(self) -> tuple[list[torch.Tensor], tuple]:
+        """Weight blocks and their matrix form; cached while autograd is off and the parameters are unchanged.
+
+        The cache key is every parameter's storage pointer and version counter, which any in-place update
+        (optimiser step, `load_state_dict`, `.to()`) changes.
+        """
         if torch.is_grad_enabled() or torch.jit.is_tracing():
-            return self.core.materialise(self.values())
+            blocks = self.core.materialise(self.values())
+            return blocks, self.core.matrices(blocks)
         key = tuple((p.data_ptr(), p._version) for p in self.value_parameters())
         if key != self._cache_key:
-            self._cache_blocks = self.core.materialise(self.values())
+            blocks = self.core.materialise(self.values())
+            self._cache = (blocks, self.core.matrices(blocks))
             self._cache_key = key
-        return self._cache_blocks
+        return self._cache
 
     def forward(self, x: torch.Tensor, h: torch.Tensor, node_drive: torch.Tensor | None = None):
         """One tick: x (B, n_inputs), h (B, n_nodes), node_drive (B, n_nodes) -> (action (B, n_outputs), h_new)."""
-        blocks = self.blocks()
-        if torch.is_grad_enabled() and self.manual_backward and not torch.jit.is_tracing():
-            ys, h_new = self.core.run(blocks, x.unsqueeze(0), h, None if node_drive is None else node_drive.unsqueeze(0))
-            return ys[0], h_new
-        y, h_new, _ = self.core.tick(self.core.matrices(blocks), x, h, node_drive)
-        return y, h_new
+        blocks, mats = self.materialised()
+        return self.core.step(blocks, mats, x, h, node_drive, self.manual_backward)
 
     def forward_sequence(self, xs: torch.Tensor, h0: torch.Tensor, node_drive: torch.Tensor | None = None):
         """T ticks at once: xs (T, B, n_inputs), h0 (B, n) -> (actions (T, B, n_outputs), h_T (B, n)).
@@ -323,4 +325,4 @@ class BrainRNN(nn.Module):
         once and the backward pass is one hand-written loop. No reset inside the sequence (PPO's recurrent
         storage splits trajectories at episode ends).
         """
-        return self.core.run(self.blocks(), xs, h0, node_drive, manual_backward=self.manual_backward)
+        return self.core.run(self.materialised()[0], xs, h0, node_drive, manual_backward=self.manual_backward)

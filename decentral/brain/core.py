@@ -28,6 +28,7 @@ autograd, and while tracing with `torch.jit.trace` (it is ordinary, differentiab
 from __future__ import annotations
 
 import warnings
+from typing import List, Optional, Tuple
 
 import numpy as np
 import torch
@@ -88,19 +89,117 @@ class ValueLayout:
                 np.concatenate(self._delayed))
 
 
-def _activation(name: str):
-    return {"tanh": torch.tanh, "sigmoid": torch.sigmoid, "relu": torch.relu, "identity": lambda a: a}[name]
+_ACT_CODES = {"tanh": 0, "sigmoid": 1, "relu": 2, "identity": 3}
 
 
-def _activation_backward(name: str, grad: torch.Tensor, out: torch.Tensor) -> torch.Tensor:
+def _act_fwd(a: torch.Tensor, act: int) -> torch.Tensor:
+    if act == 0:
+        return torch.tanh(a)
+    if act == 1:
+        return torch.sigmoid(a)
+    if act == 2:
+        return torch.relu(a)
+    return a
+
+
+def _act_bwd(grad: torch.Tensor, out: torch.Tensor, act: int) -> torch.Tensor:
     """d loss / d pre-activation from d loss / d output and the output itself (all four allow this)."""
-    if name == "tanh":
+    if act == 0:
         return torch.ops.aten.tanh_backward(grad, out)
-    if name == "sigmoid":
+    if act == 1:
         return torch.ops.aten.sigmoid_backward(grad, out)
-    if name == "relu":
+    if act == 2:
         return torch.ops.aten.threshold_backward(grad, out, 0)
     return grad
+
+
+def _tick(x: torch.Tensor, h: torch.Tensor, drive: Optional[torch.Tensor], win: torch.Tensor, bias: torch.Tensor,
+          r: torch.Tensor, fs: List[torch.Tensor], wout: torch.Tensor, bout: torch.Tensor, order: torch.Tensor,
+          position: torch.Tensor, sizes: List[int], remain: List[int], block_of: List[int], act: int
+          ) -> Tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """One layered tick. x (B, n_in), h (B, n) state order -> y (B, n_out), h_new (B, n), s (n, B) internal."""
+    acc = torch.addmm(bias.unsqueeze(1), win, x.t())  # bias + input, (n, B) in internal order
+    acc = torch.addmm(acc, r, h.t())  # recurrent (and delayed) edges read the previous tick
+    if drive is not None:
+        acc = acc + drive.t().index_select(0, order)
+    outs: List[torch.Tensor] = []
+    for k in range(len(sizes) - 1):
+        parts = acc.split([sizes[k], remain[k]], 0)  # [layer k, all later layers]
+        a = _act_fwd(parts[0], act)
+        outs.append(a)
+        j = block_of[k]
+        # forward and skip edges leaving layer k feed the current tick of every later layer
+        acc = torch.addmm(parts[1], fs[j], a) if j >= 0 else parts[1]
+    outs.append(_act_fwd(acc, act))
+    s = torch.cat(outs, 0)
+    return torch.addmm(bout, s.t(), wout), s.index_select(0, position).t(), s
+
+
+def _seq_forward(xs: torch.Tensor, h0: torch.Tensor, drives: Optional[torch.Tensor], win: torch.Tensor,
+                 bias: torch.Tensor, r: torch.Tensor, fs: List[torch.Tensor], wout: torch.Tensor, bout: torch.Tensor,
+                 order: torch.Tensor, position: torch.Tensor, sizes: List[int], remain: List[int],
+                 block_of: List[int], act: int) -> Tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """T ticks -> ys (T, B, n_out), h_T (B, n), internal states S (T, n, B) (kept for the backward pass)."""
+    ys: List[torch.Tensor] = []
+    states: List[torch.Tensor] = []
+    h = h0
+    for t in range(xs.shape[0]):
+        d: Optional[torch.Tensor] = None
+        if drives is not None:
+            d = drives[t]
+        y, h, s = _tick(xs[t], h, d, win, bias, r, fs, wout, bout, order, position, sizes, remain, block_of, act)
+        ys.append(y)
+        states.append(s)
+    return torch.stack(ys), h, torch.stack(states)
+
+
+def _seq_backward(gys: torch.Tensor, gh: torch.Tensor, S: torch.Tensor, wout: torch.Tensor, r_t: torch.Tensor,
+                  f_t: List[torch.Tensor], order: torch.Tensor, offsets: List[int], block_of: List[int], act: int
+                  ) -> Tuple[torch.Tensor, torch.Tensor]:
+    """Backward through time: d loss / d pre-activations G (T, n, B) and d loss / d h_0 (n, B, state order).
+
+    Within a tick the layers are visited in reverse: the gradient reaching layer k's outputs is its direct
+    gradient (readout and next tick) plus F_k^T applied to the pre-activation gradient of the later layers.
+    """
+    T = S.shape[0]
+    L = len(offsets) - 1
+    G_all = torch.empty_like(S)
+    g_state = gh.t()
+    for i in range(T):
+        t = T - 1 - i
+        s = S[t]
+        G = G_all[t]
+        gs = torch.addmm(g_state.index_select(0, order), wout, gys[t].t())
+        lo = offsets[L - 1]
+        G[lo:].copy_(_act_bwd(gs[lo:], s[lo:], act))
+        for q in range(L - 1):
+            k = L - 2 - q
+            lo = offsets[k]
+            hi = offsets[k + 1]
+            ga = gs[lo:hi]
+            j = block_of[k]
+            if j >= 0:
+                ga = torch.addmm(ga, f_t[j], G[hi:])
+            G[lo:hi].copy_(_act_bwd(ga, s[lo:hi], act))
+        g_state = torch.mm(r_t, G)  # to the previous tick's state through the recurrent and delayed edges
+    return G_all, g_state
+
+
+_SCRIPTED: dict[str, object] = {}
+
+
+def _scripted(name: str):
+    """TorchScript versions of the loops (compiled on first use): they remove most of Python's per-op cost.
+
+    Falls back to the plain Python function if scripting is unavailable.
+    """
+    if name not in _SCRIPTED:
+        fn = {"seq_forward": _seq_forward, "seq_backward": _seq_backward}[name]
+        try:
+            _SCRIPTED[name] = torch.jit.script(fn)
+        except Exception:  # pragma: no cover - TorchScript missing or broken in this torch build
+            _SCRIPTED[name] = fn
+    return _SCRIPTED[name]
 
 
 def _csr_structure(rows: np.ndarray, cols: np.ndarray, n_rows: int):
@@ -140,7 +239,7 @@ class LayeredCore(nn.Module):
             backend = "sparse" if n >= _AUTO_SPARSE_MIN_NODES else "dense"
         self.backend = backend
         self.activation = activation
-        self._act = _activation(activation)
+        self.act_code = _ACT_CODES[activation]
         self.n_nodes, self.n_inputs, self.n_outputs = n, int(n_inputs), int(n_outputs)
         self.n_layers = L = len(sizes)
         self.sizes = [int(s) for s in sizes]
@@ -232,8 +331,9 @@ class LayeredCore(nn.Module):
             raise ValueError("every value of the layout must have a destination")
         self.register_buffer("dest", torch.as_tensor(dest), persistent=False)
         self.total = int(base[-1])
-        # `split` sizes for the per-layer loop: [this layer, all later layers].
-        self._splits = [[self.sizes[k], self.remain[k]] for k in range(L)]
+        # Inference runs a traced tick on the dense backend (see `fast_tick`); tests may switch it off.
+        self.jit_inference = True
+        self._traced: dict = {}
 
     # ----------------------------------------------------------------------------------------------------
     # Materialisation: one scatter from the value vector to the blocks.
@@ -270,24 +370,67 @@ class LayeredCore(nn.Module):
 
     # ----------------------------------------------------------------------------------------------------
     # Evaluation.
+    def _loop_args(self):
+        return self.order, self.position, self.sizes, self.remain, self.block_of, self.act_code
+
     def tick(self, mats, x: torch.Tensor, h: torch.Tensor, drive: torch.Tensor | None = None):
-        """One tick without custom autograd. x (B, n_in), h (B, n) -> y (B, n_out), h_new (B, n), s (n, B)."""
+        """One tick in plain (differentiable, traceable) tensor code: -> y (B, n_out), h_new (B, n), s (n, B)."""
         win, bias, r, fs, wout, bout = mats
-        acc = torch.addmm(bias.unsqueeze(1), win, x.t())
-        acc = torch.addmm(acc, r, h.t())
-        if drive is not None:
-            acc = acc + drive.t().index_select(0, self.order)
-        outs = []
-        for k in range(self.n_layers - 1):
-            a, acc = acc.split(self._splits[k], 0)
-            a = self._act(a)
-            outs.append(a)
-            j = self.block_of[k]
-            if j >= 0:
-                acc = torch.addmm(acc, fs[j], a)
-        outs.append(self._act(acc))
-        s = torch.cat(outs, 0)
-        return torch.addmm(bout, s.t(), wout), s.index_select(0, self.position).t(), s
+        return _tick(x, h, drive, win, bias, r, fs, wout, bout, *self._loop_args())
+
+    def fast_tick(self, mats, x: torch.Tensor, h: torch.Tensor, drive: torch.Tensor | None = None):
+        """`tick` for inference (autograd off): the dense backend runs a traced copy of the tick.
+
+        Tracing unrolls the layer loop into one TorchScript graph, which roughly halves the per-op
+        overhead at batch 1-64; the trace depends only on the structure, so it is kept per device, dtype
+        and drive/no-drive and takes the weights as inputs. The sparse backend is compute-bound and stays
+        eager (its CSR operands cannot be trace inputs).
+        """
+        if self.backend != "dense" or not self.jit_inference or torch.jit.is_tracing():
+            return self.tick(mats, x, h, drive)[:2]
+        key = (x.device, x.dtype, drive is None)
+        traced = self._traced.get(key)
+        win, bias, r, fs, wout, bout = mats
+        inputs = (x, h) + (() if drive is None else (drive,)) + (win, bias, r, *fs, wout, bout)
+        if traced is None:
+            nf = len(fs)
+
+            def plain(*args):
+                if drive is None:
+                    x_, h_, d_, rest = args[0], args[1], None, args[2:]
+                else:
+                    x_, h_, d_, rest = args[0], args[1], args[2], args[3:]
+                y, h_new, _ = _tick(x_, h_, d_, rest[0], rest[1], rest[2], list(rest[3:3 + nf]), rest[3 + nf],
+                                    rest[4 + nf], *self._loop_args())
+                return y, h_new
+
+            with torch.no_grad():
+                traced = torch.jit.trace(plain, inputs, check_trace=False)
+            self._traced[key] = traced
+        return traced(*inputs)
+
+    def __getstate__(self):
+        state = super().__getstate__() if hasattr(super(), "__getstate__") else self.__dict__.copy()
+        state = dict(state)
+        state["_traced"] = {}  # traced functions are rebuilt on demand, not pickled
+        return state
+
+    def step(self, blocks: list[torch.Tensor], mats, x: torch.Tensor, h: torch.Tensor,
+             drive: torch.Tensor | None = None, manual_backward: bool = True):
+        """One tick with the fastest path for the current autograd mode: -> y (B, n_out), h_new (B, n)."""
+        if x.dim() != 2 or x.shape[1] != self.n_inputs or h.shape != (x.shape[0], self.n_nodes):
+            raise ValueError(f"expected x (B, {self.n_inputs}) and h (B, {self.n_nodes}), "
+                             f"got {tuple(x.shape)} and {tuple(h.shape)}")
+        if torch.jit.is_tracing():
+            return self.tick(mats, x, h, drive)[:2]
+        if torch.is_grad_enabled() and (any(b.requires_grad for b in blocks) or x.requires_grad or h.requires_grad
+                                        or (drive is not None and drive.requires_grad)):
+            if not manual_backward:
+                return self.tick(mats, x, h, drive)[:2]
+            ys, h_new = _LayeredSequence.apply(self, x.unsqueeze(0), h, None if drive is None else drive.unsqueeze(0),
+                                               *blocks)
+            return ys[0], h_new
+        return self.fast_tick(mats, x, h, drive)
 
     def run(self, blocks: list[torch.Tensor], xs: torch.Tensor, h0: torch.Tensor,
             drives: torch.Tensor | None = None, manual_backward: bool = True):
@@ -306,7 +449,8 @@ class LayeredCore(nn.Module):
         mats = self.matrices(blocks)
         ys, h = [], h0
         for t in range(xs.shape[0]):
-            y, h, _ = self.tick(mats, xs[t], h, None if drives is None else drives[t])
+            d = None if drives is None else drives[t]
+            y, h = self.fast_tick(mats, xs[t], h, d) if not needs_grad else self.tick(mats, xs[t], h, d)[:2]
             ys.append(y)
         return torch.stack(ys), h
 
@@ -316,68 +460,46 @@ class _LayeredSequence(torch.autograd.Function):
 
     @staticmethod
     def forward(ctx, core: LayeredCore, xs, h0, drives, *blocks):
-        mats = core.matrices(blocks)
-        T = xs.shape[0]
-        ys, states, h = [], [], h0
-        for t in range(T):
-            y, h, s = core.tick(mats, xs[t], h, None if drives is None else drives[t])
-            ys.append(y)
-            states.append(s)
+        win, bias, r, fs, wout, bout = core.matrices(blocks)
+        ys, h_T, S = _scripted("seq_forward")(xs, h0, drives, win, bias, r, fs, wout, bout, *core._loop_args())
         ctx.core = core
         ctx.has_drive = drives is not None
-        ctx.save_for_backward(xs, h0, torch.stack(states), *blocks)
-        return torch.stack(ys), h
+        ctx.save_for_backward(xs, h0, S, *blocks)
+        return ys, h_T
 
     @staticmethod
     @torch.autograd.function.once_differentiable
     def backward(ctx, gys, gh):
         core: LayeredCore = ctx.core
         xs, h0, S, *blocks = ctx.saved_tensors
-        T, B = xs.shape[0], xs.shape[1]
-        n, L, off = core.n_nodes, core.n_layers, core.offsets
-        act = core.activation
+        T, B, n, L, off = xs.shape[0], xs.shape[1], core.n_nodes, core.n_layers, core.offsets
         win, bias, r_blk, *f_blks, wout, bout = blocks
-        f_blks = f_blks[: core.n_blocks]
         sparse = core.backend == "sparse"
         if sparse:
             r_t = core._csr(0, r_blk, transposed=True)
             f_t = [core._csr(j + 1, v, transposed=True) for j, v in enumerate(f_blks)]
         else:
-            r_t = r_blk.t()
-            f_t = [f.t() for f in f_blks]
+            r_t, f_t = r_blk.t(), [f.t() for f in f_blks]
+        if gys is None:
+            gys = S.new_zeros(T, B, core.n_outputs)
+        if gh is None:
+            gh = S.new_zeros(B, n)
+        G_all, g_state = _scripted("seq_backward")(gys, gh, S, wout, r_t, f_t, core.order, core.offsets,
+                                                   core.block_of, core.act_code)
 
-        G_all = S.new_empty(T, n, B)  # d loss / d pre-activation, internal order
-        g_state = gh.t() if gh is not None else None  # d loss / d h_t in state order, (n, B)
-        for t in range(T - 1, -1, -1):
-            s, G = S[t], G_all[t]
-            gs = (g_state.index_select(0, core.order) if g_state is not None
-                  else S.new_zeros(n, B))
-            if gys is not None and core.n_outputs:
-                gs = torch.addmm(gs, wout, gys[t].t())
-            k = L - 1
-            G[off[k]:].copy_(_activation_backward(act, gs[off[k]:], s[off[k]:]))
-            for k in range(L - 2, -1, -1):
-                ga = gs[off[k]:off[k + 1]]
-                j = core.block_of[k]
-                if j >= 0:
-                    ga = torch.addmm(ga, f_t[j], G[off[k + 1]:])
-                G[off[k]:off[k + 1]].copy_(_activation_backward(act, ga, s[off[k]:off[k + 1]]))
-            g_state = r_t @ G  # to the previous tick's state (recurrent and delayed edges)
-
-        # Weight gradients of the whole sequence at once: time and batch are one axis of length T*B.
-        need = ctx.needs_input_grad
+        # Weight gradients of the whole sequence at once: time and batch form one axis of length T*B.
+        need = ctx.needs_input_grad  # (core, xs, h0, drives, win, bias, R, F_0.., wout, bout)
         Gp = G_all.permute(1, 0, 2).reshape(n, T * B)
         Sp = S.permute(1, 0, 2).reshape(n, T * B)
-        grads = [None] * len(blocks)
+        grads: list[torch.Tensor | None] = [None] * len(blocks)
         if need[4]:
-            xp = xs.permute(2, 0, 1).reshape(core.n_inputs, T * B)
-            grads[0] = Gp @ xp.t()
+            grads[0] = Gp @ xs.permute(2, 0, 1).reshape(core.n_inputs, T * B).t()
         if need[5]:
             grads[1] = Gp.sum(1)
-        if any(need[6:6 + 1 + core.n_blocks]):
+        if any(need[6:7 + core.n_blocks]):
             h_prev = torch.cat([h0.t().unsqueeze(0), S[:-1].index_select(1, core.position)], 0)
             Hp = h_prev.permute(1, 0, 2).reshape(n, T * B)
-            if sparse:
+            if sparse:  # only the entries on edges: a sampled product
                 grads[2] = torch.sparse.sampled_addmm(core._csr(0, r_blk), Gp, Hp.t(), beta=0.0).values()
             else:
                 grads[2] = Gp @ Hp.t()
@@ -391,12 +513,11 @@ class _LayeredSequence(torch.autograd.Function):
                                                               beta=0.0).values()
                 else:
                     grads[3 + j] = g_rest @ a.t()
-        if gys is not None:
-            gy = gys.reshape(T * B, core.n_outputs)
-            if need[-2]:
-                grads[-2] = Sp @ gy
-            if need[-1]:
-                grads[-1] = gy.sum(0)
+        gy = gys.reshape(T * B, core.n_outputs)
+        if need[-2]:
+            grads[-2] = Sp @ gy
+        if need[-1]:
+            grads[-1] = gy.sum(0)
         g_xs = (win.t() @ Gp).reshape(core.n_inputs, T, B).permute(1, 2, 0) if need[1] else None
         g_h0 = g_state.t() if need[2] else None
         g_drives = (Gp.index_select(0, core.position).reshape(n, T, B).permute(1, 2, 0)

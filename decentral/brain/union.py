@@ -109,7 +109,7 @@ class BrainRNNUnion(nn.Module):
         self.core = LayeredCore(layer_of, layout, self.input_offsets[-1], self.output_offsets[-1],
                                 nets[0].activation, backend)
         self._cache_key: tuple | None = None
-        self._cache_blocks: list[torch.Tensor] | None = None
+        self._cache: tuple | None = None
         self.manual_backward = True
 
     def _check_delayed(self, src_net, src_node, dst_net, dst_node, counts) -> None:
@@ -143,15 +143,21 @@ class BrainRNNUnion(nn.Module):
     def value_parameters(self) -> list[torch.Tensor]:
         return [p for net in self.nets for p in net.value_parameters()] + [self.delayed_weight]
 
-    def blocks(self) -> list[torch.Tensor]:
-        """Materialised weight blocks of the whole union; cached while autograd is off and nothing changed."""
+    def materialised(self) -> tuple[list[torch.Tensor], tuple]:
+        """Weight blocks and their matrix form; cached while autograd is off and the parameters are unchanged.
+
+        The cache key is every parameter's storage pointer and version counter, which any in-place update
+        (optimiser step, `load_state_dict`, `.to()`) changes.
+        """
         if torch.is_grad_enabled() or torch.jit.is_tracing():
-            return self.core.materialise(self.values())
+            blocks = self.core.materialise(self.values())
+            return blocks, self.core.matrices(blocks)
         key = tuple((p.data_ptr(), p._version) for p in self.value_parameters())
         if key != self._cache_key:
-            self._cache_blocks = self.core.materialise(self.values())
+            blocks = self.core.materialise(self.values())
+            self._cache = (blocks, self.core.matrices(blocks))
             self._cache_key = key
-        return self._cache_blocks
+        return self._cache
 
     def net_state(self, h: torch.Tensor, k: int) -> torch.Tensor:
         """The columns of the union state `h` that belong to network k."""
@@ -176,18 +182,13 @@ class BrainRNNUnion(nn.Module):
     def forward(self, xs: list[torch.Tensor], h: torch.Tensor, node_drive: torch.Tensor | None = None):
         """One tick: xs[k] (B, n_inputs_k), h (B, hidden_size) -> ([actions (B, n_outputs_k)], h_new)."""
         x = self._cat_inputs(xs, 1)
-        blocks = self.blocks()
-        if torch.is_grad_enabled() and self.manual_backward and not torch.jit.is_tracing():
-            ys, h_new = self.core.run(blocks, x.unsqueeze(0), h,
-                                      None if node_drive is None else node_drive.unsqueeze(0))
-            y = ys[0]
-        else:
-            y, h_new, _ = self.core.tick(self.core.matrices(blocks), x, h, node_drive)
+        blocks, mats = self.materialised()
+        y, h_new = self.core.step(blocks, mats, x, h, node_drive, self.manual_backward)
         return list(y.split(self.n_outputs, 1)), h_new
 
     def forward_sequence(self, xs_seq: list[torch.Tensor], h0: torch.Tensor, node_drive: torch.Tensor | None = None):
         """T ticks: xs_seq[k] (T, B, n_inputs_k), h0 (B, H) -> ([actions (T, B, n_outputs_k)], h_T)."""
-        ys, h = self.core.run(self.blocks(), self._cat_inputs(xs_seq, 2), h0, node_drive,
+        ys, h = self.core.run(self.materialised()[0], self._cat_inputs(xs_seq, 2), h0, node_drive,
                               manual_backward=self.manual_backward)
         return list(ys.split(self.n_outputs, 2)), h
 

@@ -7,7 +7,7 @@ say how much of the wiring rests on which column.
 Leg neuropils of a neuron (its *legs*), first source that names at least one leg neuropil:
 1. the per-ROI connection table: leg ROIs holding >= `min_weight` of the neuron's output synapses
    (a motor neuron's outputs leave the nerve cord, so its *input* synapses are counted instead);
-2. `outputRois` (motor neurons: `inputRois`), list-valued or `;`/`,`-joined;
+2. `outputRois` (motor neurons: `inputRois`, then `outputRois`), list-valued or `;`/`,`-joined;
 3. `roiInfo` JSON (`{"LegNp(T1)(L)": {"downstream": n, "upstream": m, ...}}`): ROIs with >= `min_weight`
    output (motor: input) synapses, `pre`/`post` counts when the up/downstream counts are absent;
 4. `seed_rois` (`;`-joined, as in the shared T1-left excerpt);
@@ -123,10 +123,10 @@ def _legs_of(row: dict, motor: bool, min_weight: float, out_counts: dict, in_cou
     legs = [leg for leg, n in counts.items() if n >= min_weight]
     if legs:
         return legs, "roi-connections", counts
-    rois = row.get("inputRois" if motor else "outputRois")
-    legs = [leg for leg in map(leg_neuropil, roi_list(rois)) if leg]
-    if legs:
-        return legs, "inputRois" if motor else "outputRois", {}
+    for column in ("inputRois", "outputRois") if motor else ("outputRois",):
+        legs = [leg for leg in map(leg_neuropil, roi_list(row.get(column))) if leg]
+        if legs:
+            return legs, column, {}
     info = _roi_info_counts(row.get("roiInfo"), motor)
     legs = [leg for leg, n in info.items() if n >= min_weight]
     if legs:

@@ -178,8 +178,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         return observations, rewards, terminations, truncations, infos
 
     def _observe(self) -> dict[str, np.ndarray]:
-        obs = self._obs
-        return {a: obs[idx] for a, idx in self.spec.obs_indices.items()}
+        return self.spec.split_observation(self._obs)
 
     def state(self) -> np.ndarray:
         """The full 24-dim gym observation (+ sin/cos of the reference phase) for a shared critic."""

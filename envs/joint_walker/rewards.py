@@ -183,6 +183,7 @@ def step_rewards(
     exp, cos = math.exp, math.cos
     goal = exp(-4.0 * max(mean_speed - obs[HULL_VX], 0.0))
     totals, pose, vel = [], [], []
+    # A plain loop: measured faster than three list comprehensions on Python 3.11.
     for (w_native, w_goal, w_pose, w_vel), ia, isp, ra, rs in zip(table.rows, _JOINT_ANGLE, _JOINT_SPEED, ref_angles, ref_speeds):
         p = exp(2.0 * cos(obs[ia] - ra) - 2.0)
         d = obs[isp] - rs

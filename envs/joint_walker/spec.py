@@ -173,8 +173,11 @@ class JointWalkerSpec:
         return self._state_space
 
     def split_observation(self, obs: np.ndarray) -> dict[str, np.ndarray]:
-        """Per-agent observations from gym observations of shape ``(..., 24)``."""
-        return {a: obs[..., idx] for a, idx in self.obs_indices.items()}
+        """Per-agent observations (new arrays) from gym observations of shape ``(24,)`` or ``(N, 24)``."""
+        if obs.ndim == 1:
+            return {a: obs[idx] for a, idx in self.obs_indices.items()}
+        # take() is about twice as fast as fancy indexing on (N, 24) batches.
+        return {a: obs.take(idx, axis=-1) for a, idx in self.obs_indices.items()}
 
     def build_state(self, obs: np.ndarray, phase: np.ndarray | float | None = None) -> np.ndarray:
         """Global state for the shared critic: the gym observation (+ reference phase)."""

@@ -181,7 +181,8 @@ class JointWalkerVecEnv:
       ``reward_pose`` ``(N, 4)``, ``reward_velocity`` ``(N, 4)``, ``phase`` ``(N,)``
       (of the returned observation), ``final_observation`` (per-agent dict) and
       ``final_state``: the observation each action led to (for a finished env,
-      its last one, for bootstrapping a truncated episode), ``_episode`` (N,) bool:
+      its last one, for bootstrapping a truncated episode; when no env finished
+      they are the very arrays returned as ``obs`` / ``state``), ``_episode`` (N,) bool:
       envs that finished, with ``episode_return`` (native gym return) and
       ``episode_length``, NaN / -1 elsewhere.
 
@@ -212,7 +213,7 @@ class JointWalkerVecEnv:
         self.seed = seed
         self.spec = JointWalkerSpec(neighbourhood_k, lidar, include_phase_in_state)
         self.agents = AGENTS
-        self.max_cycles = int(max_cycles)
+        self._max_cycles = int(max_cycles)
         self.reference = resolve_reference(reference)
         self._ref_angles = self.reference.joint_angles.astype(np.float64)
         self._ref_speeds = self.reference.joint_speeds.astype(np.float64)
@@ -225,16 +226,21 @@ class JointWalkerVecEnv:
         self._local: WalkerBatch | None = None
         self._remotes: list[_RemoteBatch] = []
         if int(workers) == 1:
-            self._local = WalkerBatch(self.num_envs, hardcore, self.max_cycles)
+            self._local = WalkerBatch(self.num_envs, hardcore, self._max_cycles)
         else:
             ctx = mp.get_context(start_method or "spawn")
             sizes = [len(c) for c in np.array_split(np.arange(self.num_envs), int(workers))]
             try:
-                self._remotes = [_RemoteBatch(ctx, n, hardcore, self.max_cycles) for n in sizes]
+                self._remotes = [_RemoteBatch(ctx, n, hardcore, self._max_cycles) for n in sizes]
             except BaseException:
                 self.close()
                 raise
         self.workers = int(workers)
+
+    @property
+    def max_cycles(self) -> int:
+        """Episode step limit (fixed at construction: the walkers may live in worker processes)."""
+        return self._max_cycles
 
     # ----- reward weights -----------------------------------------------------
 
@@ -301,20 +307,27 @@ class JointWalkerVecEnv:
         self._steps = next_steps
         self._obs = next_obs
         spec = self.spec
+        phase = self.reference.phase(next_steps)
+        obs = spec.split_observation(next_obs)
+        state = spec.build_state(next_obs, phase)
+        if next_obs is stepped:
+            # No env finished: the final observation is the returned one (same arrays, not copies).
+            final_obs, final_state = obs, state
+        else:
+            final_obs = spec.split_observation(stepped)
+            final_state = spec.build_state(stepped, p / self.reference.cycle_length)
         infos = {
             "reward_native": native,
             "reward_goal": goal,
             "reward_pose": pose,
             "reward_velocity": vel,
-            "phase": self.reference.phase(next_steps),
-            "final_observation": spec.split_observation(stepped),
-            "final_state": spec.build_state(stepped, p / self.reference.cycle_length),
+            "phase": phase,
+            "final_observation": final_obs,
+            "final_state": final_state,
             "_episode": terminated | truncated,
             "episode_return": ep_return,
             "episode_length": ep_length,
         }
-        obs = spec.split_observation(next_obs)
-        state = spec.build_state(next_obs, self.reference.phase(next_steps))
         return obs, state, rewards, terminated, truncated, infos
 
     def reference_actions(self) -> np.ndarray:
