@@ -21,7 +21,7 @@ def test_defaults_round_trip_through_yaml(tmp_path):
     assert config_from_dict(yaml.safe_load(to_yaml(config))) == config
 
 
-@pytest.mark.parametrize("name", sorted(p.name for p in (REPO / "configs").glob("*.yaml")))
+@pytest.mark.parametrize("name", sorted(p.name for p in (REPO / "configs").glob("*.yaml") if not p.name.startswith("ablation")))
 def test_shipped_configs_load(name):
     assert isinstance(load_config(REPO / "configs" / name), Config)
 

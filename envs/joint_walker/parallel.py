@@ -93,6 +93,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         self._pending_weights: dict[str, R.RewardWeights] | None = None
         self._walker = BipedalWalker(render_mode=render_mode, hardcore=self.hardcore)
         self._action = np.zeros(len(AGENTS), dtype=np.float32)
+        self._action_items = tuple(self.spec.action_index.items())
         self._obs = np.zeros(24, dtype=np.float32)
         self._steps = 0
         self.state_space = self.spec.state_space
@@ -141,7 +142,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         if not self.agents:
             raise RuntimeError("step() called with no live agents: the episode has ended, call reset()")
         act = self._action
-        for i, agent in enumerate(AGENTS):  # action entry i drives joints[i] (spec.action_index)
+        for agent, i in self._action_items:  # the spec's wiring: entry i drives gym's joints[i]
             try:
                 act[i : i + 1] = actions[agent]
             except KeyError:
