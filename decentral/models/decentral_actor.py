@@ -101,13 +101,8 @@ class DecentralActor(nn.Module):
         if masks is not None:  # batch mode: padded trajectories (T, N, ...) from their saved start states
             if hidden_state is None:
                 raise ValueError("hidden states not passed to DecentralActor during the policy update")
-            hidden = hidden_state[0]
-            inputs = self._net_inputs(obs)
-            means = []
-            for t in range(masks.shape[0]):
-                outputs, hidden = self.union([x[t] for x in inputs], hidden)
-                means.append(self._actions_from(outputs))
-            mean = unpad_trajectories(torch.stack(means), masks)
+            outputs, _ = self.union.forward_sequence(self._net_inputs(obs), hidden_state[0])
+            mean = unpad_trajectories(self._actions_from(outputs), masks)
         else:
             batch = obs.batch_size[0]
             if self.hidden_state is None:
@@ -189,9 +184,7 @@ class _ExportedDecentralPolicy(nn.Module):
 
     def __init__(self, actor: DecentralActor) -> None:
         super().__init__()
-        import copy
-
-        self.actor = copy.deepcopy(actor).cpu().eval()
+        self.actor = actor  # traced and saved right away, so no copy is needed
         self.obs_dims = [n.n_inputs for n in (self.actor.union.nets[i] for i in self.actor.agent_net)]
 
     def forward(self, obs: torch.Tensor, hidden: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
