@@ -10,7 +10,7 @@ connectome:
 brain:
   controller: decentral
   coordination: connectome
-  init: connectome
+  init: pytorch
   hidden_init: zeros
   activation: tanh
   p_in: 0.5

@@ -8,7 +8,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from decentral.brain.core import ACTIVATIONS, LayeredCore, ValueLayout
+from decentral.brain.core import ACTIVATIONS, LayeredCore, ValueLayout, is_tracing
 from decentral.brain.init import DEFAULT_DALE_SIGNS, INIT_SCHEMES, edge_init, pytorch_weights, transmitter_signs
 from decentral.brain.layering import color_layers, validate_layers
 
@@ -38,6 +38,10 @@ class BrainRNN(nn.Module):
     only) and an optional external drive d (`node_drive`, used by the coordination network). W is zero
     off the connectome edges and stays zero: only the edges are parameters. The action is a trainable linear
     readout of the output nodes' new states. Gradients flow through the whole tick and across ticks.
+
+    Use `initial_state` for a fresh (B, n) state, `forward` once per environment step (with autograd off
+    the weights are cached and the tick runs a compiled kernel), and `forward_sequence` to train on (T, B)
+    sequences: it gives the same values and gradients as T `forward` calls, about three times faster.
 
     Args:
         adjacency: (n, n) synapse counts, rows = presynaptic; every nonzero entry is an edge.
@@ -290,7 +294,8 @@ class BrainRNN(nn.Module):
             return torch.zeros(batch_size, self.n_nodes, dtype=p.dtype, device=p.device)
         return torch.randn(batch_size, self.n_nodes, generator=generator, dtype=p.dtype, device=p.device)
 
-    def reset_state(self, h: torch.Tensor, done: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
+    def reset_state(self, h: torch.Tensor, done: torch.Tensor,
+                    generator: torch.Generator | None = None) -> torch.Tensor:
         """Replace the rows of `h` whose episode ended (`done`, (B,) bools) by fresh initial states."""
         fresh = self.initial_state(h.shape[0], generator)
         return torch.where(done.reshape(-1, 1).to(torch.bool), fresh, h)
@@ -303,7 +308,7 @@ class BrainRNN(nn.Module):
         The cache key is every parameter's storage pointer and version counter, which any in-place update
         (optimiser step, `load_state_dict`, `.to()`) changes.
         """
-        if torch.is_grad_enabled() or torch.jit.is_tracing():
+        if torch.is_grad_enabled() or is_tracing():
             blocks = self.core.materialise(self.values())
             return blocks, self.core.matrices(blocks)
         key = tuple((p.data_ptr(), p._version) for p in self.value_parameters())
@@ -315,8 +320,7 @@ class BrainRNN(nn.Module):
 
     def forward(self, x: torch.Tensor, h: torch.Tensor, node_drive: torch.Tensor | None = None):
         """One tick: x (B, n_inputs), h (B, n_nodes), node_drive (B, n_nodes) -> (action (B, n_outputs), h_new)."""
-        blocks, mats = self.materialised()
-        return self.core.step(blocks, mats, x, h, node_drive, self.manual_backward)
+        return self.core.step(self, x, h, node_drive, self.manual_backward)
 
     def forward_sequence(self, xs: torch.Tensor, h0: torch.Tensor, node_drive: torch.Tensor | None = None):
         """T ticks at once: xs (T, B, n_inputs), h0 (B, n) -> (actions (T, B, n_outputs), h_T (B, n)).
@@ -325,4 +329,4 @@ class BrainRNN(nn.Module):
         once and the backward pass is one hand-written loop. No reset inside the sequence (PPO's recurrent
         storage splits trajectories at episode ends).
         """
-        return self.core.run(self.materialised()[0], xs, h0, node_drive, manual_backward=self.manual_backward)
+        return self.core.run(self, xs, h0, node_drive, manual_backward=self.manual_backward)

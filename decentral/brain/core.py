@@ -21,8 +21,8 @@ matrices whose values are the edge weights, so memory and work are proportional 
 Paths. The tick itself is in `decentral.brain.kernels`.
 - Autograd on (training): `_LayeredSequence`, a custom autograd Function. Its forward runs the in-place,
   TorchScript-compiled kernel; its backward is a hand-written backward through time (two small ops per
-  layer and tick, instead of about a dozen autograd nodes) and computes the weight gradients of the whole
-  sequence with one product per block (a sampled product, i.e. only on edges, for the sparse backend).
+  layer and tick, instead of about a dozen autograd nodes) and then computes the weight gradients of the
+  whole sequence at once, the edge gradients as two sampled products (only on the edges).
 - Autograd off (rollouts): the same in-place kernel; on the dense backend a `torch.jit.trace` of it, which
   unrolls the layer loop and is the cheapest to call.
 - While tracing (`torch.jit.trace` of a policy), or with `manual_backward=False`: the plain,
@@ -43,9 +43,11 @@ from decentral.brain.kernels import ACT_CODES
 ACTIVATIONS = ("tanh", "sigmoid", "relu", "identity")
 BACKENDS = ("auto", "dense", "sparse")
 
-# Node count from which "auto" uses the sparse backend. Measured on one CPU thread (benchmarks/brainrnn_speed.py):
-# dense is faster on the 143-node excerpt and unions of a few such nets, sparse on the 1,101-node graph.
-_AUTO_SPARSE_MIN_NODES = 512
+# Node count from which "auto" uses the sparse backend. Measured on one CPU thread (benchmarks/brainrnn_speed.py
+# and random graphs of 200-450 nodes): dense is faster on the 143-node excerpt (per-op overhead dominates),
+# sparse on the 1,101-node graph and on a 632-node union of four joint nets (block-diagonal, so mostly zeros);
+# between 200 and 450 nodes the two are within noise of each other.
+_AUTO_SPARSE_MIN_NODES = 256
 
 _EDGE, _INPUT, _BIAS, _OUT, _OUTBIAS = range(5)
 
@@ -105,6 +107,19 @@ def _csr_structure(rows: np.ndarray, cols: np.ndarray, n_rows: int):
 
 def _index(values: np.ndarray, dtype=torch.int64) -> torch.Tensor:
     return torch.as_tensor(np.ascontiguousarray(values)).to(dtype)
+
+
+def is_tracing() -> bool:
+    """True while `torch.jit.trace`, `torch.export` or `torch.compile` records the code."""
+    return torch.jit.is_tracing() or torch.compiler.is_compiling()
+
+
+def _silence_csr_beta_warning() -> None:
+    """Torch warns once per process that CSR support is in beta: trigger that warning here, silenced."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        torch.sparse_csr_tensor(torch.zeros(2, dtype=torch.int32), torch.zeros(0, dtype=torch.int32),
+                                torch.zeros(0), (1, 1), check_invariants=False)
 
 
 class LayeredCore(nn.Module):
@@ -183,45 +198,63 @@ class LayeredCore(nn.Module):
             if np.unique(flat).size != flat.size:
                 raise ValueError("two edges share the same (source, destination) pair")
 
-        # The small dense parts, in both backends: WinT (n, n_in), bias (n), Wout (n, n_out), bout (n_out).
-        in_sel, bias_sel, out_sel, ob_sel = (kind == _INPUT), (kind == _BIAS), (kind == _OUT), (kind == _OUTBIAS)
-        if np.bincount(a[bias_sel], minlength=n).max(initial=0) > 1:
+        if np.bincount(a[kind == _BIAS], minlength=n).max(initial=0) > 1:
             raise ValueError("a node has two biases")
-
-        def small_dest(base_win, base_bias, base_wout, base_bout, junk):
-            dest = np.full(self.n_values, junk, dtype=np.int64)
-            dest[in_sel] = base_win + position[b[in_sel]] * self.n_inputs + a[in_sel]
-            dest[bias_sel] = base_bias + position[a[bias_sel]]
-            dest[out_sel] = base_wout + position[a[out_sel]] * self.n_outputs + b[out_sel]
-            dest[ob_sel] = base_bout + a[ob_sel]
-            return dest
-
-        n_win, n_wout = n * self.n_inputs, n * self.n_outputs
-        if backend == "dense":
-            seg = [n_win, n, n * n] + [rr * cc for rr, cc in self.block_shapes] + [n_wout, self.n_outputs]
-            base = np.concatenate([[0], np.cumsum(seg)])
-            dest = small_dest(base[0], base[1], base[-3], base[-2], -1)
-            dest[r_ids] = base[2] + r_rows * n + r_cols
-            for j, (rows, cols, ids, (_, cc)) in enumerate(blocks):
-                dest[ids] = base[3 + j] + rows * cc + cols
-        else:
-            seg = [n_win, n, n_wout, self.n_outputs, 1]  # the last slot swallows the edge values
-            base = np.concatenate([[0], np.cumsum(seg)])
-            dest = small_dest(base[0], base[1], base[2], base[3], base[4])
-            self._build_csr([(r_rows, r_cols, r_ids, (n, n))] + blocks, position, off, f_layer, f_rows_all,
-                            f_cols_all)
-        self.segments = [int(v) for v in seg]
-        if (dest < 0).any():
-            raise ValueError("every value of the layout must have a destination")
-        self.register_buffer("dest", _index(dest), persistent=False)
-        self.total = int(base[-1])
+        self._build_dense_layout(kind, a, b, position, (r_rows, r_cols, r_ids), blocks)
+        if backend == "sparse":
+            self._build_csr([(r_rows, r_cols, r_ids, (n, n))] + blocks, kind, a, b, position)
+        # The merged pattern of all forward edges, rows and columns in internal order.
+        self._build_gradient_maps(kind, a, b, position, (r_rows, r_cols, r_ids),
+                                  (position[dst[fwd]], position[src[fwd]], f_ids_all))
+        _silence_csr_beta_warning()
         # Inference runs a traced tick on the dense backend (see `fast_tick`); tests may switch it off.
         self.jit_inference = True
         self._traced: dict = {}
 
-    def _build_csr(self, blocks, position, off, f_layer, f_rows, f_cols) -> None:
-        """CSR structures (int32, as MKL wants) of R and of every F_j, their transposes, and the merged F pattern."""
-        csr_ids, nnz, f_internal = [], [], []
+    def _place_small_values(self, kind, a, b, position, base, junk: int) -> np.ndarray:
+        """Destinations of the non-edge values in a buffer laid out [..., WinT, bias, ..., Wout, bout, ...].
+
+        `base` gives the offsets of the WinT (n, n_in), bias (n), Wout (n, n_out) and bout (n_out) segments;
+        edge values go to `junk`.
+        """
+        base_win, base_bias, base_wout, base_bout = base
+        dest = np.full(self.n_values, junk, dtype=np.int64)
+        sel = kind == _INPUT
+        dest[sel] = base_win + position[b[sel]] * self.n_inputs + a[sel]
+        sel = kind == _BIAS
+        dest[sel] = base_bias + position[a[sel]]
+        sel = kind == _OUT
+        dest[sel] = base_wout + position[a[sel]] * self.n_outputs + b[sel]
+        sel = kind == _OUTBIAS
+        dest[sel] = base_bout + a[sel]
+        return dest
+
+    def _build_dense_layout(self, kind, a, b, position, r_block, blocks) -> None:
+        """Dense buffer [WinT, bias, R, F_0.., Wout, bout] (the dense backend's, and any backend's in traces)."""
+        n = self.n_nodes
+        seg = ([n * self.n_inputs, n, n * n] + [rr * cc for rr, cc in self.block_shapes]
+               + [n * self.n_outputs, self.n_outputs])
+        base = np.concatenate([[0], np.cumsum(seg)])
+        dest = self._place_small_values(kind, a, b, position, (base[0], base[1], base[-3], base[-2]), -1)
+        r_rows, r_cols, r_ids = r_block
+        dest[r_ids] = base[2] + r_rows * n + r_cols
+        for j, (rows, cols, ids, (_, n_cols)) in enumerate(blocks):
+            dest[ids] = base[3 + j] + rows * n_cols + cols
+        if (dest < 0).any():
+            raise ValueError("every value of the layout must have a destination")
+        self.register_buffer("_dense_dest", _index(dest), persistent=False)
+        self._dense_segments, self._dense_total = [int(v) for v in seg], int(base[-1])
+
+    def _build_csr(self, blocks, kind, a, b, position) -> None:
+        """Sparse backend: a small dense buffer [WinT, bias, Wout, bout], and CSR structures of R and of every
+        F_j and of their transposes (int32 indices, as MKL wants them; torch would convert on every call)."""
+        n = self.n_nodes
+        seg = [n * self.n_inputs, n, n * self.n_outputs, self.n_outputs, 1]  # the last slot swallows edges
+        base = np.concatenate([[0], np.cumsum(seg)])
+        small_dest = self._place_small_values(kind, a, b, position, base[:4], int(base[4]))
+        self.register_buffer("_small_dest", _index(small_dest), persistent=False)
+        self._small_segments, self._small_total = [int(v) for v in seg], int(base[-1])
+        csr_ids, nnz = [], []
         for j, (rows, cols, ids, (n_rows, n_cols)) in enumerate(blocks):
             order_j, crow, col = _csr_structure(rows, cols, n_rows)
             t_order, crow_t, col_t = _csr_structure(cols[order_j], rows[order_j], n_cols)
@@ -230,40 +263,48 @@ class LayeredCore(nn.Module):
             for name, value in (("crow", crow), ("col", col), ("crowt", crow_t), ("colt", col_t)):
                 self.register_buffer(f"_{name}{j}", _index(value, torch.int32), persistent=False)
             self.register_buffer(f"_torder{j}", _index(t_order), persistent=False)
-            if j > 0:  # this block's entries as (row, col) of the full internal n x n matrix, in CSR order
-                k = np.flatnonzero(np.asarray(self.block_of) == j - 1)[0]
-                f_internal.append((rows[order_j] + off[k + 1], cols[order_j] + off[k]))
         self.register_buffer("csr_ids", _index(np.concatenate(csr_ids)), persistent=False)
         self.nnz = nnz
-        # All forward edges as one n x n pattern: their weight gradients are then one sampled product.
+
+    def _build_gradient_maps(self, kind, a, b, position, r_block, f_block) -> None:
+        """Patterns and index maps with which the backward pass returns d loss / d values directly.
+
+        Edge gradients are computed only on edges, as two sampled products (all recurrent edges against the
+        previous states, all forward edges against the current states), whatever the backend; the small
+        dense parts come from ordinary products. `_grad_map` then picks each value's gradient out of
+        [recurrent edges (CSR order), forward edges (CSR order), WinT, bias, Wout, bout].
+        """
         n = self.n_nodes
-        rows = np.concatenate([r for r, _ in f_internal]) if f_internal else np.zeros(0, dtype=np.int64)
-        cols = np.concatenate([c for _, c in f_internal]) if f_internal else np.zeros(0, dtype=np.int64)
-        m_order, crow, col = _csr_structure(rows, cols, n)
-        inverse = np.empty_like(m_order)
-        inverse[m_order] = np.arange(m_order.size)
-        self.register_buffer("_fcrow", _index(crow, torch.int32), persistent=False)
-        self.register_buffer("_fcol", _index(col, torch.int32), persistent=False)
-        self.register_buffer("_f_from_merged", _index(inverse), persistent=False)
-        with warnings.catch_warnings():  # the "CSR support is in beta" warning fires once per process
-            warnings.simplefilter("ignore")
-            torch.sparse_csr_tensor(torch.zeros(2, dtype=torch.int32), torch.zeros(0, dtype=torch.int32),
-                                    torch.zeros(0), (1, 1), check_invariants=False)
+        (r_rows, r_cols, r_ids), (f_rows, f_cols, f_ids) = r_block, f_block
+        r_order, r_crow, r_col = _csr_structure(r_rows, r_cols, n)
+        f_order, f_crow, f_col = _csr_structure(f_rows, f_cols, n)
+        for name, value in (("_rcrow", r_crow), ("_rcol", r_col), ("_fcrow", f_crow), ("_fcol", f_col)):
+            self.register_buffer(name, _index(value, torch.int32), persistent=False)
+        n_edges = r_order.size + f_order.size
+        base = n_edges + np.cumsum([0, n * self.n_inputs, n, n * self.n_outputs])
+        grad_map = self._place_small_values(kind, a, b, position, base, -1)
+        grad_map[r_ids[r_order]] = np.arange(r_order.size)
+        grad_map[f_ids[f_order]] = r_order.size + np.arange(f_order.size)
+        self.register_buffer("_grad_map", _index(grad_map), persistent=False)
 
     # ----------------------------------------------------------------------------------------------------
     # Materialisation: one scatter from the value vector to the blocks.
-    def materialise(self, values: torch.Tensor) -> list[torch.Tensor]:
-        """Blocks [WinT, bias, R, F_0.., Wout, bout]; R and F_j are dense (dense) or CSR value vectors (sparse)."""
-        if values.shape != (self.n_values,):
+    def materialise(self, values: torch.Tensor, dense: bool | None = None) -> list[torch.Tensor]:
+        """Blocks [WinT, bias, R, F_0.., Wout, bout] from the flat values, with one scatter.
+
+        R and F_j are dense matrices (dense backend, or ``dense=True``) or CSR value vectors (sparse).
+        """
+        if not is_tracing() and values.shape != (self.n_values,):
             raise ValueError(f"expected {self.n_values} values, got shape {tuple(values.shape)}")
         n, n_in, n_out = self.n_nodes, self.n_inputs, self.n_outputs
-        buf = values.new_zeros(self.total).index_add(0, self.dest, values)
-        if self.backend == "dense":
-            parts = buf.split(self.segments)
+        if dense or (dense is None and self.backend == "dense"):
+            parts = values.new_zeros(self._dense_total).index_add(0, self._dense_dest, values).split(
+                self._dense_segments)
             win, bias, r = parts[0].view(n, n_in), parts[1], parts[2].view(n, n)
             fs = [parts[3 + j].view(shape) for j, shape in enumerate(self.block_shapes)]
             return [win, bias, r, *fs, parts[-2].view(n, n_out), parts[-1]]
-        win, bias, wout, bout, _ = buf.split(self.segments)
+        small = values.new_zeros(self._small_total).index_add(0, self._small_dest, values)
+        win, bias, wout, bout, _ = small.split(self._small_segments)
         edge_values = values.index_select(0, self.csr_ids).split(self.nnz)
         return [win.view(n, n_in), bias, *edge_values, wout.view(n, n_out), bout]
 
@@ -276,10 +317,10 @@ class LayeredCore(nn.Module):
         return torch.sparse_csr_tensor(getattr(self, f"_crow{j}"), getattr(self, f"_col{j}"), vals, shape,
                                        check_invariants=False)
 
-    def matrices(self, blocks: list[torch.Tensor]):
+    def matrices(self, blocks: list[torch.Tensor], dense: bool | None = None):
         """(WinT, bias, R, [F_j], Wout, bout) as operands of `torch.addmm` (dense or CSR)."""
         win, bias, *mid, wout, bout = blocks
-        if self.backend == "sparse":
+        if self.backend == "sparse" and not dense:
             mid = [self._csr(j, v) for j, v in enumerate(mid)]
         return win, bias, mid[0], list(mid[1:]), wout, bout
 
@@ -303,18 +344,18 @@ class LayeredCore(nn.Module):
         the sparse backend calls the scripted kernel.
         """
         win, bias, r, fs, wout, bout = mats
-        if self.backend != "dense" or not self.jit_inference:
-            s = x.new_empty(self.n_nodes, x.shape[0])
-            y = x.new_empty(x.shape[0], self.n_outputs)
-            h_new = kernels.scripted("tick_into")(x, h, drive, win, bias, r, fs, wout, bout, *self._structure(), s, y)
-            return y, h_new
-        key = (x.device, x.dtype, drive is None)
-        traced = self._traced.get(key)
-        inputs = (x, h) + (() if drive is None else (drive,)) + (win, bias, r, *fs, wout, bout)
-        if traced is None:
-            traced = self._trace_tick(inputs, drive is not None, len(fs))
-            self._traced[key] = traced
-        return traced(*inputs)
+        if self.backend == "dense" and self.jit_inference:
+            key = (x.device, x.dtype, drive is None)
+            inputs = (x, h) + (() if drive is None else (drive,)) + (win, bias, r, *fs, wout, bout)
+            traced = self._traced.get(key)
+            if traced is None:
+                traced = self._traced[key] = self._trace_tick(inputs, drive is not None, len(fs))
+            if traced is not None:
+                return traced(*inputs)
+        s = x.new_empty(self.n_nodes, x.shape[0])
+        y = x.new_empty(x.shape[0], self.n_outputs)
+        h_new = kernels.scripted("tick_into")(x, h, drive, win, bias, r, fs, wout, bout, *self._structure(), s, y)
+        return y, h_new
 
     def _trace_tick(self, inputs, has_drive: bool, n_blocks: int):
         structure = self._structure()
@@ -332,65 +373,89 @@ class LayeredCore(nn.Module):
 
         with torch.no_grad(), warnings.catch_warnings():
             warnings.simplefilter("ignore", torch.jit.TracerWarning)
-            return torch.jit.trace(infer, inputs, check_trace=False)
+            warnings.simplefilter("ignore", DeprecationWarning)  # torch 2.13 deprecates torch.jit
+            try:
+                return torch.jit.trace(infer, inputs, check_trace=False)
+            except Exception:  # pragma: no cover - tracing unavailable: use the scripted kernel
+                self.jit_inference = False
+                return None
 
     def __getstate__(self):
         state = dict(super().__getstate__())
         state["_traced"] = {}  # traced functions are rebuilt on demand, never pickled
         return state
 
-    def step(self, blocks: list[torch.Tensor], mats, x: torch.Tensor, h: torch.Tensor,
-             drive: torch.Tensor | None = None, manual_backward: bool = True):
-        """One tick with the fastest path for the current autograd mode: -> y (B, n_out), h_new (B, n)."""
+    def step(self, owner, x: torch.Tensor, h: torch.Tensor, drive: torch.Tensor | None = None,
+             manual_backward: bool = True):
+        """One tick with the fastest path for the current autograd mode: -> y (B, n_out), h_new (B, n).
+
+        `owner` (a BrainRNN or a union) provides `values()` (differentiable) and `materialised()` (cached
+        blocks and matrices for inference).
+        """
+        if is_tracing():  # plain differentiable ops on dense weights built from the parameters
+            values = owner.values()
+            return self.tick(self.matrices(self.materialise(values, dense=True), dense=True), x, h, drive)
         if x.dim() != 2 or x.shape[1] != self.n_inputs or h.shape != (x.shape[0], self.n_nodes):
             raise ValueError(f"expected x (B, {self.n_inputs}) and h (B, {self.n_nodes}), "
                              f"got {tuple(x.shape)} and {tuple(h.shape)}")
         if drive is not None and drive.shape != h.shape:
             raise ValueError(f"node_drive must have shape {tuple(h.shape)}, got {tuple(drive.shape)}")
-        if torch.jit.is_tracing():
-            return self.tick(mats, x, h, drive)
-        if self._needs_grad(blocks, x, h, drive):
+        if self._needs_grad(owner, x, h, drive):
             if not manual_backward:
-                return self.tick(mats, x, h, drive)
+                return self.tick(owner.materialised()[1], x, h, drive)
             ys, h_new = _LayeredSequence.apply(self, x.unsqueeze(0), h,
-                                               None if drive is None else drive.unsqueeze(0), *blocks)
+                                               None if drive is None else drive.unsqueeze(0), owner.values())
             return ys[0], h_new
-        return self.fast_tick(mats, x, h, drive)
+        return self.fast_tick(owner.materialised()[1], x, h, drive)
 
     @staticmethod
-    def _needs_grad(blocks, x, h, drive) -> bool:
-        return torch.is_grad_enabled() and (any(b.requires_grad for b in blocks) or x.requires_grad
-                                            or h.requires_grad or (drive is not None and drive.requires_grad))
+    def _needs_grad(owner, x, h, drive) -> bool:
+        return torch.is_grad_enabled() and (
+            any(p.requires_grad for p in owner.value_parameters()) or x.requires_grad or h.requires_grad
+            or (drive is not None and drive.requires_grad))
 
-    def run(self, blocks: list[torch.Tensor], xs: torch.Tensor, h0: torch.Tensor,
-            drives: torch.Tensor | None = None, manual_backward: bool = True):
+    def run(self, owner, xs: torch.Tensor, h0: torch.Tensor, drives: torch.Tensor | None = None,
+            manual_backward: bool = True):
         """T ticks: xs (T, B, n_in), h0 (B, n), drives (T, B, n) | None -> ys (T, B, n_out), h_T (B, n)."""
+        if is_tracing():
+            mats = self.matrices(self.materialise(owner.values(), dense=True), dense=True)
+            ys, h = [], h0
+            for t in range(xs.shape[0]):
+                y, h = self.tick(mats, xs[t], h, None if drives is None else drives[t])
+                ys.append(y)
+            return torch.stack(ys), h
         if xs.dim() != 3 or xs.shape[2] != self.n_inputs:
             raise ValueError(f"inputs must have shape (T, B, {self.n_inputs}), got {tuple(xs.shape)}")
         if h0.shape != (xs.shape[1], self.n_nodes):
             raise ValueError(f"hidden state must have shape ({xs.shape[1]}, {self.n_nodes}), got {tuple(h0.shape)}")
         if drives is not None and drives.shape != (xs.shape[0], xs.shape[1], self.n_nodes):
             raise ValueError(f"node drive must have shape {(xs.shape[0], xs.shape[1], self.n_nodes)}")
-        needs_grad = self._needs_grad(blocks, xs, h0, drives)
-        if torch.jit.is_tracing() or (needs_grad and not manual_backward):
-            mats = self.matrices(blocks)
+        needs_grad = self._needs_grad(owner, xs, h0, drives)
+        if needs_grad and not manual_backward:
+            mats = owner.materialised()[1]
             ys, h = [], h0
             for t in range(xs.shape[0]):
                 y, h = self.tick(mats, xs[t], h, None if drives is None else drives[t])
                 ys.append(y)
             return torch.stack(ys), h
         if needs_grad:
-            return _LayeredSequence.apply(self, xs, h0, drives, *blocks)
-        win, bias, r, fs, wout, bout = self.matrices(blocks)
+            return _LayeredSequence.apply(self, xs, h0, drives, owner.values())
+        win, bias, r, fs, wout, bout = owner.materialised()[1]
         ys, h, _ = kernels.scripted("seq_forward")(xs, h0, drives, win, bias, r, fs, wout, bout, *self._structure())
         return ys, h
 
 
 class _LayeredSequence(torch.autograd.Function):
-    """T layered ticks with a hand-written backward through time (see the module docstring)."""
+    """T layered ticks from the flat value vector, with a hand-written backward through time.
+
+    Inputs (core, xs (T, B, n_in), h0 (B, n), drives (T, B, n) | None, values (n_values,)); outputs
+    ys (T, B, n_out) and h_T (B, n). The weights are materialised inside, without autograd, and the
+    backward returns d loss / d values directly (see `LayeredCore._build_gradient_maps`).
+    """
 
     @staticmethod
-    def forward(ctx, core: LayeredCore, xs, h0, drives, *blocks):
+    def forward(ctx, core: LayeredCore, xs, h0, drives, values):
+        blocks = core.materialise(values)
         win, bias, r, fs, wout, bout = core.matrices(blocks)
         ys, h_T, S = kernels.scripted("seq_forward")(xs, h0, drives, win, bias, r, fs, wout, bout,
                                                       *core._structure())
@@ -404,10 +469,9 @@ class _LayeredSequence(torch.autograd.Function):
     def backward(ctx, gys, gh):
         core: LayeredCore = ctx.core
         xs, h0, S, *blocks = ctx.saved_tensors
-        T, B, n, L, off = xs.shape[0], xs.shape[1], core.n_nodes, core.n_layers, core.offsets
+        T, B, n = xs.shape[0], xs.shape[1], core.n_nodes
         win, bias, r_blk, *f_blks, wout, bout = blocks
-        sparse = core.backend == "sparse"
-        if sparse:
+        if core.backend == "sparse":
             r_t = core._csr(0, r_blk, transposed=True)
             f_t = [core._csr(j + 1, v, transposed=True) for j, v in enumerate(f_blks)]
         else:
@@ -416,41 +480,33 @@ class _LayeredSequence(torch.autograd.Function):
         gh = S.new_zeros(B, n) if gh is None else gh
         G_all, g_state = kernels.scripted("seq_backward")(gys, gh, S, wout, r_t, f_t, core.order, core.sizes,
                                                           core.offsets, core.remain, core.block_of, core.act_code)
-
-        # Weight gradients of the whole sequence at once: time and batch form one axis of length T*B.
-        need = ctx.needs_input_grad  # (core, xs, h0, drives, win, bias, R, F_0.., wout, bout)
-        Gp = G_all.view(n, T * B)
-        Sp = S.view(n, T * B)
-        grads: list[torch.Tensor | None] = [None] * len(blocks)
+        need = ctx.needs_input_grad  # (core, xs, h0, drives, values)
+        g_values = None
         if need[4]:
-            grads[0] = Gp @ xs.reshape(T * B, core.n_inputs)
-        if need[5]:
-            grads[1] = Gp.sum(1)
-        if need[6]:
-            # The recurrent edges multiply the previous tick's state, in state order.
+            # Time and batch form one axis of length T*B, so each gradient is one product for the sequence.
+            Gp, Sp = G_all.view(n, T * B), S.view(n, T * B)
+            # Recurrent edges multiply the previous tick's state (state order).
             Hp = torch.cat([h0.t().unsqueeze(1), S[:, :-1].index_select(0, core.position)], 1).view(n, T * B)
-            if sparse:  # only the entries on edges: a sampled product
-                grads[2] = torch.sparse.sampled_addmm(core._csr(0, r_blk), Gp, Hp.t(), beta=0.0).values()
-            else:
-                grads[2] = Gp @ Hp.t()
-        if core.n_blocks and any(need[7:7 + core.n_blocks]):
-            if sparse:
-                pattern = torch.sparse_csr_tensor(core._fcrow, core._fcol, Sp.new_zeros(core._fcol.shape[0]),
-                                                  (n, n), check_invariants=False)
-                merged = torch.sparse.sampled_addmm(pattern, Gp, Sp.t(), beta=0.0).values()
-                grads[3:3 + core.n_blocks] = merged.index_select(0, core._f_from_merged).split(core.nnz[1:])
-            else:
-                for k in range(L - 1):
-                    j = core.block_of[k]
-                    if j >= 0:
-                        grads[3 + j] = Gp[off[k + 1]:] @ Sp[off[k]:off[k + 1]].t()
-        gy = gys.view(T * B, core.n_outputs)
-        if need[-2]:
-            grads[-2] = Sp @ gy
-        if need[-1]:
-            grads[-1] = gy.sum(0)
-        g_xs = (Gp.t() @ win).view(T, B, core.n_inputs) if need[1] else None
+            gy = gys.view(T * B, core.n_outputs)
+            g_values = torch.cat([
+                _sampled(core._rcrow, core._rcol, Gp, Hp),
+                _sampled(core._fcrow, core._fcol, Gp, Sp),
+                (Gp @ xs.reshape(T * B, core.n_inputs)).view(-1),
+                Gp.sum(1),
+                (Sp @ gy).view(-1),
+                gy.sum(0),
+            ]).index_select(0, core._grad_map)
+        g_xs = (G_all.view(n, T * B).t() @ win).view(T, B, core.n_inputs) if need[1] else None
         g_h0 = g_state.t() if need[2] else None
-        g_drives = (Gp.index_select(0, core.position).t().reshape(T, B, n)
+        g_drives = (G_all.view(n, T * B).index_select(0, core.position).t().reshape(T, B, n)
                     if ctx.has_drive and need[3] else None)
-        return (None, g_xs, g_h0, g_drives, *grads)
+        return None, g_xs, g_h0, g_drives, g_values
+
+
+def _sampled(crow: torch.Tensor, col: torch.Tensor, G: torch.Tensor, X: torch.Tensor) -> torch.Tensor:
+    """(G @ X^T)[i, j] for the entries (i, j) of a CSR pattern only, in CSR order."""
+    if col.shape[0] == 0:
+        return G.new_zeros(0)
+    pattern = torch.sparse_csr_tensor(crow, col, G.new_zeros(col.shape[0]), (G.shape[0], X.shape[0]),
+                                      check_invariants=False)
+    return torch.sparse.sampled_addmm(pattern, G, X.t(), beta=0.0).values()

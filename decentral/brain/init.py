@@ -66,7 +66,7 @@ def transmitter_signs(transmitters: list[str | None], dale_signs: dict[str, floa
         key = str(name).strip().lower() if name is not None and str(name).strip() and str(name) != "nan" else "unknown"
         if key not in signs:
             if "unknown" not in signs:
-                raise ValueError(f"transmitter {name!r} of node {i} has no sign in dale_signs and there is no 'unknown'")
+                raise ValueError(f"transmitter {name!r} of node {i} has no sign in dale_signs (and no 'unknown')")
             key = "unknown"
         value = signs[key]
         if value not in (1.0, -1.0):

@@ -23,6 +23,7 @@ a module records ordinary differentiable ops.
 
 from __future__ import annotations
 
+import warnings
 from typing import List, Optional, Tuple
 
 import torch
@@ -98,6 +99,8 @@ def tick_into(x: torch.Tensor, h: torch.Tensor, drive: Optional[torch.Tensor], w
     acc.addmm_(r, h.t())
     if drive is not None:
         acc.add_(drive.t().index_select(0, order))
+    # (not unsafe_split: its outputs are not annotated as aliases, and TorchScript would then reorder
+    # the in-place writes below)
     acc_k = acc.split(sizes, 0)
     s_k = s.split(sizes, 0)
     L = len(sizes)
@@ -144,13 +147,16 @@ def seq_backward(gys: torch.Tensor, gh: torch.Tensor, S: torch.Tensor, wout: tor
     f_t applied to the pre-activation gradients of the later layers, which are already known.
     """
     T = S.shape[1]
+    B = S.shape[2]
     L = len(sizes)
     G_all = torch.empty_like(S)
+    # the readout's share of d loss / d outputs, for all ticks at once: (n, T, B)
+    GY = torch.mm(wout, gys.view(T * B, wout.shape[1]).t()).view(S.shape)
     g_state = gh.t()
     for i in range(T):
         t = T - 1 - i
         G = G_all[:, t]
-        gs = torch.addmm(g_state.index_select(0, order), wout, gys[t].t())  # d loss / d outputs of tick t
+        gs = GY[:, t] + g_state.index_select(0, order)  # d loss / d outputs of tick t
         gs_k = gs.split(sizes, 0)
         s_k = S[:, t].split(sizes, 0)
         G_k = G.split(sizes, 0)
@@ -177,7 +183,9 @@ def scripted(name: str):
     if fn is None:
         plain = {"tick_into": tick_into, "seq_forward": seq_forward, "seq_backward": seq_backward}[name]
         try:
-            fn = torch.jit.script(plain)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", DeprecationWarning)  # torch 2.13 deprecates torch.jit
+                fn = torch.jit.script(plain)
         except Exception:  # pragma: no cover - TorchScript unavailable in this build
             fn = plain
         _SCRIPTED[name] = fn

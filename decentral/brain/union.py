@@ -20,7 +20,7 @@ import torch
 from torch import nn
 
 from decentral.brain.brain_rnn import BrainRNN
-from decentral.brain.core import LayeredCore, ValueLayout
+from decentral.brain.core import LayeredCore, ValueLayout, is_tracing
 from decentral.brain.init import INIT_SCHEMES, edge_init, transmitter_signs
 
 DelayedEdge = tuple[int, int, int, int, float]
@@ -149,7 +149,7 @@ class BrainRNNUnion(nn.Module):
         The cache key is every parameter's storage pointer and version counter, which any in-place update
         (optimiser step, `load_state_dict`, `.to()`) changes.
         """
-        if torch.is_grad_enabled() or torch.jit.is_tracing():
+        if torch.is_grad_enabled() or is_tracing():
             blocks = self.core.materialise(self.values())
             return blocks, self.core.matrices(blocks)
         key = tuple((p.data_ptr(), p._version) for p in self.value_parameters())
@@ -167,28 +167,29 @@ class BrainRNNUnion(nn.Module):
         """(B, hidden_size): every member's `initial_state`, concatenated."""
         return torch.cat([net.initial_state(batch_size, generator) for net in self.nets], 1)
 
-    def reset_state(self, h: torch.Tensor, done: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
+    def reset_state(self, h: torch.Tensor, done: torch.Tensor,
+                    generator: torch.Generator | None = None) -> torch.Tensor:
         fresh = self.initial_state(h.shape[0], generator)
         return torch.where(done.reshape(-1, 1).to(torch.bool), fresh, h)
 
     def _cat_inputs(self, xs: list[torch.Tensor], dim: int) -> torch.Tensor:
         if len(xs) != len(self.nets):
             raise ValueError(f"expected {len(self.nets)} input tensors, got {len(xs)}")
-        for k, (x, width) in enumerate(zip(xs, self.n_inputs)):
-            if x.shape[-1] != width:
-                raise ValueError(f"input {k} must have {width} columns, got shape {tuple(x.shape)}")
+        if not is_tracing():
+            for k, (x, width) in enumerate(zip(xs, self.n_inputs)):
+                if x.shape[-1] != width:
+                    raise ValueError(f"input {k} must have {width} columns, got shape {tuple(x.shape)}")
         return torch.cat(list(xs), dim)
 
     def forward(self, xs: list[torch.Tensor], h: torch.Tensor, node_drive: torch.Tensor | None = None):
         """One tick: xs[k] (B, n_inputs_k), h (B, hidden_size) -> ([actions (B, n_outputs_k)], h_new)."""
         x = self._cat_inputs(xs, 1)
-        blocks, mats = self.materialised()
-        y, h_new = self.core.step(blocks, mats, x, h, node_drive, self.manual_backward)
+        y, h_new = self.core.step(self, x, h, node_drive, self.manual_backward)
         return list(y.split(self.n_outputs, 1)), h_new
 
     def forward_sequence(self, xs_seq: list[torch.Tensor], h0: torch.Tensor, node_drive: torch.Tensor | None = None):
         """T ticks: xs_seq[k] (T, B, n_inputs_k), h0 (B, H) -> ([actions (T, B, n_outputs_k)], h_T)."""
-        ys, h = self.core.run(self.materialised()[0], self._cat_inputs(xs_seq, 2), h0, node_drive,
+        ys, h = self.core.run(self, self._cat_inputs(xs_seq, 2), h0, node_drive,
                               manual_backward=self.manual_backward)
         return list(ys.split(self.n_outputs, 2)), h
 
