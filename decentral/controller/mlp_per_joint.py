@@ -13,7 +13,8 @@ def brainrnn_trainable_parameters(wiring: dict) -> int:
     from decentral.brain import BrainRNN
 
     net = BrainRNN.from_wiring(wiring)
-    return net.num_trainable_parameters()
+    # BrainRNN stores one weight per edge (no dense masked matrix), so numel counts exactly the trainable values.
+    return sum(p.numel() for p in net.parameters() if p.requires_grad)
 
 
 def mlp_parameters(n_in: int, hidden: list[int], n_out: int = 1) -> int:
