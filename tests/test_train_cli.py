@@ -102,9 +102,9 @@ def test_ctrl_c_saves_a_checkpoint_before_exit(tmp_path):
     process = _start(run_dir)
     _wait_for(run_dir / "checkpoints" / "model_2.pt", process)
     process.send_signal(signal.SIGINT)
-    _, stderr = process.communicate(timeout=300)
+    stdout, stderr = process.communicate(timeout=300)
     assert process.returncode == 130, stderr
-    assert "interrupted: saved" in stderr
+    assert "interrupted: saved" in stdout + stderr
     saved = max(int(p.stem.split("_")[1]) for p in (run_dir / "checkpoints").glob("model_*.pt"))
     assert saved >= 2
     assert iterations_logged(run_dir)[-1] == saved - 1

@@ -43,6 +43,7 @@ class JointWalkerRslEnv(VecEnv):
         self.episode_lengths: list[int] = []
         self.episode_shaped_returns: list[np.ndarray] = []
         self._shaped = np.zeros((self.num_envs, len(self.agents)))
+        self._native_sum, self._native_steps = 0.0, 0
         self._obs: TensorDict | None = None
 
     # -- schedule hooks --------------------------------------------------------------------------------
@@ -77,6 +78,8 @@ class JointWalkerRslEnv(VecEnv):
         done = terminated | truncated
         self.episode_length_buf += 1
         self._shaped += rewards
+        self._native_sum += float(np.sum(infos["reward_native"]))
+        self._native_steps += self.num_envs
         for env in np.flatnonzero(done):
             self.episode_returns.append(float(infos["episode_return"][env]))
             self.episode_lengths.append(int(infos["episode_length"][env]))
@@ -93,8 +96,10 @@ class JointWalkerRslEnv(VecEnv):
 
     def pop_episode_stats(self) -> dict[str, list]:
         stats = {"returns": self.episode_returns, "lengths": self.episode_lengths,
-                 "shaped_returns": self.episode_shaped_returns}
+                 "shaped_returns": self.episode_shaped_returns,
+                 "native_reward_per_step": self._native_sum / max(self._native_steps, 1)}
         self.episode_returns, self.episode_lengths, self.episode_shaped_returns = [], [], []
+        self._native_sum, self._native_steps = 0.0, 0
         return stats
 
     def close(self) -> None:

@@ -105,7 +105,9 @@ class BrainRNN(nn.Module):
             if is_motor.shape != (n,):
                 raise ValueError(f"is_motor must have {n} entries, got {is_motor.shape[0]}")
         if transmitters is not None:
-            transmitters = [None if t is None else str(t) for t in transmitters]
+            # pandas gives NaN for a missing transmitter: keep it as None ("unknown")
+            transmitters = [None if t is None or (isinstance(t, float) and np.isnan(t)) else str(t)
+                            for t in transmitters]
             if len(transmitters) != n:
                 raise ValueError(f"transmitters must have {n} entries, got {len(transmitters)}")
         self.name = str(name)
@@ -152,10 +154,8 @@ class BrainRNN(nn.Module):
         weights, signs = edge_init(init, counts, counts.max(initial=1.0), in_degree[dst], src_sign, gen)
         dtype = torch.get_default_dtype()
         self.edge_weight = nn.Parameter(weights.to(dtype))
-        if signs is not None:
-            self.register_buffer("edge_sign", signs.to(dtype))
-        else:
-            self.edge_sign = None
+        # Fixed Dale signs (None unless init="dale"); derived from the wiring, so not in the state_dict.
+        self.register_buffer("edge_sign", None if signs is None else signs.to(dtype), persistent=False)
         self.bias = nn.Parameter(pytorch_weights(in_degree, gen).to(dtype))
         n_in_nodes, n_out_nodes = self.input_nodes.size, self.output_nodes.size
         self.input_weight = nn.Parameter(
@@ -298,7 +298,7 @@ class BrainRNN(nn.Module):
                     generator: torch.Generator | None = None) -> torch.Tensor:
         """Replace the rows of `h` whose episode ended (`done`, (B,) bools) by fresh initial states."""
         fresh = self.initial_state(h.shape[0], generator)
-        return torch.where(done.reshape(-1, 1).to(torch.bool), fresh, h)
+        return torch.where(torch.as_tensor(done, device=h.device).reshape(-1, 1).bool(), fresh, h)
 
     # ----------------------------------------------------------------------------------------------------
     # Evaluation.

@@ -70,7 +70,6 @@ class BrainRNNUnion(nn.Module):
         self._check_delayed(src_net, src_node, dst_net, dst_node, counts)
         offsets = np.asarray(self.node_offsets)
         g_src, g_dst = offsets[src_net] + src_node, offsets[dst_net] + dst_node
-        self._delayed_global = (g_src, g_dst)
 
         # Delayed-edge weights, initialised per source network's scheme (or `init`).
         n_max = max([counts.max(initial=0.0)] + [net._adjacency.max(initial=0.0) for net in nets] + [1.0])
@@ -96,9 +95,9 @@ class BrainRNNUnion(nn.Module):
             weight[sel] = w
             if s is not None:
                 sign[sel] = s
-        dtype = torch.get_default_dtype()
-        self.delayed_weight = nn.Parameter(weight.to(dtype))
-        self.register_buffer("delayed_sign", sign.to(dtype), persistent=False)
+        like = nets[0].edge_weight  # same dtype and device as the members
+        self.delayed_weight = nn.Parameter(weight.to(like))
+        self.register_buffer("delayed_sign", sign.to(like), persistent=False)
         self._any_dale = bool((sign != 0).any())
 
         layout = ValueLayout()
@@ -170,7 +169,7 @@ class BrainRNNUnion(nn.Module):
     def reset_state(self, h: torch.Tensor, done: torch.Tensor,
                     generator: torch.Generator | None = None) -> torch.Tensor:
         fresh = self.initial_state(h.shape[0], generator)
-        return torch.where(done.reshape(-1, 1).to(torch.bool), fresh, h)
+        return torch.where(torch.as_tensor(done, device=h.device).reshape(-1, 1).bool(), fresh, h)
 
     def _cat_inputs(self, xs: list[torch.Tensor], dim: int) -> torch.Tensor:
         if len(xs) != len(self.nets):

@@ -189,6 +189,7 @@ class DecentralRunner(OnPolicyRunner):
             "collect_s": collect_time,
             "learn_s": iteration_time - collect_time,
             "mean_return": statistics.fmean(self.returns_window) if self.returns_window else float("nan"),
+            "native_reward_per_step": stats["native_reward_per_step"],
             "episodes": len(stats["returns"]),
             "episode_length": statistics.fmean(stats["lengths"]) if stats["lengths"] else float("nan"),
             "learning_rate": self.alg.learning_rate,
