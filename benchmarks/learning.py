@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pandas as pd
@@ -19,7 +20,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from decentral.ablation.aggregate import learning_curves  # noqa: E402
-from decentral.ablation.run import run_ablation  # noqa: E402
+from decentral.ablation.run import train_one  # noqa: E402
 from decentral.ablation.spec import AblationSpec  # noqa: E402
 from decentral.io import atomic_write_text  # noqa: E402
 
@@ -34,11 +35,13 @@ def main() -> None:
                         default=[REPO / "configs" / "default.yaml", REPO / "configs" / "mlp_baseline.yaml"])
     args = parser.parse_args()
 
-    runs = {}
-    for config in args.configs:
-        spec = AblationSpec(path=config, base=config, budget=args.budget, seeds=args.seeds, threshold=0.0,
-                            jobs=args.jobs, variants={config.stem: {}})
-        runs.update(run_ablation(spec, args.out))
+    # One job per (config, seed), all in one pool so that --jobs runs the two configs side by side.
+    specs = {config.stem: AblationSpec(path=config, base=config, budget=args.budget, seeds=args.seeds,
+                                       threshold=0.0, jobs=1, variants={config.stem: {}}) for config in args.configs}
+    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        futures = {name: [pool.submit(train_one, spec, args.out, name, seed, print) for seed in range(args.seeds)]
+                   for name, spec in specs.items()}
+        runs = {name: [f.result() for f in fs] for name, fs in futures.items()}
     frames = []
     for name, dirs in runs.items():
         for seed, run_dir in enumerate(dirs):

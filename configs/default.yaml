@@ -13,7 +13,7 @@ brain:
   init: pytorch
   hidden_init: zeros
   activation: tanh
-  p_in: 0.5
+  p_in: 1.0
 env:
   num_envs: 16
   neighbourhood_k: 1

@@ -52,14 +52,17 @@ class BrainConfig:
     coordination: Literal["connectome", "none", "rewired", "random"] = "connectome"
     """Coordination network: the inter-leg subgraph, none (independent legs), a degree-preserving rewiring
     of it, or an Erdos-Renyi graph of the same size and density."""
-    init: Literal["connectome", "pytorch", "dale"] = "connectome"
-    """Weight initialisation: report 3.1.4 (synapse-count scaled), PyTorch uniform, or Dale's law signs."""
+    init: Literal["connectome", "pytorch", "dale"] = "pytorch"
+    """Weight initialisation: report 3.1.4 (synapse-count scaled), PyTorch uniform, or Dale's law signs.
+    The report's scheme (and `dale`, which uses its magnitudes) makes the joint networks chaotic: gradient norms
+    of 1e11-1e12 at the first update, so PPO cannot train them; `pytorch` is the default."""
     hidden_init: Literal["normal", "zeros"] = "zeros"
     """Hidden state at episode start: zeros or N(0, 1) (the report retained N(0, 1))."""
     activation: Literal["tanh", "relu", "elu", "sigmoid"] = "tanh"
     """Neuron activation function."""
-    p_in: float = 0.5
-    """Fraction of each joint network's nodes that receive the observation (seeded choice)."""
+    p_in: float = 1.0
+    """Fraction of each joint network's nodes that receive the observation (seeded choice); 1.0 learned
+    faster than 0.5 in our runs."""
     motor_last: bool = True
     """Force motor neurons (the readout) into the last layer, as the report does."""
     coloring: str = "largest_first"
