@@ -469,6 +469,7 @@ def describe_config() -> str:
             default = getattr(getattr(defaults, section.name), f.name)
             if f.name == "phases":
                 default = "hips, then hips+knees at 50"
-            rows.append(f"| `{section.name}.{f.name}` | {_type_name(hints[f.name])} | `{default}` | "
+            type_name = _type_name(hints[f.name]).replace("|", "\\|")  # a bare | would split the cell
+            rows.append(f"| `{section.name}.{f.name}` | {type_name} | `{default}` | "
                         f"{docs.get(f.name, '')} |")
     return "\n".join(rows)

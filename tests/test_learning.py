@@ -1,0 +1,47 @@
+"""Learning checks: the decentral controller's return improves clearly over the untrained policy.
+
+The CI-sized check trains the default controller for 20k env steps on the report's imitation task (its best
+weights: imitation 0.8, goal 0.2, no native reward; dense per-joint terms, so learning shows within a few
+dozen iterations) and compares the per-agent shaped returns of the first episodes (the untrained policy)
+with those of the last iterations. The slow check (`--runslow`) trains the default config on
+BipedalWalker's own reward for 400k steps and requires the mean return to climb well above the falling
+untrained policy's (about -110).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from decentral.config import load_config
+from decentral.runners.train_runner import DecentralRunner
+
+SHAPED = ["shaped_return.hip_0", "shaped_return.knee_0", "shaped_return.hip_1", "shaped_return.knee_1"]
+
+
+def train(tmp_path, overrides: list[str]) -> pd.DataFrame:
+    config = load_config("configs/default.yaml", ["run.progress=false", "run.export=false", *overrides])
+    runner = DecentralRunner(config, tmp_path)
+    runner.train(config.run.iterations)
+    return pd.read_csv(tmp_path / "metrics.csv")
+
+
+def test_imitation_return_improves_over_the_untrained_policy(tmp_path):
+    metrics = train(tmp_path, [
+        "env.num_envs=16", "ppo.num_steps_per_env=32", "ppo.num_mini_batches=4", "env.max_cycles=200",
+        "run.iterations=40", "run.seed=0", "reward.native=0.0", "reward.imitation=0.8", "reward.goal=0.2",
+        "schedule.phases=[{start_iteration: 0, learn: [all]}]",
+    ])
+    per_episode = metrics[SHAPED].mean(axis=1)  # mean over agents of the episodes finished in each iteration
+    untrained = np.nanmean(per_episode[:3])
+    trained = np.nanmean(per_episode[-8:])
+    assert trained > 1.3 * untrained, f"shaped return {untrained:.1f} (untrained) -> {trained:.1f} (trained)"
+
+
+@pytest.mark.slow
+def test_native_return_improves_clearly(tmp_path):
+    metrics = train(tmp_path, ["run.iterations=200", "run.seed=0"])
+    untrained = metrics["mean_return"].iloc[0]
+    final = metrics["mean_return"].iloc[-1]
+    assert final > untrained + 60.0, f"mean return {untrained:.1f} -> {final:.1f}"
