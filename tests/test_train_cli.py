@@ -89,11 +89,13 @@ def test_killed_run_resumes_from_its_last_checkpoint(tmp_path):
     process.kill()  # SIGKILL: no chance to save anything more
     process.wait()
     last = max(int(p.stem.split("_")[1]) for p in (run_dir / "checkpoints").glob("model_*.pt"))
-    assert not list((run_dir / "checkpoints").glob(".*.tmp"))  # no half-written checkpoint left behind
+    for checkpoint in (run_dir / "checkpoints").glob("model_*.pt"):  # none is half-written
+        assert torch.load(checkpoint, weights_only=False)["iteration"] == int(checkpoint.stem.split("_")[1])
     resumed = train(run_dir, "--set", f"run.iterations={last + 1}", "--resume")
     assert resumed.returncode == 0, resumed.stderr
     assert f"(iteration {last})" in resumed.stdout + resumed.stderr
     assert iterations_logged(run_dir) == list(range(last + 1))
+    assert not list((run_dir / "checkpoints").glob(".*.tmp"))  # a temp file the kill left behind is cleared
 
 
 @pytest.mark.skipif(os.name != "posix", reason="needs POSIX signals")

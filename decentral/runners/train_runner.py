@@ -125,6 +125,8 @@ class DecentralRunner(OnPolicyRunner):
         assert self.run_dir is not None
         self.run_dir.mkdir(parents=True, exist_ok=True)
         save_config(self.config, self.run_dir / "config.yaml")
+        for stale in (self.run_dir / "checkpoints").glob(".model_*.tmp"):
+            stale.unlink()  # left by a process killed mid-write; the named checkpoints are all complete
         if resume and (last := latest_checkpoint(self.run_dir)) is not None:
             self.load_checkpoint(last)
             tqdm.write(f"resuming {self.run_dir} from {last.name} (iteration {self.current_learning_iteration})")
