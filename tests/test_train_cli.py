@@ -36,7 +36,12 @@ def test_train_writes_run_folder_and_resume_continues(tmp_path):
     assert result.returncode == 0, result.stderr
     assert (run_dir / "config.yaml").is_file()
     assert sorted(p.name for p in (run_dir / "checkpoints").glob("*.pt")) == ["model_2.pt", "model_3.pt"]
-    assert (run_dir / "exported" / "policy.pt").is_file()
+    policy = torch.jit.load(str(run_dir / "exported" / "policy.pt"))
+    spec = torch.load(run_dir / "checkpoints" / "model_3.pt", weights_only=False)["controller_spec"]
+    obs_dim = sum(net["n_inputs"] for net in spec["networks"])
+    hidden = sum(net["n_nodes"] for net in spec["networks"])
+    actions, new_hidden = policy(torch.zeros(1, obs_dim), torch.zeros(1, hidden))
+    assert actions.shape == (1, 4) and new_hidden.shape == (1, hidden)
     assert any((run_dir / "tensorboard").iterdir())
     assert iterations_logged(run_dir) == [0, 1, 2]
     assert "phase 1 (from iteration 2)" in result.stdout + result.stderr  # the phase change is logged

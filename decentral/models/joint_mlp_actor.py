@@ -89,9 +89,7 @@ class JointMLPActor(nn.Module):
 class _ExportedJointMLP(nn.Module):
     def __init__(self, actor: JointMLPActor) -> None:
         super().__init__()
-        import copy
-
-        self.actor = copy.deepcopy(actor).cpu().eval()
+        self.actor = actor  # traced and saved right away, so no copy is needed
         self.obs_dims = list(self.actor.obs_dims)
 
     def forward(self, obs: torch.Tensor, hidden: torch.Tensor):
