@@ -4,7 +4,7 @@
 VENV ?= .venv
 PYTHON ?= python3
 BIN := $(VENV)/bin
-DEMO_RUN ?= runs/demo
+DEMO_RUN := runs/demo-$(shell date +%Y%m%d-%H%M%S)
 DEMO_ITERATIONS ?= 60
 
 .PHONY: demo test install clean-venv
