@@ -16,15 +16,14 @@ from __future__ import annotations
 
 import torch
 import torch.nn as nn
-from rsl_rl.modules import EmpiricalNormalization
-from rsl_rl.modules.distribution import Distribution
-from rsl_rl.utils import resolve_class, unpad_trajectories
+from rsl_rl.utils import unpad_trajectories
 from tensordict import TensorDict
 
 from decentral.brain import BrainRNN, BrainRNNUnion
+from decentral.models.per_agent_actor import PerAgentActor
 
 
-class DecentralActor(nn.Module):
+class DecentralActor(PerAgentActor):
     """Per-joint BrainRNNs (+ coordination) with a Gaussian over the joint actions."""
 
     is_recurrent: bool = True
@@ -39,11 +38,10 @@ class DecentralActor(nn.Module):
         obs_normalization: bool = True,
         distribution_cfg: dict | None = None,
     ) -> None:
-        super().__init__()
         if controller is None:
             raise ValueError("DecentralActor needs a `controller` spec (see decentral.controller.build)")
+        super().__init__(obs, list(controller["agents"]), output_dim, obs_normalization, distribution_cfg)
         self.controller_spec = controller
-        self.agents: list[str] = list(controller["agents"])
         self.obs_groups = list(obs_groups[obs_set])
         if self.obs_groups != self.agents:
             raise ValueError(f"actor obs groups {self.obs_groups} must be the agents {self.agents}, in order")
@@ -58,15 +56,6 @@ class DecentralActor(nn.Module):
             if nets[net].n_outputs != 1 or nets[net].n_inputs != obs[agent].shape[-1]:
                 raise ValueError(f"network for {agent} has {nets[net].n_inputs} inputs / {nets[net].n_outputs} "
                                  f"outputs; expected {obs[agent].shape[-1]} / 1")
-
-        # Per-agent normalisers: normalising jointly would be a path from one agent's observation to another's.
-        self.obs_normalization = obs_normalization
-        self.normalizers = nn.ModuleList(
-            EmpiricalNormalization(obs[agent].shape[-1]) if obs_normalization else nn.Identity()
-            for agent in self.agents
-        )
-        dist_class, dist_cfg = resolve_class(distribution_cfg or {"class_name": "GaussianDistribution"})
-        self.distribution: Distribution = dist_class(output_dim, **dist_cfg)
         self.hidden_state: torch.Tensor | None = None
 
     # -- core ---------------------------------------------------------------------------------------
@@ -78,8 +67,8 @@ class DecentralActor(nn.Module):
     def _net_inputs(self, obs: TensorDict) -> list[torch.Tensor]:
         """Observation of each network, in union order (empty for networks that read none)."""
         inputs: list[torch.Tensor | None] = [None] * self.num_nets
-        for agent, net, norm in zip(self.agents, self.agent_net, self.normalizers):
-            inputs[net] = norm(obs[agent])
+        for net, x in zip(self.agent_net, self.normalised(obs)):
+            inputs[net] = x
         template = obs[self.agents[0]]
         return [x if x is not None else template.new_zeros(*template.shape[:-1], 0) for x in inputs]
 
@@ -109,10 +98,7 @@ class DecentralActor(nn.Module):
                 self.hidden_state = self.union.initial_state(batch).unsqueeze(0)
             mean, hidden = self.tick(obs, self.hidden_state[0])
             self.hidden_state = hidden.unsqueeze(0)
-        if stochastic_output:
-            self.distribution.update(mean)
-            return self.distribution.sample()
-        return self.distribution.deterministic_output(mean)
+        return self.sample_or_mean(mean, stochastic_output)
 
     # -- recurrent-state protocol used by rsl_rl --------------------------------------------------------
 
@@ -138,35 +124,6 @@ class DecentralActor(nn.Module):
         """Parameters that belong to agent `agent` alone (its BrainRNN), for freezing by the schedule."""
         return list(self.union.nets[self.agent_net[agent]].parameters())
 
-    # -- distribution and normalisation accessors (rsl_rl's MLPModel interface) ---------------------
-
-    @property
-    def output_mean(self) -> torch.Tensor:
-        return self.distribution.mean
-
-    @property
-    def output_std(self) -> torch.Tensor:
-        return self.distribution.std
-
-    @property
-    def output_entropy(self) -> torch.Tensor:
-        return self.distribution.entropy
-
-    @property
-    def output_distribution_params(self) -> tuple[torch.Tensor, ...]:
-        return self.distribution.params
-
-    def get_output_log_prob(self, outputs: torch.Tensor) -> torch.Tensor:
-        return self.distribution.log_prob(outputs)
-
-    def get_kl_divergence(self, old_params: tuple, new_params: tuple) -> torch.Tensor:
-        return self.distribution.kl_divergence(old_params, new_params)
-
-    def update_normalization(self, obs: TensorDict) -> None:
-        if self.obs_normalization:
-            for agent, norm in zip(self.agents, self.normalizers):
-                norm.update(obs[agent])
-
     # -- export --------------------------------------------------------------------------------------
 
     def as_jit(self) -> nn.Module:
@@ -185,7 +142,7 @@ class _ExportedDecentralPolicy(nn.Module):
     def __init__(self, actor: DecentralActor) -> None:
         super().__init__()
         self.actor = actor  # traced and saved right away, so no copy is needed
-        self.obs_dims = [n.n_inputs for n in (self.actor.union.nets[i] for i in self.actor.agent_net)]
+        self.obs_dims = list(actor.obs_dims)
 
     def forward(self, obs: torch.Tensor, hidden: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         parts = torch.split(obs, self.obs_dims, dim=-1)
