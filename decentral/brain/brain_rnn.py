@@ -8,7 +8,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from decentral.brain.core import ACTIVATIONS, LayeredCore, ValueLayout, is_tracing
+from decentral.brain.core import ACTIVATIONS, LayeredCore, ValueLayout, materialise_cached
 from decentral.brain.init import DEFAULT_DALE_SIGNS, INIT_SCHEMES, edge_init, pytorch_weights, transmitter_signs
 from decentral.brain.layering import color_layers, validate_layers
 
@@ -308,15 +308,7 @@ class BrainRNN(nn.Module):
         The cache key is every parameter's storage pointer and version counter, which any in-place update
         (optimiser step, `load_state_dict`, `.to()`) changes.
         """
-        if torch.is_grad_enabled() or is_tracing():
-            blocks = self.core.materialise(self.values())
-            return blocks, self.core.matrices(blocks)
-        key = tuple((p.data_ptr(), p._version) for p in self.value_parameters())
-        if key != self._cache_key:
-            blocks = self.core.materialise(self.values())
-            self._cache = (blocks, self.core.matrices(blocks))
-            self._cache_key = key
-        return self._cache
+        return materialise_cached(self)
 
     def forward(self, x: torch.Tensor, h: torch.Tensor, node_drive: torch.Tensor | None = None):
         """One tick: x (B, n_inputs), h (B, n_nodes), node_drive (B, n_nodes) -> (action (B, n_outputs), h_new)."""

@@ -114,6 +114,24 @@ def is_tracing() -> bool:
     return torch.jit.is_tracing() or torch.compiler.is_compiling()
 
 
+def materialise_cached(module) -> tuple[list[torch.Tensor], tuple]:
+    """`module.core`'s weight blocks and matrices from `module.values()`, cached while autograd is off.
+
+    Shared by `BrainRNN` and `BrainRNNUnion`. The cache key is every parameter's storage pointer and version
+    counter (`module.value_parameters()`), which any in-place update (optimiser step, `load_state_dict`,
+    `.to()`) changes; the module provides `_cache` and `_cache_key` attributes.
+    """
+    if torch.is_grad_enabled() or is_tracing():
+        blocks = module.core.materialise(module.values())
+        return blocks, module.core.matrices(blocks)
+    key = tuple((p.data_ptr(), p._version) for p in module.value_parameters())
+    if key != module._cache_key:
+        blocks = module.core.materialise(module.values())
+        module._cache = (blocks, module.core.matrices(blocks))
+        module._cache_key = key
+    return module._cache
+
+
 def _silence_csr_beta_warning() -> None:
     """Torch warns once per process that CSR support is in beta: trigger that warning here, silenced."""
     with warnings.catch_warnings():

@@ -20,7 +20,7 @@ import torch
 from torch import nn
 
 from decentral.brain.brain_rnn import BrainRNN
-from decentral.brain.core import LayeredCore, ValueLayout, is_tracing
+from decentral.brain.core import LayeredCore, ValueLayout, is_tracing, materialise_cached
 from decentral.brain.init import INIT_SCHEMES, edge_init, transmitter_signs
 
 DelayedEdge = tuple[int, int, int, int, float]
@@ -148,15 +148,7 @@ class BrainRNNUnion(nn.Module):
         The cache key is every parameter's storage pointer and version counter, which any in-place update
         (optimiser step, `load_state_dict`, `.to()`) changes.
         """
-        if torch.is_grad_enabled() or is_tracing():
-            blocks = self.core.materialise(self.values())
-            return blocks, self.core.matrices(blocks)
-        key = tuple((p.data_ptr(), p._version) for p in self.value_parameters())
-        if key != self._cache_key:
-            blocks = self.core.materialise(self.values())
-            self._cache = (blocks, self.core.matrices(blocks))
-            self._cache_key = key
-        return self._cache
+        return materialise_cached(self)
 
     def net_state(self, h: torch.Tensor, k: int) -> torch.Tensor:
         """The columns of the union state `h` that belong to network k."""
