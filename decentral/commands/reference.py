@@ -20,6 +20,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      "period by autocorrelation and write one cycle (angles, speeds, hull velocity, actions)."))
     record.add_argument("run_dir", type=Path, metavar="RUN_DIR")
     record.add_argument("--out", type=Path, required=True, metavar="FILE.npz")
+    record.add_argument("--checkpoint", type=Path, default=None, help="a specific checkpoint (default: latest)")
     record.add_argument("--seed", type=int, default=0, help="environment seed (default 0)")
     record.add_argument("--steps", type=int, default=800, help="steps to run (default 800)")
     record.add_argument("--skip", type=int, default=200, help="start-up steps left out (default 200)")
@@ -41,7 +42,7 @@ def run_record(args: argparse.Namespace) -> int:
     from envs.joint_walker import JointWalkerSpec
     from envs.joint_walker.reference import record_gait
 
-    policy = load_trained_policy(args.run_dir)
+    policy = load_trained_policy(args.run_dir, args.checkpoint)
     if policy.config.env.include_phase_in_state:
         raise UserError("reference record: runs trained with env.include_phase_in_state are not supported")
     spec = JointWalkerSpec(neighbourhood_k=policy.config.env.neighbourhood_k, lidar=policy.config.env.lidar)
