@@ -18,6 +18,7 @@ import dataclasses
 import io
 import signal
 import statistics
+import threading
 import time
 from collections import deque
 from pathlib import Path
@@ -132,7 +133,7 @@ class DecentralRunner(OnPolicyRunner):
             tqdm.write(f"resuming {self.run_dir} from {last.name} (iteration {self.current_learning_iteration})")
         metrics = MetricsLogger(self.run_dir)
         metrics.truncate_after(self.current_learning_iteration - 1)
-        previous_sigterm = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
+        stop = _StopRequest()
         bar = tqdm(total=total_iterations, initial=self.current_learning_iteration, unit="it",
                    disable=not self.config.run.progress, dynamic_ncols=True)
         last_saved = None
@@ -148,6 +149,7 @@ class DecentralRunner(OnPolicyRunner):
                         actions = self.alg.act(obs)
                         obs, rewards, dones, extras = self.env.step(actions)
                         self.alg.process_env_step(obs, rewards, dones, extras)
+                        stop.check()
                     collect_time = time.perf_counter() - start
                     self.alg.compute_returns(obs)
                 losses = self.alg.update()
@@ -162,6 +164,7 @@ class DecentralRunner(OnPolicyRunner):
                                 ret=f"{row['mean_return']:.1f}", phase=self.phase)
                 if self.current_learning_iteration % self.config.run.save_interval == 0:
                     last_saved = self.save_checkpoint()
+                stop.check()
         except KeyboardInterrupt:
             bar.close()
             path = self.save_checkpoint()
@@ -171,7 +174,7 @@ class DecentralRunner(OnPolicyRunner):
         finally:
             bar.close()
             metrics.close()
-            signal.signal(signal.SIGTERM, previous_sigterm)
+            stop.restore()
         if last_saved is None or last_saved != checkpoint_path(self.run_dir, self.current_learning_iteration):
             last_saved = self.save_checkpoint()
         if self.config.run.export:
@@ -223,5 +226,31 @@ class DecentralRunner(OnPolicyRunner):
         return target
 
 
-def _raise_keyboard_interrupt(signum, frame):  # SIGTERM -> the same save-and-exit path as Ctrl-C
-    raise KeyboardInterrupt
+class _StopRequest:
+    """Ctrl-C / SIGTERM set a flag that the loop checks between environment steps.
+
+    Raising from the signal handler itself could land inside a Box2D contact callback, whose SWIG wrapper
+    swallows the exception (training then simply carried on); a flag is checked where it is safe. A second
+    signal stops at once.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.requested = False
+        self.previous = {}
+        if threading.current_thread() is threading.main_thread():
+            self.previous = {sig: signal.signal(sig, self._handle) for sig in self.SIGNALS}
+
+    def _handle(self, signum, frame) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def check(self) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+
+    def restore(self) -> None:
+        for sig, handler in self.previous.items():
+            signal.signal(sig, handler)
