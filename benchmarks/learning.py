@@ -49,7 +49,7 @@ def main() -> None:
             frames.append(data[["env_steps", "mean_return"]].assign(config=name, seed=seed))
     table = pd.concat(frames)[["config", "seed", "env_steps", "mean_return"]]
     atomic_write_text(args.out / "learning.csv", table.to_csv(index=False))
-    learning_curves(runs, args.out / "learning.png")
+    learning_curves(runs, args.out / "learning.png", title=f"learning: return vs env steps ({args.seeds} seed(s))")
     print(f"budget {args.budget} env steps, {args.seeds} seed(s)")
     for (name, seed), group in table.groupby(["config", "seed"]):
         print(f"{name:>14} seed {seed}: final mean return {group['mean_return'].iloc[-1]:8.1f}, "

@@ -80,18 +80,18 @@ def to_markdown(table: pd.DataFrame, threshold: float) -> str:
     return "\n".join(lines) + "\n\nMean ± 95% confidence interval (Student t) over seeds.\n"
 
 
-def learning_curves(runs: dict[str, list[Path]], out: Path) -> Path:
+def learning_curves(runs: dict[str, list[Path]], out: Path, title: str = "ablation: mean and 95% CI") -> Path:
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for variant, dirs in runs.items():
         curves = [pd.read_csv(d / "metrics.csv") for d in dirs]
         grid = np.linspace(0, min(c["env_steps"].iloc[-1] for c in curves), 100)
         values = np.array([np.interp(grid, c["env_steps"], c["mean_return"].ffill().fillna(0.0)) for c in curves])
         mean = values.mean(0)
-        line, = ax.plot(grid, mean, label=f"{variant} ({len(dirs)} seeds)")
+        line, = ax.plot(grid, mean, label=f"{variant} ({len(dirs)} seed{'s' if len(dirs) > 1 else ''})")
         if len(dirs) > 1:
             half = [mean_ci95(list(col))[1] for col in values.T]
             ax.fill_between(grid, mean - half, mean + half, color=line.get_color(), alpha=0.2)
-    ax.set(xlabel="env steps", ylabel="mean return (last 100 episodes)", title="ablation: mean and 95% CI")
+    ax.set(xlabel="env steps", ylabel="mean return (last 100 episodes)", title=title)
     ax.legend(fontsize=8)
     with atomic_path(out) as tmp:
         fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")

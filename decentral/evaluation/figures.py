@@ -4,7 +4,8 @@
 - `joint_angles.png`: each joint's angle over time;
 - `phase_portraits.png`: hip 0 vs hip 1, knee 0 vs knee 1, and each joint's angle vs angular velocity;
 - `actions.png`: each joint's action (torque command) over time.
-Trained agent solid, reference gait dashed. Every file is written atomically.
+Trained agent solid, reference gait dashed; the per-episode figures show the first `PLOT_STEPS` steps, so a
+1600-step episode stays readable. Every file is written atomically.
 """
 
 from __future__ import annotations
@@ -21,6 +22,16 @@ import pandas as pd  # noqa: E402
 from decentral.evaluation.rollout import EpisodeTrace  # noqa: E402
 from decentral.io import atomic_path  # noqa: E402
 from envs.joint_walker import AGENTS  # noqa: E402
+
+
+PLOT_STEPS = 400
+
+
+def _first_steps(trace: EpisodeTrace) -> EpisodeTrace:
+    n = min(trace.length, PLOT_STEPS)
+    return EpisodeTrace(joint_angles=trace.joint_angles[:n], joint_speeds=trace.joint_speeds[:n],
+                        actions=trace.actions[:n], hull_velocity=trace.hull_velocity[:n], hull_x=trace.hull_x[:n + 1],
+                        native_return=trace.native_return, length=n, fell=trace.fell)
 
 
 def _save(fig, path: Path) -> Path:
@@ -59,6 +70,7 @@ def training_curves(metrics_csv: Path, out: Path) -> Path:
 
 
 def joint_angles(trace: EpisodeTrace, reference, out: Path) -> Path:
+    trace = _first_steps(trace)
     ref = _tile(reference.joint_angles, trace.length)
     fig, axes = plt.subplots(len(AGENTS), 1, figsize=(10, 7), sharex=True)
     for k, (ax, agent) in enumerate(zip(axes, AGENTS)):
@@ -71,6 +83,7 @@ def joint_angles(trace: EpisodeTrace, reference, out: Path) -> Path:
 
 
 def phase_portraits(trace: EpisodeTrace, reference, out: Path) -> Path:
+    trace = _first_steps(trace)
     ref_a, ref_v = reference.joint_angles, reference.joint_speeds
     a, v = trace.joint_angles, trace.joint_speeds
     fig, axes = plt.subplots(2, 3, figsize=(13, 8))
@@ -88,6 +101,7 @@ def phase_portraits(trace: EpisodeTrace, reference, out: Path) -> Path:
 
 
 def actions(trace: EpisodeTrace, reference, out: Path) -> Path:
+    trace = _first_steps(trace)
     ref = _tile(reference.actions, trace.length)
     fig, axes = plt.subplots(len(AGENTS), 1, figsize=(10, 7), sharex=True)
     for k, (ax, agent) in enumerate(zip(axes, AGENTS)):
