@@ -19,22 +19,12 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-import torch  # noqa: E402
-
 from decentral.config import load_config  # noqa: E402
 from decentral.runners.train_runner import DecentralRunner  # noqa: E402
 
 
 def one_iteration(runner: DecentralRunner, obs):
-    start = time.perf_counter()
-    with torch.inference_mode():
-        for _ in range(runner.cfg["num_steps_per_env"]):
-            actions = runner.alg.act(obs)
-            obs, rewards, dones, extras = runner.env.step(actions)
-            runner.alg.process_env_step(obs, rewards, dones, extras)
-        runner.alg.compute_returns(obs)
-    runner.alg.update()
-    elapsed = time.perf_counter() - start
+    obs, _, _, elapsed = runner.rollout_and_update(obs)
     return obs, runner.env.num_envs * runner.cfg["num_steps_per_env"] / elapsed
 
 

@@ -69,17 +69,22 @@ def training_curves(metrics_csv: Path, out: Path) -> Path:
     return _save(fig, out)
 
 
-def joint_angles(trace: EpisodeTrace, reference, out: Path) -> Path:
-    trace = _first_steps(trace)
-    ref = _tile(reference.joint_angles, trace.length)
+def _per_joint_series(trained: np.ndarray, reference: np.ndarray, ylabel: str, out: Path,
+                      ylim: tuple[float, float] | None = None) -> Path:
+    """One panel per joint over time: trained (solid) against the reference tiled to the same length."""
+    ref = _tile(reference, len(trained))
     fig, axes = plt.subplots(len(AGENTS), 1, figsize=(10, 7), sharex=True)
     for k, (ax, agent) in enumerate(zip(axes, AGENTS)):
-        ax.plot(trace.joint_angles[:, k], label="trained")
-        ax.plot(ref[:, k], "--", label="reference", alpha=0.7)
-        ax.set_ylabel(f"{agent}\nangle")
+        ax.plot(trained[:, k], lw=0.8, label="trained")
+        ax.plot(ref[:, k], "--", lw=0.8, label="reference", alpha=0.7)
+        ax.set(ylabel=f"{agent}\n{ylabel}", ylim=ylim)
     axes[0].legend(fontsize=7, loc="upper right")
     axes[-1].set_xlabel("step")
     return _save(fig, out)
+
+
+def joint_angles(trace: EpisodeTrace, reference, out: Path) -> Path:
+    return _per_joint_series(_first_steps(trace).joint_angles, reference.joint_angles, "angle", out)
 
 
 def phase_portraits(trace: EpisodeTrace, reference, out: Path) -> Path:
@@ -101,16 +106,7 @@ def phase_portraits(trace: EpisodeTrace, reference, out: Path) -> Path:
 
 
 def actions(trace: EpisodeTrace, reference, out: Path) -> Path:
-    trace = _first_steps(trace)
-    ref = _tile(reference.actions, trace.length)
-    fig, axes = plt.subplots(len(AGENTS), 1, figsize=(10, 7), sharex=True)
-    for k, (ax, agent) in enumerate(zip(axes, AGENTS)):
-        ax.plot(trace.actions[:, k], lw=0.8, label="trained")
-        ax.plot(ref[:, k], "--", lw=0.8, label="reference", alpha=0.7)
-        ax.set(ylabel=f"{agent}\naction", ylim=(-1.1, 1.1))
-    axes[0].legend(fontsize=7, loc="upper right")
-    axes[-1].set_xlabel("step")
-    return _save(fig, out)
+    return _per_joint_series(_first_steps(trace).actions, reference.actions, "action", out, ylim=(-1.1, 1.1))
 
 
 def write_gif(frames: list[np.ndarray], out: Path, every: int = 2, fps: int = 25) -> Path:

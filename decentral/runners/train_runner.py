@@ -1,6 +1,6 @@
 """The training loop: rsl_rl's `OnPolicyRunner` with a reward schedule, run folder, checkpoints and resume.
 
-One iteration, top to bottom (`train`):
+One iteration, top to bottom (`train`, then `rollout_and_update`):
 1. apply the schedule phase of this iteration (which agents learn, their reward weights);
 2. roll out `num_steps_per_env` steps in every environment (`alg.act` -> `env.step` -> `alg.process_env_step`);
 3. compute per-agent returns and advantages (`alg.compute_returns`) and update (`alg.update`);
@@ -143,17 +143,7 @@ class DecentralRunner(OnPolicyRunner):
             while self.current_learning_iteration < total_iterations:
                 iteration = self.current_learning_iteration
                 self.apply_phase(iteration, metrics)
-                start = time.perf_counter()
-                with torch.inference_mode():
-                    for _ in range(self.cfg["num_steps_per_env"]):
-                        actions = self.alg.act(obs)
-                        obs, rewards, dones, extras = self.env.step(actions)
-                        self.alg.process_env_step(obs, rewards, dones, extras)
-                        stop.check()
-                    collect_time = time.perf_counter() - start
-                    self.alg.compute_returns(obs)
-                losses = self.alg.update()
-                iteration_time = time.perf_counter() - start
+                obs, losses, collect_time, iteration_time = self.rollout_and_update(obs, between_steps=stop.check)
                 batch = self.env.num_envs * self.cfg["num_steps_per_env"]
                 row = self._metrics_row(iteration, self.env_steps + batch, losses, collect_time, iteration_time)
                 metrics.log(row)
@@ -180,6 +170,23 @@ class DecentralRunner(OnPolicyRunner):
         if self.config.run.export:
             self.export_policy(self.run_dir / "exported")
         return last_saved
+
+    def rollout_and_update(self, obs, between_steps=lambda: None):
+        """One PPO iteration: roll out `num_steps_per_env` steps, compute returns, update.
+
+        Returns (next observations, losses, collection seconds, iteration seconds).
+        """
+        start = time.perf_counter()
+        with torch.inference_mode():
+            for _ in range(self.cfg["num_steps_per_env"]):
+                actions = self.alg.act(obs)
+                obs, rewards, dones, extras = self.env.step(actions)
+                self.alg.process_env_step(obs, rewards, dones, extras)
+                between_steps()
+            collect_time = time.perf_counter() - start
+            self.alg.compute_returns(obs)
+        losses = self.alg.update()
+        return obs, losses, collect_time, time.perf_counter() - start
 
     def _metrics_row(self, iteration: int, env_steps: int, losses: dict, collect_time: float,
                      iteration_time: float) -> dict:
