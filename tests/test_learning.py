@@ -4,8 +4,8 @@ The CI-sized check trains the default controller for 20k env steps on the report
 weights: imitation 0.8, goal 0.2, no native reward; dense per-joint terms, so learning shows within a few
 dozen iterations) and compares the per-agent shaped returns of the first episodes (the untrained policy)
 with those of the last iterations. The slow check (`--runslow`) trains the default config on
-BipedalWalker's own reward for 400k steps and requires the mean return to climb well above the falling
-untrained policy's (about -110).
+BipedalWalker's own reward for 1M steps and requires the mean return to climb at least 100 above the falling
+untrained policy's (about -110); at 400k steps single seeds still ranged from -100 to +12 in our runs.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ def test_imitation_return_improves_over_the_untrained_policy(tmp_path):
 
 @pytest.mark.slow
 def test_native_return_improves_clearly(tmp_path):
-    metrics = train(tmp_path, ["run.iterations=200", "run.seed=0"])
+    metrics = train(tmp_path, ["run.iterations=500", "run.seed=0"])  # 1M env steps, ~10 minutes on 2 cores
     untrained = metrics["mean_return"].iloc[0]
     final = metrics["mean_return"].iloc[-1]
-    assert final > untrained + 60.0, f"mean return {untrained:.1f} -> {final:.1f}"
+    assert final > untrained + 100.0, f"mean return {untrained:.1f} -> {final:.1f}"
