@@ -39,15 +39,13 @@ REFERENCE = {
 
 
 def load_real(directory: Path):
-    """Adjacency (rows = presynaptic, in `matrix_row` order), motor flags and transmitters, from the CSVs."""
-    neurons = pd.read_csv(directory / "neurons.csv").sort_values("matrix_row").reset_index(drop=True)
-    connections = pd.read_csv(directory / "connections.csv")
-    row = {body: i for i, body in enumerate(neurons["bodyId"])}
-    adjacency = np.zeros((len(neurons), len(neurons)))
-    adjacency[connections["bodyId_pre"].map(row), connections["bodyId_post"].map(row)] = connections["weight"]
-    is_motor = (neurons["class"] == "motor neuron").to_numpy()
-    transmitters = neurons["nt_hemilineage"].fillna("unknown").tolist()
-    return adjacency, is_motor, transmitters
+    """Adjacency (rows = presynaptic, bodyId order), motor flags and transmitters, via the project's loader."""
+    from decentral.connectome import load_connectome
+
+    connectome = load_connectome(directory)
+    neurons = connectome.neurons.sort_values("bodyId")
+    ids = neurons["bodyId"].to_numpy()
+    return connectome.adjacency(ids), neurons["is_motor"].to_numpy(bool), neurons["transmitter"].tolist()
 
 
 def synthetic_graph(n_nodes: int, n_edges: int, seed: int = 0) -> np.ndarray:

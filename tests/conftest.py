@@ -39,3 +39,14 @@ def shared_dir() -> Path:
     if not SHARED.is_dir():
         pytest.skip(f"third-party data folder {SHARED} is absent")
     return SHARED
+
+
+@pytest.fixture
+def real_excerpt(shared_dir):
+    """Adjacency (rows = presynaptic, bodyId order), motor flags and transmitters of the real 143-neuron excerpt."""
+    from decentral.connectome import load_connectome
+
+    connectome = load_connectome(shared_dir / "connectome" / "manc_t1l_standard_leg")
+    neurons = connectome.neurons.sort_values("bodyId")
+    ids = neurons["bodyId"].to_numpy()
+    return connectome.adjacency(ids), neurons["is_motor"].to_numpy(bool), neurons["transmitter"].tolist()

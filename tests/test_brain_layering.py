@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from decentral.brain import color_layers
@@ -63,15 +62,9 @@ def test_validate_layers_rejects_missing_repeated_and_intra_layer_edges():
         validate_layers([[0, 1], [2, 3]], adjacency)
 
 
-def test_real_excerpt_reproduces_the_seed_layers(shared_dir):
+def test_real_excerpt_reproduces_the_seed_layers(real_excerpt):
     """largest_first on the non-MN subgraph gives the seed's 11 colour layers (STATS.md); the MNs come last."""
-    directory = shared_dir / "connectome" / "manc_t1l_standard_leg"
-    neurons = pd.read_csv(directory / "neurons.csv").sort_values("matrix_row").reset_index(drop=True)
-    connections = pd.read_csv(directory / "connections.csv")
-    row = {body: i for i, body in enumerate(neurons["bodyId"])}
-    adjacency = np.zeros((len(neurons), len(neurons)))
-    adjacency[connections["bodyId_pre"].map(row), connections["bodyId_post"].map(row)] = connections["weight"]
-    is_motor = (neurons["class"] == "motor neuron").to_numpy()
+    adjacency, is_motor, _ = real_excerpt
     layers = color_layers(adjacency, is_motor)
     check_partition(layers, adjacency)
     interneuron_layers = [layer for layer in layers if not is_motor[layer].any()]

@@ -8,7 +8,6 @@ import warnings
 
 import networkx as nx
 import numpy as np
-import pandas as pd
 import pytest
 import torch
 
@@ -26,17 +25,6 @@ def random_graph(seed: int, n: int = 30, density: float = 0.15) -> np.ndarray:
 def random_transmitters(n: int, seed: int = 0) -> list[str]:
     return list(np.random.default_rng(seed).choice(["acetylcholine", "gaba", "glutamate"], size=n))
 
-
-@pytest.fixture
-def real_excerpt(shared_dir):
-    """Adjacency, motor flags and transmitters of the real 143-neuron excerpt, read from ../shared."""
-    directory = shared_dir / "connectome" / "manc_t1l_standard_leg"
-    neurons = pd.read_csv(directory / "neurons.csv").sort_values("matrix_row").reset_index(drop=True)
-    connections = pd.read_csv(directory / "connections.csv")
-    row = {body: i for i, body in enumerate(neurons["bodyId"])}
-    adjacency = np.zeros((len(neurons), len(neurons)))
-    adjacency[connections["bodyId_pre"].map(row), connections["bodyId_post"].map(row)] = connections["weight"]
-    return adjacency, (neurons["class"] == "motor neuron").to_numpy(), neurons["nt_hemilineage"].tolist()
 
 
 def train_steps(net: BrainRNN, steps: int = 5, lr: float = 0.05, T: int = 6, B: int = 4) -> None:
