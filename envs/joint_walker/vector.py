@@ -269,11 +269,7 @@ class JointWalkerVecEnv:
         if self._local is not None:
             obs = self._local.reset(seeds)
         else:
-            start = 0
-            for remote in self._remotes:
-                remote.send("reset", seeds[start : start + remote.n])
-                start += remote.n
-            obs = np.concatenate([remote.recv() for remote in self._remotes])
+            obs = np.concatenate(self._on_workers("reset", seeds))
         self._steps[:] = 0
         self._obs = obs
         self._needs_reset = False
@@ -289,12 +285,7 @@ class JointWalkerVecEnv:
         if self._local is not None:
             out = self._local.step(actions)
         else:
-            start = 0
-            for remote in self._remotes:
-                remote.send("step", actions[start : start + remote.n])
-                start += remote.n
-            parts = [remote.recv() for remote in self._remotes]
-            out = tuple(np.concatenate(field) for field in zip(*parts))
+            out = tuple(np.concatenate(field) for field in zip(*self._on_workers("step", actions)))
         stepped, next_obs, native, terminated, truncated, stepped_steps, next_steps, ep_return, ep_length = out
 
         # Rewards of the transition, against the reference row aligned with the stepped observation.
@@ -329,6 +320,14 @@ class JointWalkerVecEnv:
             "episode_length": ep_length,
         }
         return obs, state, rewards, terminated, truncated, infos
+
+    def _on_workers(self, command: str, rows) -> list:
+        """Send each worker its slice of `rows` (one row per env), then collect the replies in order."""
+        start = 0
+        for remote in self._remotes:
+            remote.send(command, rows[start : start + remote.n])
+            start += remote.n
+        return [remote.recv() for remote in self._remotes]
 
     def reference_actions(self) -> np.ndarray:
         """``(num_envs, 4)``: the reference gait's action at each env's current phase (for frozen agents)."""
