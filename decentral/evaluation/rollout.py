@@ -40,27 +40,27 @@ def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, m
                        render_mode="rgb_array" if record_frames else None)
     obs, _ = env.reset(seed=seed)
     policy.reset()
-    walker = env.unwrapped_walker
+    walker = env.unwrapped_walker  # hull position and fall flag are not in the observation
     angles, speeds, actions, velocity, hull_x, frames = [], [], [], [], [walker.hull.position.x], []
     total, fell = 0.0, False
+    state = env.state()
     try:
         while env.agents:
-            full = env.unwrapped_walker  # the raw observation lives in the env; read it from the state
-            state = env.state()
             reference = np.concatenate([env.reference_actions()[a] for a in AGENTS])
             action = policy.act(obs, state, reference)
             if record_frames and len(frames) < max_frames:
                 frames.append(env.render())
             obs, rewards, terminations, truncations, infos = env.step(
                 {agent: action[i : i + 1] for i, agent in enumerate(AGENTS)})
-            raw = env.state()[:24]
+            state = env.state()
+            raw = state[:24]  # the gym observation the action led to (state may append the phase)
             angles.append(raw[JOINT_ANGLE])
             speeds.append(raw[JOINT_SPEED])
             velocity.append(raw[2:4])
             actions.append(action)
-            hull_x.append(full.hull.position.x)
+            hull_x.append(walker.hull.position.x)
             total += infos[AGENTS[0]]["reward_native"]
-            fell = bool(full.game_over or full.hull.position.x < 0)
+            fell = bool(walker.game_over or walker.hull.position.x < 0)
     finally:
         env.close()
     return EpisodeTrace(joint_angles=np.array(angles), joint_speeds=np.array(speeds), actions=np.array(actions),

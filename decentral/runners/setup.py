@@ -76,8 +76,7 @@ def rsl_train_cfg(config: Config, controller_spec: dict | None) -> dict:
         algorithm["class_name"] = "PPO"
         obs_groups = {"actor": ["state"], "critic": ["state"]}
     else:
-        actor = {"class_name": controller_spec["actor_class"] if "actor_class" in controller_spec
-                 else "decentral.models.decentral_actor:DecentralActor",
+        actor = {"class_name": controller_spec.get("actor_class", "decentral.models.decentral_actor:DecentralActor"),
                  "controller": controller_spec, "obs_normalization": ppo.obs_normalization,
                  "distribution_cfg": distribution}
         algorithm["class_name"] = "decentral.algorithms.vector_ppo:VectorPPO"
