@@ -216,9 +216,15 @@ class DecentralRunner(OnPolicyRunner):
     # -- export ---------------------------------------------------------------------------------------
 
     def export_policy(self, folder: Path) -> Path:
-        """TorchScript export of the deterministic policy (rsl_rl's path for the MLP; traced for BrainRNNs)."""
+        """TorchScript export of the deterministic policy (rsl_rl's path for the MLP; traced for BrainRNNs).
+
+        Also writes `policy.onnx` beside it (`decentral.export.onnx_policy`).
+        """
         folder.mkdir(parents=True, exist_ok=True)
         policy = self.alg.get_policy()
+        from decentral.export.onnx_policy import export_policy_onnx
+
+        export_policy_onnx(policy, self.controller_kind, self.controller_spec, folder / "policy.onnx")
         target = folder / "policy.pt"
         if self.controller_spec is None:
             self.export_policy_to_jit(str(folder), "policy.pt")
