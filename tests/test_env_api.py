@@ -12,7 +12,7 @@ from envs.joint_walker import AGENTS, SEED_IMITATION_WEIGHTS, env, metadata, par
 
 def test_metadata():
     assert metadata["name"] == "joint_walker_v0"
-    assert metadata["render_modes"] == ["rgb_array"]
+    assert metadata["render_modes"] == ["human", "rgb_array"]
     assert parallel_env().metadata is metadata
 
 
@@ -78,4 +78,4 @@ def test_render_rgb_array():
     assert frame.ndim == 3 and frame.shape[2] == 3
     par.close()
     with pytest.raises(ValueError):
-        parallel_env(render_mode="human")
+        parallel_env(render_mode="ansi")

@@ -2,7 +2,8 @@
 
 - ``parallel_env(**kwargs)``: a PettingZoo ParallelEnv; ``env(**kwargs)``: the AEC
   version (PettingZoo's converter plus its usual wrappers); ``raw_env(**kwargs)``:
-  the AEC version without wrappers.
+  the AEC version without wrappers. ``render_mode="human"`` opens a pygame window like
+  gymnasium's BipedalWalker (drawn at every step); ``"rgb_array"`` returns frames from ``render()``.
 - ``JointWalkerVecEnv``: the batched training path, same agent spec and rewards.
 - ``JointWalkerSpec``: which observation entries each agent sees, which action entry it drives.
 - ``RewardWeights``: per-agent weights of the native, goal and imitation rewards.

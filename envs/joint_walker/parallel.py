@@ -18,7 +18,7 @@ from .reference import ReferenceGait, default_reference_gait, load_reference_gai
 from .spec import AGENTS, JointWalkerSpec
 
 metadata = {
-    "render_modes": ["rgb_array"],
+    "render_modes": ["human", "rgb_array"],
     "name": "joint_walker_v0",
     "is_parallelizable": True,
     "render_fps": 50,
@@ -57,7 +57,9 @@ class JointWalkerParallelEnv(ParallelEnv):
         reward_weights: one RewardWeights for all agents or ``{agent: RewardWeights}``.
         reference: reference gait (ReferenceGait or ``.npz`` path); None = the default gait.
         include_phase_in_state: append the reference phase (sin, cos) to ``state()``.
-        render_mode: None or ``"rgb_array"``.
+        render_mode: None, ``"human"`` (a pygame window, drawn at every reset and step and paced at
+            ``render_fps``, like gymnasium's BipedalWalker; ``render()`` then returns None) or
+            ``"rgb_array"`` (``render()`` returns the frame).
     """
 
     metadata = metadata
@@ -97,6 +99,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         self._obs = np.zeros(24, dtype=np.float32)
         self._steps = 0
         self.state_space = self.spec.state_space
+        self._display_checked = False
 
     # ----- spaces --------------------------------------------------------------
 
@@ -131,7 +134,10 @@ class JointWalkerParallelEnv(ParallelEnv):
         if self._pending_weights is not None:
             self._weights, self._pending_weights = self._pending_weights, None
             self._table = R.WeightTable(self._weights)
-        self._obs, _ = self._walker.reset(seed=seed)
+        self._obs, _ = self._walker.reset(seed=seed)  # in "human" mode this draws the first frame
+        if self.render_mode == "human" and not self._display_checked:
+            self._display_checked = True
+            _warn_if_no_display()
         self._steps = 0
         self.agents = list(self.possible_agents)
         infos = {a: {"phase": 0.0} for a in self.agents}
@@ -197,9 +203,10 @@ class JointWalkerParallelEnv(ParallelEnv):
 
     def render(self):
         if self.render_mode is None:
-            logger.warn("render() called without a render_mode; create the env with render_mode='rgb_array'")
+            logger.warn("render() called without a render_mode; create the env with render_mode='human' "
+                        "(a window) or 'rgb_array' (frames)")
             return None
-        return self._walker.render()
+        return self._walker.render()  # "human": draws the current frame into the window and returns None
 
     def close(self) -> None:
         self._walker.close()
@@ -208,6 +215,16 @@ class JointWalkerParallelEnv(ParallelEnv):
     def unwrapped_walker(self) -> BipedalWalker:
         """The underlying gymnasium BipedalWalker (for inspection and tests)."""
         return self._walker
+
+
+def _warn_if_no_display() -> None:
+    """SDL falls back to an invisible display when there is none; say so instead of showing nothing."""
+    import pygame
+
+    driver = pygame.display.get_driver() if pygame.display.get_init() else None
+    if driver in ("offscreen", "dummy"):
+        logger.warn(f"render_mode='human' found no display (SDL video driver {driver!r}), so no window is shown; "
+                    "use render_mode='rgb_array' for frames")
 
 
 def parallel_env(**kwargs) -> JointWalkerParallelEnv:
