@@ -3,6 +3,11 @@ dummy video driver), PettingZoo's own render and max-cycles tests, and the stand
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from pettingzoo.test import max_cycles_test, render_test
@@ -67,3 +72,21 @@ def test_supersuit_pipeline():
         assert obs.shape == (len(AGENTS), 12 + len(AGENTS)) and rewards.shape == (len(AGENTS),)
         assert np.isfinite(obs).all() and np.isfinite(rewards).all()
     vec.close()
+
+
+def test_evaluate_render_shows_the_episodes_live(tmp_path):
+    repo = Path(__file__).resolve().parents[1]
+    config = tmp_path / "tiny.yaml"
+    config.write_text("env: {num_envs: 2, max_cycles: 40}\nppo: {num_steps_per_env: 8, num_mini_batches: 1, "
+                      "num_learning_epochs: 1}\nrun: {iterations: 1, save_interval: 1, progress: false, export: false}\n")
+
+    def cli(*args):
+        return subprocess.run([sys.executable, "-m", "decentral.cli", *args], cwd=repo, capture_output=True,
+                              text=True, timeout=600, env={**os.environ, "SDL_VIDEODRIVER": "dummy"})
+
+    assert cli("train", "--config", str(config), "--run-dir", str(tmp_path / "run")).returncode == 0
+    result = cli("evaluate", str(tmp_path / "run"), "--episodes", "1", "--render")
+    assert result.returncode == 0, result.stderr
+    assert "return" in result.stdout and "found no display" in result.stderr  # headless: it says so
+    both = cli("evaluate", str(tmp_path / "run"), "--render", "--video")
+    assert both.returncode == 2 and "--render" in both.stderr and len(both.stderr.strip().splitlines()) == 1

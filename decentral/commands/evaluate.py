@@ -16,7 +16,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "Run the deterministic policy of RUN_DIR's latest checkpoint for N episodes and report mean/std "
             "return, distance walked, falls and episode length. Writes into RUN_DIR/eval/: summary.json, "
             "training.png (return and losses over training), joint_angles.png, phase_portraits.png and "
-            "actions.png (trained agent vs reference gait), and with --video an episode.gif."
+            "actions.png (trained agent vs reference gait), and with --video an episode.gif. --render shows the "
+            "episodes live in a window instead."
         ),
     )
     parser.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a run folder written by `decentral train`")
@@ -25,12 +26,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--checkpoint", type=Path, default=None, help="a specific checkpoint (default: latest)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument("--video", action="store_true", help="also write eval/episode.gif of the first episode")
+    parser.add_argument("--render", action="store_true",
+                        help="show the episodes live in a window (pygame, real time) as they run")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     if args.episodes < 1:
         raise UserError(f"--episodes must be >= 1, got {args.episodes}")
+    if args.render and args.video:
+        raise UserError("--render shows the episodes in a window and --video records a GIF: use one at a time")
     from decentral.evaluation import figures
     from decentral.evaluation.policy import load_trained_policy
     from decentral.evaluation.rollout import run_episode, summarise
@@ -38,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     from decentral.runners.setup import load_reference
 
     policy = load_trained_policy(args.run_dir, args.checkpoint)
-    episodes = [run_episode(policy, seed=args.seed + i, record_frames=args.video and i == 0)
+    episodes = [run_episode(policy, seed=args.seed + i, record_frames=args.video and i == 0, live=args.render)
                 for i in range(args.episodes)]
     summary = summarise(episodes)
     summary.update({"run_dir": str(args.run_dir), "checkpoint": str(policy.checkpoint),

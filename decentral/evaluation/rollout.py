@@ -31,13 +31,15 @@ class EpisodeTrace:
         return float(self.hull_x[-1] - self.hull_x[0])
 
 
-def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, max_frames: int = 600) -> EpisodeTrace:
+def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, max_frames: int = 600,
+                live: bool = False) -> EpisodeTrace:
+    """One deterministic episode; `live` shows it in a window as it runs (render_mode "human", 50 steps/s)."""
     env_cfg = policy.config.env
     env = parallel_env(hardcore=env_cfg.hardcore, max_cycles=env_cfg.max_cycles,
                        neighbourhood_k=env_cfg.neighbourhood_k, lidar=env_cfg.lidar,
                        reference=load_reference(policy.config),
                        include_phase_in_state=env_cfg.include_phase_in_state,
-                       render_mode="rgb_array" if record_frames else None)
+                       render_mode="human" if live else "rgb_array" if record_frames else None)
     obs, _ = env.reset(seed=seed)
     policy.reset()
     walker = env.unwrapped_walker  # hull position and fall flag are not in the observation
