@@ -49,9 +49,11 @@ class BrainConfig:
     controller: Literal["decentral", "mlp_per_joint", "mlp"] = "decentral"
     """`decentral`: one BrainRNN per joint (+ coordination); `mlp_per_joint`: an MLP per joint with about the
     same parameter count; `mlp`: rsl_rl's own MLP actor-critic on the whole observation (baseline)."""
-    coordination: Literal["connectome", "none", "rewired", "random"] = "connectome"
-    """Coordination network: the inter-leg subgraph, none (independent legs), a degree-preserving rewiring
-    of it, or an Erdos-Renyi graph of the same size and density."""
+    coordination: str = "connectome"
+    """Coordination variant, a name registered in `decentral/controller/coordination_variants.py`:
+    `connectome` (the real inter-leg subgraph), `none` (independent legs), `rewired` / `random` (the
+    coordination pathway degree-preserving rewired / randomised per block), `rewired_internal` /
+    `random_internal` (its internal edges only), `rewired_all` (every network and edge, degree-preserving)."""
     init: Literal["connectome", "pytorch", "dale"] = "pytorch"
     """Weight initialisation: report 3.1.4 (synapse-count scaled), PyTorch uniform, or Dale's law signs.
     The report's scheme (and `dale`, which uses its magnitudes) makes the joint networks chaotic: gradient norms
@@ -367,6 +369,11 @@ def validate(config: Config, source: str) -> None:
     if config.env.num_envs % config.ppo.num_mini_batches:
         raise UserError(f"`env.num_envs` ({config.env.num_envs}) in {source} must be divisible by "
                         f"`ppo.num_mini_batches` ({config.ppo.num_mini_batches}) for recurrent mini-batches")
+    from decentral.controller.coordination_variants import COORDINATION_VARIANTS  # the registry (imports torch)
+
+    if config.brain.coordination not in COORDINATION_VARIANTS:
+        raise UserError(f"`brain.coordination` in {source} expects one of {', '.join(COORDINATION_VARIANTS)}, "
+                        f"got {config.brain.coordination!r}")
     if not 0.0 < config.brain.p_in <= 1.0:
         raise UserError(f"`brain.p_in` in {source} must be in (0, 1], got {config.brain.p_in}")
 

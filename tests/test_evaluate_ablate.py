@@ -118,4 +118,5 @@ def test_shipped_ablation_file_is_valid():
     from decentral.ablation.spec import load_ablation
 
     spec = load_ablation(REPO / "configs" / "ablation_coordination.yaml")
-    assert set(spec.variants) == {"full", "no_coordination", "rewired", "random", "mlp_per_joint"}
+    assert set(spec.variants) == {"full", "no_coordination", "rewired", "random", "rewired_all", "mlp_per_joint"}
+    assert spec.seeds >= 5 and spec.budget >= 1_000_000

@@ -7,10 +7,13 @@ without re-running the connectome selection.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from decentral.brain import BrainRNN
 from decentral.config import BrainConfig, ConnectomeConfig
 from decentral.connectome import WalkerWiring, load_connectome, select_walker_wiring, synthetic_connectome
-from decentral.controller.variants import random_same_density, rewire_degree_preserving
+from decentral.controller.coordination_variants import apply_coordination_variant
+from decentral.errors import UserError
 
 
 def load_wiring(config: ConnectomeConfig) -> WalkerWiring:
@@ -19,18 +22,22 @@ def load_wiring(config: ConnectomeConfig) -> WalkerWiring:
         connectome = synthetic_connectome(seed=config.synthetic_seed, legs=config.synthetic_legs,
                                           min_weight=config.min_weight)
     else:
-        connectome = load_connectome(config.source, min_weight=config.min_weight)
+        if not Path(config.source).expanduser().exists():
+            raise UserError(f"`connectome.source` {config.source}: no such file or directory (a relative path is "
+                            f"read from the current directory, {Path.cwd()}); expected a MANC/neuPrint export or "
+                            "`synthetic`")
+        connectome = load_connectome(Path(config.source).expanduser(), min_weight=config.min_weight)
     return select_walker_wiring(connectome, dict(config.leg_neuropils), k_hops=config.k_hops,
-                                min_weight=config.min_weight)
+                                min_weight=config.min_weight, mirror=config.mirror, hip_knee=config.hip_knee_edges)
 
 
-def coordination_adjacency(wiring: WalkerWiring, variant: str, seed: int):
-    adjacency = wiring.coordination.adjacency
-    if variant == "rewired":
-        return rewire_degree_preserving(adjacency, seed=seed)
-    if variant == "random":
-        return random_same_density(adjacency, seed=seed)
-    return adjacency
+def hip_knee_delayed_edges(wiring: WalkerWiring, agents: list[str]) -> list[tuple[int, int, int, int, float]]:
+    """The leg's hip <-> knee edges as one-tick delayed union edges when `connectome.hip_knee_edges` is
+    `delayed` (none for `drop`). Like the interface edges they are trainable and take their source network's
+    init and Dale sign (`BrainRNNUnion`); they do not depend on the coordination network."""
+    index = {name: i for i, name in enumerate(agents)}
+    return [(index[e.src_net], int(e.src_index), index[e.dst_net], int(e.dst_index), float(e.weight))
+            for e in wiring.kept_hip_knee_edges()]
 
 
 def build_controller_spec(brain: BrainConfig, wiring: WalkerWiring, agents: list[str],
@@ -38,6 +45,8 @@ def build_controller_spec(brain: BrainConfig, wiring: WalkerWiring, agents: list
     """One BrainRNN per agent (union order = agent order), then the coordination network if enabled."""
     common = dict(init=brain.init, hidden_init=brain.hidden_init, activation=brain.activation,
                   motor_last=brain.motor_last, coloring=brain.coloring, dale_signs=dict(brain.dale_signs))
+    # The `brain.coordination` variant (coordination_variants.py) may rewire any part of the wiring.
+    wiring = apply_coordination_variant(brain.coordination, wiring, seed=brain.seed)
     nets = []
     for k, agent in enumerate(agents):
         sub = wiring.joints[agent]
@@ -45,18 +54,18 @@ def build_controller_spec(brain: BrainConfig, wiring: WalkerWiring, agents: list
                              transmitters=list(sub.transmitters), p_in=brain.p_in, seed=brain.seed + k,
                              name=agent, **common))
     delayed_edges: list[tuple[int, int, int, int, float]] = []
-    if brain.coordination != "none":
+    if wiring.coordination is not None:
         coord = wiring.coordination
-        adjacency = coordination_adjacency(wiring, brain.coordination, seed=brain.seed)
         # The coordination network reads no observation and drives no action directly; it talks to the
         # joint networks only through the (delayed) interface edges.
-        nets.append(BrainRNN(adjacency, n_inputs=0, n_outputs=0, is_motor=None,
+        nets.append(BrainRNN(coord.adjacency, n_inputs=0, n_outputs=0, is_motor=None,
                              transmitters=list(coord.transmitters), seed=brain.seed + len(agents),
                              name="coordination", **common))
         index = {name: i for i, name in enumerate(agents)}
         index["coordination"] = len(agents)
         delayed_edges = [(index[e.src_net], int(e.src_index), index[e.dst_net], int(e.dst_index), float(e.weight))
                          for e in wiring.interface_edges]
+    delayed_edges += hip_knee_delayed_edges(wiring, agents)
     return {
         "agents": list(agents),
         "agent_net": list(range(len(agents))),
