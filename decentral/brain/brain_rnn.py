@@ -9,7 +9,14 @@ import torch
 from torch import nn
 
 from decentral.brain.core import ACTIVATIONS, LayeredCore, ValueLayout, materialise_cached
-from decentral.brain.init import DEFAULT_DALE_SIGNS, INIT_SCHEMES, edge_init, pytorch_weights, transmitter_signs
+from decentral.brain.init import (
+    DALE_SCHEMES,
+    DEFAULT_DALE_SIGNS,
+    INIT_SCHEMES,
+    edge_init,
+    pytorch_weights,
+    transmitter_signs,
+)
 from decentral.brain.layering import color_layers, validate_layers
 
 HIDDEN_INITS = ("normal", "zeros")
@@ -48,7 +55,7 @@ class BrainRNN(nn.Module):
         n_inputs: observation width (0 for a network driven only through `node_drive` / delayed edges).
         n_outputs: action width (0 allowed).
         is_motor: (n,) bools marking motor neurons: the default readout, and placed last with `motor_last`.
-        transmitters: (n,) transmitter names, needed by ``init="dale"``.
+        transmitters: (n,) transmitter names, needed by the Dale schemes (``"dale"``, ``"dale_scaled"``).
         input_nodes: nodes receiving the observation; default: a fraction `p_in` of the non-output nodes
             (all nodes if every node is an output), drawn with `seed`.
         output_nodes: nodes read by the readout; default: the motor nodes, else every node of the last layer.
@@ -147,14 +154,14 @@ class BrainRNN(nn.Module):
         gen = torch.Generator().manual_seed(self.seed)
         in_degree = np.bincount(dst, minlength=n)
         src_sign = None
-        if init == "dale":
+        if init in DALE_SCHEMES:
             if transmitters is None:
-                raise ValueError("init='dale' needs `transmitters` (one per node)")
+                raise ValueError(f"init={init!r} needs `transmitters` (one per node)")
             src_sign = transmitter_signs(transmitters, self.dale_signs)[src]
         weights, signs = edge_init(init, counts, counts.max(initial=1.0), in_degree[dst], src_sign, gen)
         dtype = torch.get_default_dtype()
         self.edge_weight = nn.Parameter(weights.to(dtype))
-        # Fixed Dale signs (None unless init="dale"); derived from the wiring, so not in the state_dict.
+        # Fixed Dale signs (None unless a Dale scheme); derived from the wiring, so not in the state_dict.
         self.register_buffer("edge_sign", None if signs is None else signs.to(dtype), persistent=False)
         self.bias = nn.Parameter(pytorch_weights(in_degree, gen).to(dtype))
         n_in_nodes, n_out_nodes = self.input_nodes.size, self.output_nodes.size

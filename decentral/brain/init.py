@@ -1,6 +1,6 @@
 """Weight initialisation schemes for connectome edges (report section 3.1.4) and the small dense parts.
 
-Three schemes for the edge weights, named by `INIT_SCHEMES`:
+Five schemes for the edge weights, named by `INIT_SCHEMES`:
 
 - ``"connectome"`` (the report's retained choice): sigma = 3 exp(2 (N_ij / N_max - 1)), where N_ij is the
   edge's synapse count and N_max the largest count of the graph, and w ~ U([s sigma - 1, s sigma + 1]) with a
@@ -11,6 +11,14 @@ Three schemes for the edge weights, named by `INIT_SCHEMES`:
   neuron's transmitter (acetylcholine +1, GABA and glutamate -1 by default) and only the magnitude is
   learned; the effective weight is sign * |parameter|, so the sign cannot flip during training. The
   magnitude starts as |U([sigma - 1, sigma + 1])| with the connectome sigma.
+- ``"connectome_scaled"``: magnitudes proportional to the synapse counts, |w_ij| = c N_ij, with a random sign,
+  and one factor c per call (one network, or one union's delayed edges) chosen so that the weights' mean
+  square equals that of the ``"pytorch"`` scheme on the same edges: sum (c N_ij)^2 = sum 1 / (3 fan_in_j).
+  The counts then set the *relative* strengths (a 470-synapse edge is 94x a 5-synapse one) while the network
+  as a whole starts at the PyTorch scale, so it is not chaotic. The report's scheme compresses the counts
+  through exp(2 (N/N_max - 1)) (at most a factor e^2 between edges) and adds +-1 noise, at a scale about 10x
+  the PyTorch one: the joint networks start chaotic and the first PPO update sees gradient norms of 1e11-1e12.
+- ``"dale_scaled"``: the same count-proportional, PyTorch-scaled magnitudes with Dale signs (as ``"dale"``).
 
 Biases, observation-input weights and the readout use PyTorch's Linear scheme under every option.
 All draws use a seeded `torch.Generator` in float64, then are cast, so a seed gives the same weights on any
@@ -22,7 +30,9 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-INIT_SCHEMES = ("connectome", "pytorch", "dale")
+INIT_SCHEMES = ("connectome", "pytorch", "dale", "connectome_scaled", "dale_scaled")
+#: Schemes whose edge signs are fixed by the presynaptic transmitter (they need `src_sign`).
+DALE_SCHEMES = ("dale", "dale_scaled")
 
 #: Default transmitter -> sign map of the Dale option. "unknown" covers missing or unlisted transmitters.
 DEFAULT_DALE_SIGNS: dict[str, float] = {"acetylcholine": 1.0, "gaba": -1.0, "glutamate": -1.0, "unknown": 1.0}
@@ -42,7 +52,7 @@ def connectome_sigma(counts: np.ndarray, n_max: float) -> torch.Tensor:
 def connectome_weights(counts: np.ndarray, n_max: float, generator: torch.Generator) -> torch.Tensor:
     """w ~ U([s sigma - 1, s sigma + 1]) with a random sign s per edge (report 3.1.4). Returns float64."""
     sigma = connectome_sigma(counts, n_max)
-    sign = torch.where(torch.rand(sigma.shape, generator=generator, dtype=torch.float64) < 0.5, -1.0, 1.0)
+    sign = random_signs(sigma.shape[0], generator)
     return _uniform(sigma.shape, sign * sigma - 1.0, sign * sigma + 1.0, generator)
 
 
@@ -56,6 +66,24 @@ def dale_magnitudes(counts: np.ndarray, n_max: float, generator: torch.Generator
     """Unsigned magnitudes |U([sigma - 1, sigma + 1])| for the Dale option. Returns float64."""
     sigma = connectome_sigma(counts, n_max)
     return _uniform(sigma.shape, sigma - 1.0, sigma + 1.0, generator).abs()
+
+
+def count_scaled_magnitudes(counts: np.ndarray, fan_in: np.ndarray) -> torch.Tensor:
+    """|w_e| = c N_e, with c such that sum_e (c N_e)^2 = sum_e 1 / (3 fan_in_e) (PyTorch's mean square). float64.
+
+    1 / (3 fan_in) is the variance of U(+-1/sqrt(fan_in)), so the edges together carry the same energy as under
+    the ``"pytorch"`` scheme; only its split over the edges follows the synapse counts.
+    """
+    counts = np.asarray(counts, dtype=np.float64)
+    if counts.size == 0:
+        return torch.zeros(0, dtype=torch.float64)
+    target = float(np.sum(1.0 / (3.0 * np.maximum(np.asarray(fan_in, dtype=np.float64), 1.0))))
+    scale = np.sqrt(target / max(float(np.sum(counts ** 2)), 1e-12))
+    return torch.as_tensor(scale * counts)
+
+
+def random_signs(n: int, generator: torch.Generator) -> torch.Tensor:
+    return torch.where(torch.rand(n, generator=generator, dtype=torch.float64) < 0.5, -1.0, 1.0)
 
 
 def transmitter_signs(transmitters: list[str | None], dale_signs: dict[str, float] | None = None) -> np.ndarray:
@@ -83,13 +111,18 @@ def edge_init(
     src_sign: np.ndarray | None,
     generator: torch.Generator,
 ) -> tuple[torch.Tensor, torch.Tensor | None]:
-    """Initial edge parameters under `scheme`, and the fixed signs for ``"dale"`` (else None). float64."""
+    """Initial edge parameters under `scheme`, and the fixed signs for the `DALE_SCHEMES` (else None). float64."""
     if scheme == "connectome":
         return connectome_weights(counts, n_max, generator), None
     if scheme == "pytorch":
         return pytorch_weights(fan_in, generator), None
-    if scheme == "dale":
+    if scheme == "connectome_scaled":
+        magnitude = count_scaled_magnitudes(counts, fan_in)
+        return random_signs(magnitude.shape[0], generator) * magnitude, None
+    if scheme in DALE_SCHEMES:
         if src_sign is None:
-            raise ValueError("init='dale' needs the transmitter of every presynaptic neuron")
-        return dale_magnitudes(counts, n_max, generator), torch.as_tensor(np.asarray(src_sign, dtype=np.float64))
+            raise ValueError(f"init={scheme!r} needs the transmitter of every presynaptic neuron")
+        magnitude = (dale_magnitudes(counts, n_max, generator) if scheme == "dale"
+                     else count_scaled_magnitudes(counts, fan_in))
+        return magnitude, torch.as_tensor(np.asarray(src_sign, dtype=np.float64))
     raise ValueError(f"unknown init scheme {scheme!r}; expected one of {INIT_SCHEMES}")

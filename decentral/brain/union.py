@@ -21,7 +21,7 @@ from torch import nn
 
 from decentral.brain.brain_rnn import BrainRNN
 from decentral.brain.core import LayeredCore, ValueLayout, is_tracing, materialise_cached
-from decentral.brain.init import INIT_SCHEMES, edge_init, transmitter_signs
+from decentral.brain.init import DALE_SCHEMES, INIT_SCHEMES, edge_init, transmitter_signs
 
 DelayedEdge = tuple[int, int, int, int, float]
 
@@ -84,7 +84,7 @@ class BrainRNNUnion(nn.Module):
             if sel.size == 0:
                 continue
             src_sign = None
-            if scheme == "dale":
+            if scheme in DALE_SCHEMES:
                 src_sign = np.empty(sel.size)
                 for t, e in enumerate(sel):
                     net = nets[src_net[e]]
