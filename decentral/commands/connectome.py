@@ -1,10 +1,12 @@
 """`decentral connectome`: inspect a connectome and the walker wiring selected from it.
 
-    decentral connectome summary [--source PATH | --synthetic] [--json] [--stats]
+    decentral connectome summary [--source PATH | --synthetic] [--json] [--stats] [--mirror] [--hip-knee drop|delayed]
     decentral connectome synth --out DIR [--seed N] [--legs 2|6]
     decentral connectome plot [--source PATH | --synthetic] [--view adjacency|graph] --out FILE.png
 
-Without --source the synthetic default is used (and labelled SYNTHETIC). The heavy imports (pandas,
+Without --source the synthetic default is used (and labelled SYNTHETIC). `summary` always prints the
+connectome's statistics first; if no walker wiring can be selected from it (e.g. a graph without motor
+neurons), it then prints one line saying why on stderr and exits 2. The heavy imports (pandas,
 matplotlib) happen inside the handlers so `decentral --help` stays fast.
 """
 
@@ -33,6 +35,13 @@ def _add_source_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--leg-neuropils", metavar="LIST",
                         help="walker legs' fly neuropils, e.g. LegNpT1_L,LegNpT1_R or 0=LegNpT1_L,1=LegNpT1_R "
                              "(default: every leg neuropil with motor neurons, in T1_L, T1_R, T2_L... order)")
+    parser.add_argument("--mirror", action="store_true",
+                        help="let two walker legs share one leg neuropil: the second gets a mirrored copy of the "
+                             "first's joint networks (assumes bilateral symmetry); e.g. --leg-neuropils "
+                             "LegNpT1_L,LegNpT1_L --mirror for the one-leg MANC excerpt")
+    parser.add_argument("--hip-knee", choices=("drop", "delayed"), default="drop",
+                        help="edges between a leg's hip and knee networks: drop them (default) or keep them as "
+                             "one-tick delayed edges")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -105,7 +114,8 @@ def _wiring(args: argparse.Namespace, connectome):
     from decentral.connectome import default_leg_map, select_walker_wiring
 
     mapping = _parse_leg_map(args.leg_neuropils) or default_leg_map(connectome)
-    return select_walker_wiring(connectome, mapping, k_hops=args.k_hops, min_weight=args.min_weight)
+    return select_walker_wiring(connectome, mapping, k_hops=args.k_hops, min_weight=args.min_weight,
+                                mirror=args.mirror, hip_knee=args.hip_knee)
 
 
 def _statistics(connectome) -> dict:
@@ -123,8 +133,7 @@ def _fmt(value) -> str:
     return f"{value:,}" if isinstance(value, int) else str(value)
 
 
-def _text_summary(report: dict) -> str:
-    c, w = report["connectome"], report["wiring"]
+def _connectome_lines(c: dict) -> list[str]:
     label = f"[SYNTHETIC] {c['source']}" if c["synthetic"] else c["source"]
     files = ", ".join(f"{role}={path.rsplit('/', 1)[-1]}" for role, path in c["files"].items())
     dropped = c["dropped"]
@@ -141,19 +150,35 @@ def _text_summary(report: dict) -> str:
         "leg neuropils: " + "; ".join(
             f"{leg} {d['motor_neurons']} MN / {d['local_interneurons']} local IN / {d['inter_leg_neurons_with_soma_here']} inter-leg"
             for leg, d in c["legs"].items()) + " (from " + ", ".join(f"{k} {v}" for k, v in c["neuropil_sources"].items()) + ")",
-        "",
+    ]
+    if not c["legs"]:
+        lines[-1] = "leg neuropils: none (no neuron has a leg neuropil)"
+    return lines
+
+
+def _wiring_lines(w: dict) -> list[str]:
+    lines = [
         f"walker wiring: k_hops {w['k_hops']}, min_weight {w['min_weight']:g}, legs "
         + ", ".join(f"{k}={v}" for k, v in w["leg_neuropils"].items()),
-        f"  {'network':<14}{'neuropil':<12}{'neurons':>8}{'MN':>5}{'IN':>5}{'edges':>7}{'synapses':>10}",
     ]
+    for leg, original in w["mirrored_legs"].items():
+        lines.append(f"  mirrored: walker leg {leg}'s networks are a copy of leg {original}'s (same neurons, edges and "
+                     "synapse counts; node ids negated); this assumes bilateral symmetry")
+    lines.append(f"  {'network':<14}{'neuropil':<12}{'neurons':>8}{'MN':>5}{'IN':>5}{'edges':>7}{'synapses':>10}")
     for name, j in w["joints"].items():
         lines.append(f"  {name:<14}{j['neuropil']:<12}{j['neurons']:>8}{j['motor_neurons']:>5}{j['interneurons']:>5}"
-                     f"{j['edges']:>7}{j['synapses']:>10,}")
+                     f"{j['edges']:>7}{j['synapses']:>10,}" + (f"  (mirror of {j['mirror_of']})" if j["mirror_of"] else ""))
     co = w["coordination"]
     lines.append(f"  {'coordination':<14}{'(inter-leg)':<12}{co['neurons']:>8}{0:>5}{co['neurons']:>5}{co['edges']:>7}{co['synapses']:>10,}")
     ie = w["interface_edges"]
     lines.append(f"  interface edges: {ie['total']:,} (joint->coordination {ie['joint_to_coordination']:,}, "
                  f"coordination->joint {ie['coordination_to_joint']:,})")
+    hk = w["hip_knee_edges"]
+    hk_pairs = ", ".join(f"{k} {v}" for k, v in hk["pairs"].items())
+    what = ("kept as one-tick delayed edges between each leg's hip and knee networks" if hk["mode"] == "delayed"
+            else "dropped (--hip-knee delayed keeps them)")
+    lines.append(f"  hip-knee edges ({hk['mode']}): {hk['edges']:,} ({hk['synapses']:,} synapses"
+                 + (f": {hk_pairs}" if hk_pairs else "") + f"), {what}")
     d = w["dropped"]
     pairs = ", ".join(f"{k} {v}" for k, v in d.items() if "->" in k)
     lines.append(f"  left out: {d['joint_to_joint_edges']:,} joint-to-joint edges ({d['joint_to_joint_synapses']:,} synapses"
@@ -161,6 +186,13 @@ def _text_summary(report: dict) -> str:
                  f"{w['k_hops']} hops; {d['inter_leg_neurons_without_interface']} inter-leg neurons without interface edges")
     for name, j in w["joints"].items():
         lines.append(f"  {name} motor pools: " + ", ".join(f"{p} {n}" for p, n in j["motor_pools"].items()))
+    return lines
+
+
+def _text_summary(report: dict) -> str:
+    lines = _connectome_lines(report["connectome"])
+    if report.get("wiring") is not None:
+        lines += ["", *_wiring_lines(report["wiring"])]
     if "statistics" in report:
         stats = report["statistics"]
         legs = list(stats["legs"])
@@ -173,12 +205,21 @@ def _text_summary(report: dict) -> str:
 
 
 def run_summary(args: argparse.Namespace) -> int:
+    """Statistics first; a wiring that cannot be selected (no motor neurons, ...) is then a one-line error, exit 2."""
     connectome = _load(args)
-    wiring = _wiring(args, connectome)
-    report = {"connectome": connectome.summary(), "wiring": wiring.summary()}
+    report: dict = {"connectome": connectome.summary(), "wiring": None}
+    try:
+        report["wiring"] = _wiring(args, connectome).summary()
+        failure = None
+    except UserError as error:
+        failure = error
     if args.stats:
         report["statistics"] = _statistics(connectome)
-    print(json.dumps(report, indent=2) if args.json else _text_summary(report))
+    if failure is not None:
+        report["wiring_error"] = str(failure)
+    print(json.dumps(report, indent=2) if args.json else _text_summary(report), flush=True)
+    if failure is not None:
+        raise failure
     return 0
 
 

@@ -6,7 +6,9 @@
   in the neuPrint layout, loaded through the same loader.
 - `select_walker_wiring(connectome, {0: "LegNpT1_L", 1: "LegNpT1_R"})`: one `Subgraph` per walker
   joint (hip <- thorax-coxa motor pools, knee <- femur-tibia pools) plus a coordination subgraph of
-  inter-leg neurons, and the interface edges between them (`WalkerWiring`).
+  inter-leg neurons, and the interface edges between them (`WalkerWiring`, wiring.py). `mirror=True` lets two
+  walker legs share one neuropil (mirrored copies, mirror.py); `hip_knee="delayed"` keeps each leg's
+  hip<->knee edges for the controller.
 """
 
 from decentral.connectome.loader import DEFAULT_MIN_WEIGHT, load_connectome
@@ -14,6 +16,7 @@ from decentral.connectome.model import Connectome
 from decentral.connectome.selection import (
     COORDINATION,
     DEFAULT_LEG_NEUROPILS,
+    HIP_KNEE_MODES,
     JOINT_MN_TYPES,
     JOINTS,
     MN_POOL_ROLES,
@@ -32,6 +35,7 @@ __all__ = [
     "Connectome",
     "DEFAULT_LEG_NEUROPILS",
     "DEFAULT_MIN_WEIGHT",
+    "HIP_KNEE_MODES",
     "InterfaceEdge",
     "JOINTS",
     "JOINT_MN_TYPES",

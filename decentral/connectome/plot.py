@@ -4,7 +4,7 @@ Two views of one `WalkerWiring`:
 - "adjacency": every selected neuron once, grouped by network (hip_0, knee_0, ..., coordination),
   log-scaled synapse counts; diagonal blocks are each network's recurrent wiring, the blocks
   between a joint and coordination are the interface edges, and joint-to-joint blocks are empty
-  because those edges are dropped.
+  unless `hip_knee="delayed"` keeps a leg's hip-knee edges (the controller's delayed edges).
 - "graph": one cluster of nodes per network (legs side by side, coordination in the middle);
   colour = transmitter, squares = motor neurons, coloured lines = interface edges.
 
@@ -28,7 +28,9 @@ TRANSMITTER_COLOURS = {"acetylcholine": "#2b8cbe", "gaba": "#e34a33", "glutamate
 def _title(wiring: WalkerWiring) -> str:
     legs = ", ".join(f"leg {k} = {v}" for k, v in wiring.leg_neuropils.items())
     prefix = "SYNTHETIC connectome - " if wiring.synthetic else ""
-    return f"{prefix}{wiring.source}\n{legs}; k_hops {wiring.k_hops}, min_weight {wiring.min_weight:g}"
+    mirrored = "".join(f" (leg {k} mirrors leg {v}: assumes bilateral symmetry)" for k, v in wiring.mirrored.items())
+    return (f"{prefix}{wiring.source}\n{legs}{mirrored}; k_hops {wiring.k_hops}, min_weight {wiring.min_weight:g}, "
+            f"hip-knee edges {wiring.hip_knee}")
 
 
 def _full_matrix(wiring: WalkerWiring) -> tuple[np.ndarray, list[tuple[str, int, int]]]:
@@ -42,7 +44,7 @@ def _full_matrix(wiring: WalkerWiring) -> tuple[np.ndarray, list[tuple[str, int,
     for name, sub in networks.items():
         o = offsets[name]
         matrix[o:o + sub.n_nodes, o:o + sub.n_nodes] = sub.adjacency
-    for e in wiring.interface_edges:
+    for e in wiring.delayed_edges():
         matrix[offsets[e.src_net] + e.src_index, offsets[e.dst_net] + e.dst_index] = e.weight
     return matrix, spans
 

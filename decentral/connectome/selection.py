@@ -3,7 +3,8 @@
 Rules (the README repeats them):
 
 - A walker leg is mapped to a fly leg neuropil (`{0: "LegNpT1_L", 1: "LegNpT1_R"}`); each walker
-  leg needs its own neuropil.
+  leg needs its own neuropil, unless `mirror=True`: then two walker legs may share one, and the second
+  gets a mirrored copy of the first's joint networks (mirror.py; assumes bilateral symmetry).
 - Joint pool: the motor neurons whose home is that neuropil and whose MANC type starts with one of
   `JOINT_MN_TYPES[joint]` (walker hip <- thorax-coxa pools, knee <- femur-tibia pools). No pool
   neuron means an empty selection, which is an error.
@@ -18,8 +19,10 @@ Rules (the README repeats them):
 - Coordination subgraph: the inter-leg neurons (outputs in >= 2 leg neuropils) that reach at least
   one mapped neuropil and have at least one edge to or from a joint subgraph.
 - Interface edges: every edge between the coordination subgraph and a joint subgraph, both ways.
-  Edges between two different joint subgraphs are dropped (the controller has no direct
-  joint-to-joint path) and counted in `WalkerWiring.dropped`.
+- Hip-knee edges: the edges between the two joint subgraphs of one walker leg. `hip_knee="drop"` leaves
+  them out (counted in `WalkerWiring.dropped`); `"delayed"` keeps them, and the controller wires them as
+  one-tick delayed edges between the two joint networks, like the interface edges. Edges between joint
+  subgraphs of different walker legs are always dropped and counted.
 
 Node order in a joint subgraph: interneurons from the farthest hop to hop 1 (then by bodyId), then
 motor neurons by pool order and bodyId, so the adjacency reads roughly feed-forward.
@@ -28,124 +31,34 @@ motor neurons by pool order and bodyId, so the adjacency reads roughly feed-forw
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
 from decentral.connectome.annotate import leg_neuropil, leg_neuropil_sort_key
+from decentral.connectome.mirror import add_mirrored_legs
 from decentral.connectome.model import Connectome
+from decentral.connectome.wiring import (
+    COORDINATION,
+    HIP_KNEE_MODES,
+    MN_POOL_ROLES,
+    InterfaceEdge,
+    Subgraph,
+    WalkerWiring,
+    leg_of,
+)
 from decentral.errors import UserError
 
 JOINTS = ("hip", "knee")
-# Walker joint -> MANC motor-neuron type prefixes (case-insensitive), with the pool's role.
+# Walker joint -> MANC motor-neuron type prefixes (case-insensitive); their roles are `MN_POOL_ROLES`.
 JOINT_MN_TYPES: dict[str, tuple[str, ...]] = {
     "hip": ("Sternal anterior rotator", "Sternal posterior rotator", "Pleural remotor/abductor"),
     "knee": ("Ti extensor", "Ti flexor", "Acc. ti flexor"),
 }
-MN_POOL_ROLES: dict[str, str] = {
-    "Sternal anterior rotator": "swing",
-    "Sternal posterior rotator": "stance",
-    "Pleural remotor/abductor": "stance",
-    "Ti extensor": "extensor",
-    "Ti flexor": "flexor",
-    "Acc. ti flexor": "flexor",
-}
-COORDINATION = "coordination"
 DEFAULT_LEG_NEUROPILS = {0: "LegNpT1_L", 1: "LegNpT1_R"}
-
-
-@dataclass(frozen=True, eq=False)
-class Subgraph:
-    """One network's wiring as plain numpy data (what a BrainRNN is built from).
-
-    adjacency[i, j] = synapses from node i (pre) to node j (post); 0 = no edge.
-    mn_pool: the MN type prefix of each motor neuron ("" for interneurons);
-    hops: shortest path length to the joint's motor pool (0 for motor neurons, -1 in coordination).
-    """
-
-    name: str
-    body_ids: np.ndarray
-    adjacency: np.ndarray
-    types: list[str]
-    transmitters: list[str]
-    is_motor: np.ndarray
-    mn_pool: list[str] = field(default_factory=list)
-    hops: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-
-    @property
-    def n_nodes(self) -> int:
-        return int(len(self.body_ids))
-
-    @property
-    def n_edges(self) -> int:
-        return int(np.count_nonzero(self.adjacency))
-
-    def pool_roles(self) -> list[str]:
-        """Per node: "swing"/"stance"/"extensor"/"flexor" for pool motor neurons, "" otherwise."""
-        return [MN_POOL_ROLES.get(pool, "") for pool in self.mn_pool]
-
-
-@dataclass(frozen=True)
-class InterfaceEdge:
-    """An edge between the coordination network and a joint network (local node indices)."""
-
-    src_net: str
-    src_index: int
-    dst_net: str
-    dst_index: int
-    weight: float
-
-
-@dataclass(frozen=True, eq=False)
-class WalkerWiring:
-    joints: dict[str, Subgraph]
-    coordination: Subgraph
-    interface_edges: list[InterfaceEdge]
-    leg_neuropils: dict[int, str]
-    k_hops: int
-    min_weight: float
-    dropped: dict[str, int]
-    source: str = ""
-    synthetic: bool = False
-
-    def networks(self) -> dict[str, Subgraph]:
-        return {**self.joints, COORDINATION: self.coordination}
-
-    def summary(self) -> dict:
-        """Counts for the CLI: neurons/edges per network, interface edges, what was left out."""
-        to_coord = sum(1 for e in self.interface_edges if e.dst_net == COORDINATION)
-        joints = {}
-        for name, sub in self.joints.items():
-            leg = int(name.rsplit("_", 1)[1])
-            joints[name] = {
-                "neuropil": self.leg_neuropils[leg],
-                "neurons": sub.n_nodes,
-                "motor_neurons": int(sub.is_motor.sum()),
-                "interneurons": int((~sub.is_motor).sum()),
-                "edges": sub.n_edges,
-                "synapses": int(sub.adjacency.sum()),
-                "motor_pools": {p: sub.mn_pool.count(p) for p in dict.fromkeys(q for q in sub.mn_pool if q)},
-            }
-        return {
-            "source": self.source,
-            "synthetic": self.synthetic,
-            "leg_neuropils": {str(k): v for k, v in self.leg_neuropils.items()},
-            "k_hops": self.k_hops,
-            "min_weight": self.min_weight,
-            "joints": joints,
-            "coordination": {
-                "neurons": self.coordination.n_nodes,
-                "edges": self.coordination.n_edges,
-                "synapses": int(self.coordination.adjacency.sum()),
-            },
-            "interface_edges": {
-                "total": len(self.interface_edges),
-                "joint_to_coordination": to_coord,
-                "coordination_to_joint": len(self.interface_edges) - to_coord,
-            },
-            "dropped": dict(self.dropped),
-        }
+__all__ = ["COORDINATION", "DEFAULT_LEG_NEUROPILS", "HIP_KNEE_MODES", "JOINTS", "JOINT_MN_TYPES", "MN_POOL_ROLES",
+           "InterfaceEdge", "Subgraph", "WalkerWiring", "default_leg_map", "joint_pool", "partition_leg",
+           "select_joint_subgraph", "select_walker_wiring"]
 
 
 def joint_pool(cell_type: str, joint: str) -> str | None:
@@ -311,7 +224,7 @@ def select_joint_subgraph(
     return _subgraph(connectome, joint, members, pool, min_weight)
 
 
-def _check_leg_map(connectome: Connectome, leg_neuropils: dict[int, str]) -> dict[int, str]:
+def _check_leg_map(connectome: Connectome, leg_neuropils: dict[int, str], mirror: bool) -> dict[int, str]:
     if not leg_neuropils:
         raise UserError("leg_neuropils is empty: map each walker leg to a leg neuropil, e.g. {0: 'LegNpT1_L', 1: 'LegNpT1_R'}")
     mapping: dict[int, str] = {}
@@ -319,31 +232,69 @@ def _check_leg_map(connectome: Connectome, leg_neuropils: dict[int, str]) -> dic
         if isinstance(leg, bool) or not isinstance(leg, (int, np.integer)) or leg < 0:
             raise UserError(f"walker leg {leg!r} must be an integer >= 0")
         mapping[int(leg)] = _check_neuropil(connectome, neuropil)
-    seen: dict[str, int] = {}
+    legs_of: dict[str, list[int]] = {}
     for leg, neuropil in mapping.items():
-        if neuropil in seen:
+        legs_of.setdefault(neuropil, []).append(leg)
+    present = ", ".join(connectome.leg_neuropils()) or "none"
+    for neuropil, legs in legs_of.items():
+        if len(legs) == 2 and not mirror:
             raise UserError(
-                f"walker legs {seen[neuropil]} and {leg} are both mapped to {neuropil}: each walker leg needs its own "
-                f"leg neuropil (a neuron belongs to one joint subgraph); {connectome.label} has: "
-                f"{', '.join(connectome.leg_neuropils()) or 'none'}"
+                f"walker legs {legs[0]} and {legs[1]} are both mapped to {neuropil}: each walker leg needs its own "
+                f"leg neuropil ({connectome.label} has: {present}), or set mirror (config `connectome.mirror: true`, "
+                f"`decentral connectome --mirror`) to give leg {legs[1]} a mirrored copy of leg {legs[0]}'s wiring, "
+                "which assumes bilateral symmetry"
             )
-        seen[neuropil] = leg
+        if len(legs) > 2:
+            raise UserError(
+                f"walker legs {', '.join(map(str, legs))} are all mapped to {neuropil}: a mirrored copy stands for "
+                "the other side's leg, so at most two walker legs can share a leg neuropil"
+            )
+    if mirror and all(len(legs) == 1 for legs in legs_of.values()):
+        raise UserError(
+            "mirror is set but every walker leg has its own leg neuropil ("
+            + ", ".join(f"{k}: {v}" for k, v in mapping.items())
+            + "): nothing to mirror; map two legs to one neuropil (e.g. {0: LegNpT1_L, 1: LegNpT1_L}) or unset mirror"
+        )
     return mapping
 
 
+def _check_hip_knee(hip_knee: str) -> str:
+    if hip_knee not in HIP_KNEE_MODES:
+        raise UserError(f"hip_knee {hip_knee!r}: expected one of {', '.join(HIP_KNEE_MODES)}")
+    return hip_knee
+
+
 def select_walker_wiring(
-    connectome: Connectome, leg_neuropils: dict[int, str] | None = None, k_hops: int = 2, min_weight: float = 5
+    connectome: Connectome,
+    leg_neuropils: dict[int, str] | None = None,
+    k_hops: int = 2,
+    min_weight: float = 5,
+    *,
+    mirror: bool = False,
+    hip_knee: str = "drop",
 ) -> WalkerWiring:
     """Joint subgraphs `hip_<leg>`/`knee_<leg>` for each mapped walker leg, plus coordination.
 
     Any number of walker legs may be mapped (the shared single-leg excerpt supports `{0: "LegNpT1_L"}`);
-    BipedalWalker needs legs 0 and 1, which the controller checks.
+    BipedalWalker needs legs 0 and 1, which the controller checks. With `mirror=True` two walker legs may
+    share a neuropil: the higher-numbered one gets a mirrored copy of the other's joint networks and of their
+    interface and hip-knee edges (`decentral.connectome.mirror`). `hip_knee` ("drop" or "delayed") says
+    whether the controller keeps the edges between a leg's hip and knee networks; they are recorded in
+    `WalkerWiring.hip_knee_edges` either way.
     """
-    mapping = _check_leg_map(connectome, DEFAULT_LEG_NEUROPILS if leg_neuropils is None else leg_neuropils)
+    mapping = _check_leg_map(connectome, DEFAULT_LEG_NEUROPILS if leg_neuropils is None else leg_neuropils, mirror)
     k_hops = _check_k_hops(k_hops)
     min_weight = _check_selection_weight(connectome, min_weight)
-    joints: dict[str, Subgraph] = {}
+    hip_knee = _check_hip_knee(hip_knee)
+    originals: dict[str, int] = {}  # neuropil -> the first walker leg mapped to it
+    mirrored: dict[int, int] = {}  # walker leg -> the walker leg whose networks it copies
     for leg, neuropil in mapping.items():
+        if neuropil in originals:
+            mirrored[leg] = originals[neuropil]
+        else:
+            originals[neuropil] = leg
+    joints: dict[str, Subgraph] = {}
+    for neuropil, leg in originals.items():
         for joint, sub in partition_leg(connectome, neuropil, k_hops, min_weight).items():
             name = f"{joint}_{leg}"
             joints[name] = Subgraph(name, sub.body_ids, sub.adjacency, sub.types, sub.transmitters,
@@ -360,6 +311,7 @@ def select_walker_wiring(
     candidates = neurons[neurons["is_interleg"] & neurons["leg_neuropils"].map(lambda legs: bool(mapped & set(legs)))]
     candidate_ids = candidates["bodyId"].to_numpy(dtype=np.int64)
     pre, post = edges["bodyId_pre"].to_numpy(), edges["bodyId_post"].to_numpy()
+    weight = edges["weight"].to_numpy()
     in_joint_pre, in_joint_post = np.isin(pre, owner.index), np.isin(post, owner.index)
     touching = (np.isin(pre, candidate_ids) & in_joint_post) | (np.isin(post, candidate_ids) & in_joint_pre)
     touched = set(pre[touching]) | set(post[touching])
@@ -376,25 +328,36 @@ def select_walker_wiring(
     interface: list[InterfaceEdge] = []
     up = np.isin(pre, coord_ids) & in_joint_post
     down = in_joint_pre & np.isin(post, coord_ids)
-    for a, b, w in zip(pre[up], post[up], edges["weight"].to_numpy()[up]):
+    for a, b, w in zip(pre[up], post[up], weight[up]):
         interface.append(InterfaceEdge(COORDINATION, int(coord_index[a]), owner[b], int(local[b]), float(w)))
-    for a, b, w in zip(pre[down], post[down], edges["weight"].to_numpy()[down]):
+    for a, b, w in zip(pre[down], post[down], weight[down]):
         interface.append(InterfaceEdge(owner[a], int(local[a]), COORDINATION, int(coord_index[b]), float(w)))
-    net_order = {n: i for i, n in enumerate([*joints, COORDINATION])}
-    interface.sort(key=lambda e: (net_order[e.src_net], e.src_index, net_order[e.dst_net], e.dst_index))
 
+    # Joint -> joint edges: inside one walker leg they are the hip-knee edges; across legs, always dropped.
     both = in_joint_pre & in_joint_post
-    cross = both.copy()
-    cross[both] = owner.loc[pre[both]].to_numpy() != owner.loc[post[both]].to_numpy()
+    joint_edges = [InterfaceEdge(owner[a], int(local[a]), owner[b], int(local[b]), float(w))
+                   for a, b, w in zip(pre[both], post[both], weight[both]) if owner[a] != owner[b]]
+    hip_knee_edges = [e for e in joint_edges if leg_of(e.src_net) == leg_of(e.dst_net)]
+    across_legs = [e for e in joint_edges if leg_of(e.src_net) != leg_of(e.dst_net)]
+
+    joints, interface, hip_knee_edges = add_mirrored_legs(joints, interface, hip_knee_edges, mirrored)
+    net_order = {n: i for i, n in enumerate([*joints, COORDINATION])}
+
+    def order(e: InterfaceEdge):
+        return net_order[e.src_net], e.src_index, net_order[e.dst_net], e.dst_index
+
+    interface.sort(key=order)
+    hip_knee_edges.sort(key=order)
+    left_out = sorted(across_legs + (hip_knee_edges if hip_knee == "drop" else []), key=order)
     dropped: dict[str, int] = {
-        "joint_to_joint_edges": int(cross.sum()),
-        "joint_to_joint_synapses": int(edges["weight"].to_numpy()[cross].sum()),
+        "joint_to_joint_edges": len(left_out),
+        "joint_to_joint_synapses": int(round(sum(e.weight for e in left_out))),
     }
-    for a, b in zip(owner.loc[pre[cross]].to_numpy(), owner.loc[post[cross]].to_numpy()):
-        key = f"{a}->{b}"
+    for e in left_out:
+        key = f"{e.src_net}->{e.dst_net}"
         dropped[key] = dropped.get(key, 0) + 1
     dropped["inter_leg_neurons_without_interface"] = int(len(candidate_ids) - len(coord_ids))
-    leg_local = set().union(*(_local_interneurons(connectome, n) for n in mapping.values()))
+    leg_local = set().union(*(_local_interneurons(connectome, n) for n in originals))
     dropped["local_interneurons_beyond_k_hops"] = int(len(leg_local - set(owner.index)))
     return WalkerWiring(
         joints=joints,
@@ -406,6 +369,9 @@ def select_walker_wiring(
         dropped=dropped,
         source=connectome.source,
         synthetic=connectome.synthetic,
+        hip_knee=hip_knee,
+        hip_knee_edges=hip_knee_edges,
+        mirrored=mirrored,
     )
 
 
@@ -413,5 +379,10 @@ def default_leg_map(connectome: Connectome) -> dict[int, str]:
     """Walker leg i -> the i-th leg neuropil with motor neurons (T1_L, T1_R, T2_L, ...)."""
     legs = connectome.leg_neuropils()
     if not legs:
-        raise UserError(f"{connectome.label}: no motor neurons with a leg neuropil, so no joint can be selected")
+        n_motor = int(connectome.neurons["is_motor"].sum())
+        why = (f"its {n_motor} motor neurons have no leg neuropil (per-ROI connections, inputRois/outputRois, roiInfo, "
+               "seed_rois, target or somaNeuromere + rootSide name one)" if n_motor else
+               "it has no motor neurons (class mentioning 'motor', or a type containing 'MN')")
+        raise UserError(f"{connectome.label}: no joint can be selected: {why}, and every joint network is the "
+                        "premotor circuit upstream of that joint's motor pool")
     return dict(enumerate(sorted(legs, key=leg_neuropil_sort_key)))
