@@ -1,10 +1,12 @@
 """Training-loop throughput: env-steps/s of rollout + update, decentral default vs the MLP baseline.
 
-    python benchmarks/train_throughput.py [--iterations 6] [--threads 1]
+    python benchmarks/train_throughput.py [--iterations 8] [--threads 1] [--chunks 0,16]
 
-Both runners are built first, then their iterations are interleaved (A, B, A, B, ...) so that machine
-noise hits both alike; the first iteration of each is a warm-up. Prints the median steps/s of each and
-their ratio (target: decentral >= 0.6x the MLP baseline; measured reference for the MLP: ~2,400).
+All runners are built first, then their iterations are interleaved (A, B, C, A, B, C, ...) so that machine
+noise hits all alike; the first iteration of each is a warm-up. The decentral controller runs once per
+`--chunks` entry (`ppo.bptt_chunk_length`; 0 = whole trajectories, the pre-chunking update). Prints, per
+runner, the median env-steps/s and the median seconds per iteration of collection and of the update, and
+each decentral setting's ratio to the MLP baseline (target >= 0.8x, aim 0.9x).
 """
 
 from __future__ import annotations
@@ -24,37 +26,48 @@ from decentral.runners.train_runner import DecentralRunner  # noqa: E402
 
 
 def one_iteration(runner: DecentralRunner, obs):
-    obs, _, _, elapsed = runner.rollout_and_update(obs)
-    return obs, runner.env.num_envs * runner.cfg["num_steps_per_env"] / elapsed
+    obs, _, collect, elapsed = runner.rollout_and_update(obs)
+    steps = runner.env.num_envs * runner.cfg["num_steps_per_env"]
+    return obs, {"rate": steps / elapsed, "collect": collect, "update": elapsed - collect}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--iterations", type=int, default=6)
+    parser.add_argument("--iterations", type=int, default=8)
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--chunks", default="0,16", help="comma-separated ppo.bptt_chunk_length values to time")
     parser.add_argument("--set", dest="overrides", action="append", default=[],
-                        help="override applied to both configs (e.g. ppo.num_steps_per_env=64)")
+                        help="override applied to every config (e.g. ppo.num_steps_per_env=64)")
     args = parser.parse_args()
     overrides = [f"run.torch_threads={args.threads}", "run.progress=false", *args.overrides]
-    configs = {"decentral": REPO / "configs" / "default.yaml", "mlp_baseline": REPO / "configs" / "mlp_baseline.yaml"}
-    runners, obs, rates = {}, {}, {name: [] for name in configs}
+    setups = {f"decentral chunk={c}": (REPO / "configs" / "default.yaml", [f"ppo.bptt_chunk_length={c}"])
+              for c in (int(x) for x in args.chunks.split(","))}
+    setups["mlp_baseline"] = (REPO / "configs" / "mlp_baseline.yaml", [])
+    runners, obs, samples = {}, {}, {name: [] for name in setups}
     with tempfile.TemporaryDirectory() as tmp:
-        for name, path in configs.items():
+        for i, (name, (path, extra)) in enumerate(setups.items()):
             start = time.perf_counter()
-            runners[name] = DecentralRunner(load_config(path, overrides), Path(tmp) / name)
+            runners[name] = DecentralRunner(load_config(path, overrides + extra), Path(tmp) / str(i))
             runners[name].alg.train_mode()
+            runners[name].apply_phase(10**9)  # the last phase: every agent learns, as in most of a run
             obs[name] = runners[name].env.get_observations()
             print(f"{name}: built in {time.perf_counter() - start:.2f} s; "
                   f"{runners[name].env.num_envs} envs x {runners[name].cfg['num_steps_per_env']} steps/iteration")
         for it in range(args.iterations + 1):
             for name, runner in runners.items():
-                obs[name], rate = one_iteration(runner, obs[name])
+                obs[name], sample = one_iteration(runner, obs[name])
                 if it > 0:
-                    rates[name].append(rate)
-    med = {name: statistics.median(r) for name, r in rates.items()}
-    for name, r in rates.items():
-        print(f"{name:>13}: median {med[name]:7.0f} env-steps/s  (iterations: {', '.join(f'{x:.0f}' for x in r)})")
-    print(f"ratio decentral / mlp_baseline: {med['decentral'] / med['mlp_baseline']:.2f}x  (target >= 0.6x, aim 0.8x)")
+                    samples[name].append(sample)
+    med = {name: {k: statistics.median(s[k] for s in ss) for k in ("rate", "collect", "update")}
+           for name, ss in samples.items()}
+    for name, m in med.items():
+        rates = ", ".join(f"{s['rate']:.0f}" for s in samples[name])
+        print(f"{name:>20}: median {m['rate']:6.0f} env-steps/s | per iteration: collect {m['collect']:.3f} s, "
+              f"update {m['update']:.3f} s  (steps/s per iteration: {rates})")
+    for name in setups:
+        if name != "mlp_baseline":
+            print(f"ratio {name} / mlp_baseline: {med[name]['rate'] / med['mlp_baseline']['rate']:.2f}x "
+                  f"(target >= 0.8x, aim 0.9x)")
 
 
 if __name__ == "__main__":

@@ -28,12 +28,16 @@ def make_models(num_actions: int, num_values: int):
     return obs, actor, critic
 
 
-def fill(alg, rewards, dones, time_outs, observations):
+def fill(alg, rewards, dones, time_outs, observations, final_states=None):
+    final_states = observations if final_states is None else final_states
     for t in range(T):
         torch.manual_seed(100 + t)  # same sampled actions for both algorithms
         with torch.inference_mode():
             alg.act(observations[t])
-            alg.process_env_step(observations[t + 1], rewards[t], dones[t], {"time_outs": time_outs[t]})
+            # final_state = the state before the step makes V(final) = V(s_t), rsl_rl's own bootstrap, so the
+            # two algorithms stay comparable; test_time_outs_bootstrap_from_final_state checks the real use.
+            alg.process_env_step(observations[t + 1], rewards[t], dones[t],
+                                 {"time_outs": time_outs[t], "final_state": final_states[t]})
     with torch.inference_mode():
         alg.compute_returns(observations[T])
 
@@ -84,11 +88,28 @@ def test_per_agent_returns_use_each_agents_own_reward():
     torch.testing.assert_close(per_agent_mean, torch.zeros(2), atol=1e-5, rtol=0)
 
 
+def make_per_agent_models():
+    """Two agents, one observation group each, with the project's per-agent MLP actor (the schedule freezes it)."""
+    from decentral.models.joint_mlp_actor import JointMLPActor
+
+    obs = TensorDict({"a0": torch.zeros(E, OBS), "a1": torch.zeros(E, OBS), "state": torch.zeros(E, OBS)},
+                     batch_size=[E])
+    torch.manual_seed(0)
+    actor = JointMLPActor(obs, {"actor": ["a0", "a1"]}, "actor", 2,
+                          controller={"agents": ["a0", "a1"], "hidden_dims": {"a0": [8], "a1": [8]}},
+                          distribution_cfg={"class_name": "GaussianDistribution", "init_std": 0.7})
+    critic = MLPModel(obs, {"actor": ["a0", "a1"], "critic": ["state"]}, "critic", 2, hidden_dims=[16])
+    return obs, actor, critic
+
+
 def test_frozen_agent_has_no_surrogate_and_no_std_update():
-    obs, actor, critic = make_models(num_actions=2, num_values=2)
+    obs, actor, critic = make_per_agent_models()
     vec = VectorPPO(actor, critic, VectorRolloutStorage(E, T, obs, [2], 2), agent_of_action=[0, 1], **PPO_KWARGS)
     vec.learning = torch.tensor([True, False])
-    observations, rewards, dones, time_outs = rollout_data(2)
+    g = torch.Generator().manual_seed(1)
+    observations = [TensorDict({k: torch.randn(E, OBS, generator=g) for k in ("a0", "a1", "state")}, batch_size=[E])
+                    for _ in range(T + 1)]
+    _, rewards, dones, time_outs = rollout_data(2)
     fill(vec, rewards, dones, time_outs, observations)
     std_before = vec.actor.distribution.std_param.detach().clone()
     losses = vec.update()
@@ -96,3 +117,32 @@ def test_frozen_agent_has_no_surrogate_and_no_std_update():
     assert std_after[1] == std_before[1]  # the frozen agent's exploration noise is untouched
     assert std_after[0] != std_before[0]
     assert losses["surrogate_agent_1"] != 0.0  # measured, but not part of the loss
+
+
+def test_freezing_an_agent_of_a_plain_rsl_rl_actor_is_refused():
+    obs, actor, critic = make_models(num_actions=2, num_values=2)
+    vec = VectorPPO(actor, critic, VectorRolloutStorage(E, T, obs, [2], 2), agent_of_action=[0, 1], **PPO_KWARGS)
+    vec.learning = torch.tensor([True, False])
+    observations, rewards, dones, time_outs = rollout_data(2)
+    fill(vec, rewards, dones, time_outs, observations)
+    with pytest.raises(ValueError, match="per-agent actor"):
+        vec.update()
+
+
+def test_time_outs_bootstrap_from_the_critics_value_of_the_final_state():
+    obs, actor, critic = make_models(num_actions=2, num_values=2)
+    vec = VectorPPO(actor, critic, VectorRolloutStorage(E, T, obs, [2], 2), agent_of_action=[0, 1], **PPO_KWARGS)
+    observations, rewards, dones, time_outs = rollout_data(2)
+    g = torch.Generator().manual_seed(5)
+    finals = [TensorDict({"state": torch.randn(E, OBS, generator=g)}, batch_size=[E]) for _ in range(T)]
+    fill(vec, rewards, dones, time_outs, observations, final_states=finals)
+    assert time_outs.sum() > 0
+    with torch.no_grad():
+        expected = torch.stack([rewards[t] + vec.gamma * vec.critic(finals[t]) * time_outs[t].unsqueeze(-1)
+                                for t in range(T)])
+    torch.testing.assert_close(vec.storage.rewards, expected)
+    # ... and not from V(s_t), rsl_rl's approximation.
+    with torch.no_grad():
+        approx = torch.stack([rewards[t] + vec.gamma * vec.critic(observations[t]) * time_outs[t].unsqueeze(-1)
+                              for t in range(T)])
+    assert not torch.allclose(vec.storage.rewards, approx)

@@ -91,7 +91,11 @@ class JointWalkerRslEnv(VecEnv):
             reward = torch.as_tensor(rewards, dtype=torch.float32)
         else:
             reward = torch.as_tensor(infos["reward_native"], dtype=torch.float32).reshape(-1)
-        extras = {"time_outs": torch.as_tensor(truncated & ~terminated, dtype=torch.float32)}
+        time_outs = truncated & ~terminated
+        extras = {"time_outs": torch.as_tensor(time_outs, dtype=torch.float32)}
+        if time_outs.any():  # the state each timed-out episode ended in, to bootstrap its value from
+            final_state = torch.as_tensor(infos["final_state"], dtype=torch.float32)
+            extras["final_state"] = TensorDict({"state": final_state}, batch_size=[self.num_envs], device=self.device)
         return self._obs, reward, torch.as_tensor(done, dtype=torch.long), extras
 
     def pop_episode_stats(self) -> dict[str, list]:

@@ -8,14 +8,16 @@ state and outputs one value per agent. What changes relative to rsl_rl:
   agent (rsl_rl's recursion broadcasts over that column unchanged), advantages are normalised per agent;
 - each agent's probability ratio comes from its own action dimensions only, and the loss is the sum of
   the per-agent clipped surrogate losses (plus the value loss of every agent's return);
-- agents that do not learn yet (reward schedule) contribute no surrogate term, and the gradients of their
-  parameters are dropped before the optimiser step, so a frozen agent's network does not change.
+- agents that do not learn yet (reward schedule) contribute no surrogate term, and everything that belongs
+  to them (network, delayed edges into it, action std, observation normaliser) stays unchanged (`FrozenAgents`);
+- truncated episodes are bootstrapped from the critic's value of the state they ended in (`bootstrap_time_outs`).
 
 With one agent and all rewards equal this reduces exactly to rsl_rl's PPO update (tested).
 """
 
 from __future__ import annotations
 
+import math
 from collections import defaultdict
 
 import torch
@@ -24,8 +26,10 @@ from rsl_rl.algorithms import PPO
 from rsl_rl.env import VecEnv
 from rsl_rl.utils import resolve_class, resolve_obs_groups
 from tensordict import TensorDict
-from torch.distributions import Normal
 
+from decentral.algorithms.frozen import FrozenAgents
+from decentral.algorithms.time_outs import bootstrap_time_outs
+from decentral.models.per_agent_actor import PerAgentActor
 from decentral.storage import VectorRolloutStorage
 
 
@@ -40,27 +44,39 @@ class VectorPPO(PPO):
         self.num_agents = int(self.agent_of_action.max()) + 1
         self.learning = torch.ones(self.num_agents, dtype=torch.bool, device=self.device)
         """Which agents learn in the current schedule phase."""
+        # One multi-tensor step instead of a Python loop over ~60 parameters (torch picks the loop on CPU);
+        # the same update rule, measured ~4x cheaper per step here.
+        for group in self.optimizer.param_groups:
+            group["foreach"] = True
 
     # -- per-agent log-probabilities ------------------------------------------------------------------
 
     def per_agent_log_prob(self, actions: torch.Tensor) -> torch.Tensor:
         """Log-probability of `actions` under the actor's current Gaussian, summed per agent: (..., A)."""
-        per_dim = Normal(self.actor.output_mean, self.actor.output_std).log_prob(actions)
+        # Normal(mean, std).log_prob written out (the same expression), without building a distribution per call.
+        mean, std = self.actor.output_mean, self.actor.output_std
+        per_dim = -((actions - mean) ** 2) / (2 * std**2) - std.log() - math.log(math.sqrt(2 * math.pi))
         out = per_dim.new_zeros(*per_dim.shape[:-1], self.num_agents)
         return out.index_add_(-1, self.agent_of_action, per_dim)
 
     def act(self, obs: TensorDict) -> torch.Tensor:
-        actions = super().act(obs)
+        # Draw the initial hidden state before rsl_rl records it, so storage holds the state the rollout used.
+        if self.actor.is_recurrent and self.actor.get_hidden_state() is None:
+            self.actor.init_hidden_state(obs.batch_size[0])
+        # rsl_rl's `act`, with the per-agent log-probability in place of the joint one (computed once, not twice).
+        self.transition.hidden_states = (self.actor.get_hidden_state(), self.critic.get_hidden_state())
+        actions = self.actor(obs, stochastic_output=True).detach()
+        self.transition.actions = actions
+        self.transition.values = self.critic(obs).detach()
         self.transition.actions_log_prob = self.per_agent_log_prob(actions).detach()
+        self.transition.distribution_params = tuple(p.detach() for p in self.actor.output_distribution_params)
+        self.transition.observations = obs
         return actions
 
     def process_env_step(self, obs: TensorDict, rewards: torch.Tensor, dones: torch.Tensor, extras: dict) -> None:
-        # Bootstrap time-outs per agent here (the parent's version assumes one value column).
+        # Bootstrap time-outs per agent from V(final state) (the parent's version uses V(s_t), one column).
         rewards = rewards.reshape(-1, self.num_agents).to(self.device)
-        if "time_outs" in extras:
-            time_outs = extras["time_outs"].reshape(-1, 1).to(self.device)
-            rewards = rewards + self.gamma * self.transition.values * time_outs
-            extras = {key: value for key, value in extras.items() if key != "time_outs"}
+        rewards, extras = bootstrap_time_outs(self.critic, self.gamma, rewards, extras)
         super().process_env_step(obs, rewards, dones, extras)
 
     def compute_returns(self, obs: TensorDict) -> None:
@@ -78,6 +94,7 @@ class VectorPPO(PPO):
         else:
             batches = self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs)
         learning = self.learning.to(torch.float32)
+        frozen = FrozenAgents(self.actor, self.learning)
         totals: dict[str, float] = defaultdict(float)
         num_updates = 0
 
@@ -117,10 +134,11 @@ class VectorPPO(PPO):
 
             self.optimizer.zero_grad()
             loss.backward()
-            self._drop_frozen_gradients()
+            frozen.drop_gradients()
             nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
             nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
             self.optimizer.step()
+            frozen.restore_entries()
 
             num_updates += 1
             totals["value"] += value_loss.item()
@@ -130,7 +148,10 @@ class VectorPPO(PPO):
                 totals[f"surrogate_agent_{agent}"] += value
 
         obs = self.storage.observations.flatten(0, 1)
-        self.actor.update_normalization(obs)
+        if isinstance(self.actor, PerAgentActor):
+            self.actor.update_normalization(obs, learning=self.learning)
+        else:  # a plain rsl_rl actor has one normaliser; FrozenAgents refuses to freeze agents of such an actor
+            self.actor.update_normalization(obs)
         self.critic.update_normalization(obs)
         self.storage.clear()
         return {key: value / max(num_updates, 1) for key, value in totals.items()}
@@ -146,22 +167,6 @@ class VectorPPO(PPO):
         for group in self.optimizer.param_groups:
             group["lr"] = self.learning_rate
 
-    def _drop_frozen_gradients(self) -> None:
-        """A frozen agent gets no update: drop the gradients that reach its parameters through other agents."""
-        frozen = (~self.learning).nonzero().flatten().tolist()
-        if not frozen:
-            return
-        agent_parameters = getattr(self.actor, "agent_parameters", None)
-        for agent in frozen:
-            for param in agent_parameters(agent) if agent_parameters else ():
-                param.grad = None
-        std = getattr(self.actor.distribution, "std_param", None)
-        if std is None:
-            std = getattr(self.actor.distribution, "log_std_param", None)
-        if std is not None and std.grad is not None:
-            dims = torch.isin(self.agent_of_action, torch.as_tensor(frozen, device=self.device))
-            std.grad[dims] = 0.0
-
     # -- construction from an rsl_rl-style config ---------------------------------------------------
 
     @staticmethod
@@ -175,7 +180,7 @@ class VectorPPO(PPO):
         actor = actor_class(obs, cfg["obs_groups"], "actor", env.num_actions, **actor_cfg).to(device)
         critic = critic_class(obs, cfg["obs_groups"], "critic", num_agents, **critic_cfg).to(device)
         storage = VectorRolloutStorage(env.num_envs, cfg["num_steps_per_env"], obs, [env.num_actions], num_agents,
-                                       device)
+                                       device, chunk_length=cfg.get("bptt_chunk_length") or None)
         return alg_class(actor, critic, storage, agent_of_action=env.agent_of_action,  # type: ignore[attr-defined]
                          device=device, **alg_cfg, multi_gpu_cfg=cfg.get("multi_gpu"))
 

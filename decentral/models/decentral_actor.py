@@ -95,7 +95,7 @@ class DecentralActor(PerAgentActor):
         else:
             batch = obs.batch_size[0]
             if self.hidden_state is None:
-                self.hidden_state = self.union.initial_state(batch).unsqueeze(0)
+                self.init_hidden_state(batch)
             mean, hidden = self.tick(obs, self.hidden_state[0])
             self.hidden_state = hidden.unsqueeze(0)
         return self.sample_or_mean(mean, stochastic_output)
@@ -123,6 +123,16 @@ class DecentralActor(PerAgentActor):
     def agent_parameters(self, agent: int) -> list[nn.Parameter]:
         """Parameters that belong to agent `agent` alone (its BrainRNN), for freezing by the schedule."""
         return list(self.union.nets[self.agent_net[agent]].parameters())
+
+    def agent_parameter_entries(self, agent: int) -> list[tuple[nn.Parameter, torch.Tensor]]:
+        """The agent's action-std entry and the delayed edges that end in its network."""
+        dst = torch.as_tensor([e[2] for e in self.union.delayed_edges], dtype=torch.long)
+        into = (dst == self.agent_net[agent]).to(self.union.delayed_weight.device)
+        return super().agent_parameter_entries(agent) + [(self.union.delayed_weight, into)]
+
+    def init_hidden_state(self, batch_size: int) -> None:
+        """Draw the rollout's initial state now (`hidden_init`), so it can be stored before the first step."""
+        self.hidden_state = self.union.initial_state(batch_size).unsqueeze(0)
 
     # -- export --------------------------------------------------------------------------------------
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import torch
 import torch.nn as nn
 from rsl_rl.modules import EmpiricalNormalization
-from rsl_rl.modules.distribution import Distribution
+from rsl_rl.modules.distribution import GaussianDistribution, HeteroscedasticGaussianDistribution
 from rsl_rl.utils import resolve_class
 from tensordict import TensorDict
 
@@ -28,7 +28,12 @@ class PerAgentActor(nn.Module):
             EmpiricalNormalization(d) if obs_normalization else nn.Identity() for d in self.obs_dims
         )
         dist_class, dist_cfg = resolve_class(distribution_cfg or {"class_name": "GaussianDistribution"})
-        self.distribution: Distribution = dist_class(output_dim, **dist_cfg)
+        if not issubclass(dist_class, GaussianDistribution) or issubclass(dist_class, HeteroscedasticGaussianDistribution):
+            # The per-agent ratio factorises the log-probability over action dimensions (`per_agent_log_prob`).
+            raise ValueError(f"per-agent actors need rsl_rl's GaussianDistribution, got {dist_class.__name__}")
+        self.distribution: GaussianDistribution = dist_class(output_dim, **dist_cfg)
+        self.action_agent = torch.arange(output_dim) if output_dim == len(self.agents) else None
+        """The agent of each action dimension (one action per agent)."""
 
     def normalised(self, obs: TensorDict) -> list[torch.Tensor]:
         return [norm(obs[agent]) for agent, norm in zip(self.agents, self.normalizers)]
@@ -61,7 +66,27 @@ class PerAgentActor(nn.Module):
     def get_kl_divergence(self, old_params: tuple, new_params: tuple) -> torch.Tensor:
         return self.distribution.kl_divergence(old_params, new_params)
 
-    def update_normalization(self, obs: TensorDict) -> None:
+    def update_normalization(self, obs: TensorDict, learning: torch.Tensor | None = None) -> None:
+        """Update the agents' observation normalisers; those of agents with `learning[i] == False` stay as they are."""
         if self.obs_normalization:
-            for agent, norm in zip(self.agents, self.normalizers):
-                norm.update(obs[agent])
+            for i, (agent, norm) in enumerate(zip(self.agents, self.normalizers)):
+                if learning is None or bool(learning[i]):
+                    norm.update(obs[agent])
+
+    # -- what belongs to one agent (the schedule freezes it) ------------------------------------------
+
+    def agent_parameters(self, agent: int) -> list[nn.Parameter]:
+        """Parameters that belong to agent `agent` alone (its own network)."""
+        raise NotImplementedError
+
+    def agent_parameter_entries(self, agent: int) -> list[tuple[nn.Parameter, torch.Tensor]]:
+        """Entries of shared parameters that belong to agent `agent`: (parameter, boolean mask) pairs.
+
+        Here: the agent's entries of the action std. Subclasses add theirs (e.g. edges into its network).
+        """
+        std = self.distribution.std_param if self.distribution.std_type == "scalar" else self.distribution.log_std_param
+        return [(std, torch.arange(std.shape[0], device=std.device) == agent)]
+
+    def agent_buffers(self, agent: int) -> list[torch.Tensor]:
+        """Buffers that belong to agent `agent` (its observation normaliser's statistics)."""
+        return list(self.normalizers[agent].buffers())
