@@ -1,0 +1,111 @@
+"""Evaluation episodes that record every BrainRNN node, optionally with some nodes silenced (clamped to 0).
+
+A node's state reaches the rest of the controller only through its outgoing weights (edges of its network,
+delayed interface edges, readout). Silencing a node sets those weights to zero for the episode and its
+recorded state to zero, which is exactly clamping its state to 0 as far as every other node and the actions
+are concerned (whatever the activation function; a tanh node cannot be driven to exactly 0 by an input).
+"""
+
+from __future__ import annotations
+
+import contextlib
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from decentral.brain import BrainRNNUnion
+from decentral.errors import UserError
+from decentral.evaluation.policy import TrainedPolicy
+from decentral.runners.setup import load_reference
+from envs.joint_walker import AGENTS, parallel_env
+from envs.joint_walker.spec import JOINT_ANGLE, JOINT_SPEED, LEG_CONTACT
+
+
+@dataclass
+class NetworkTrace:
+    """One episode: every node's state after each step (union order), what the walker did, the return."""
+
+    hidden: np.ndarray  # (T, H) node states, union order (see `BrainRNNUnion.node_offsets`)
+    actions: np.ndarray  # (T, 4) actions applied (clipped; frozen agents hold their fixed action)
+    joint_angles: np.ndarray  # (T, 4) gym observation units (knee angles + 1), after the step
+    joint_speeds: np.ndarray  # (T, 4)
+    contacts: np.ndarray  # (T, 2) ground contact of leg 0 and leg 1 after the step
+    native_return: float
+
+    @property
+    def length(self) -> int:
+        return len(self.actions)
+
+
+def union_of(policy: TrainedPolicy) -> BrainRNNUnion:
+    union = getattr(policy.actor, "union", None)
+    if not isinstance(union, BrainRNNUnion):
+        raise UserError(f"{policy.checkpoint} is a `{policy.config.brain.controller}` controller; network inspection "
+                        f"needs BrainRNNs (brain.controller: decentral)")
+    return union
+
+
+@contextlib.contextmanager
+def silenced(union: BrainRNNUnion, nodes: dict[int, list[int]]):
+    """Zero every outgoing weight of `nodes` ({network index: local node indices}) inside the block."""
+    saved = []
+    with torch.no_grad():
+        for k, local in nodes.items():
+            if not len(local):
+                continue
+            net = union.nets[k]
+            mute = torch.zeros(net.n_nodes, dtype=torch.bool)
+            mute[list(local)] = True
+            edges = mute[net.edge_index[0]]
+            readout = mute[torch.as_tensor(net.output_nodes)]
+            saved += [(net.edge_weight, net.edge_weight.detach().clone()),
+                      (net.readout_weight, net.readout_weight.detach().clone())]
+            net.edge_weight[edges] = 0.0
+            net.readout_weight[:, readout] = 0.0
+        if union.delayed_edges and any(len(v) for v in nodes.values()):
+            mute_delayed = torch.tensor([src_node in set(nodes.get(src_net, ())) for src_net, src_node, *_ in
+                                         union.delayed_edges])
+            saved.append((union.delayed_weight, union.delayed_weight.detach().clone()))
+            union.delayed_weight[mute_delayed] = 0.0
+    try:
+        yield
+    finally:
+        with torch.no_grad():
+            for parameter, value in saved:
+                parameter.copy_(value)
+
+
+def record_episode(policy: TrainedPolicy, seed: int, silence: dict[int, list[int]] | None = None) -> NetworkTrace:
+    """One deterministic episode (as `decentral evaluate` runs it), recording every node's state."""
+    union = union_of(policy)
+    zeroed = np.concatenate([np.asarray(v, dtype=np.int64) + union.node_offsets[k]
+                             for k, v in (silence or {}).items()] + [np.zeros(0, dtype=np.int64)])
+    env_cfg = policy.config.env
+    env = parallel_env(hardcore=env_cfg.hardcore, max_cycles=env_cfg.max_cycles,
+                       neighbourhood_k=env_cfg.neighbourhood_k, lidar=env_cfg.lidar,
+                       reference=load_reference(policy.config), include_phase_in_state=env_cfg.include_phase_in_state)
+    hidden, actions, raw = [], [], []
+    total = 0.0
+    with silenced(union, silence or {}):
+        obs, _ = env.reset(seed=seed)
+        policy.reset()
+        state = env.state()
+        try:
+            while env.agents:
+                reference = np.concatenate([env.reference_actions()[a] for a in AGENTS])
+                action = policy.act(obs, state, reference)
+                h = policy.actor.hidden_state
+                if zeroed.size:
+                    h[..., zeroed] = 0.0  # the silenced nodes' own (now uninfluential) states, for the record
+                hidden.append(h.reshape(-1).numpy().copy())
+                obs, _, _, _, infos = env.step({agent: action[i : i + 1] for i, agent in enumerate(AGENTS)})
+                state = env.state()
+                raw.append(state[:24])  # the gym observation the action led to
+                actions.append(action)
+                total += infos[AGENTS[0]]["reward_native"]
+        finally:
+            env.close()
+    raw = np.array(raw)
+    return NetworkTrace(hidden=np.array(hidden), actions=np.array(actions), joint_angles=raw[:, JOINT_ANGLE],
+                        joint_speeds=raw[:, JOINT_SPEED], contacts=raw[:, list(LEG_CONTACT)], native_return=total)
