@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import math
 import re
 import types
 import typing
@@ -54,20 +55,20 @@ class BrainConfig:
     `connectome` (the real inter-leg subgraph), `none` (independent legs), `rewired` / `random` (the
     coordination pathway degree-preserving rewired / randomised per block), `rewired_internal` /
     `random_internal` (its internal edges only), `rewired_all` (every network and edge, degree-preserving)."""
-    init: Literal["connectome", "pytorch", "dale"] = "pytorch"
+    init: str = "pytorch"  # one of decentral.brain.init.INIT_SCHEMES (checked in `validate`)
     """Weight initialisation: report 3.1.4 (synapse-count scaled), PyTorch uniform, or Dale's law signs.
     The report's scheme (and `dale`, which uses its magnitudes) makes the joint networks chaotic: gradient norms
     of 1e11-1e12 at the first update, so PPO cannot train them; `pytorch` is the default."""
-    hidden_init: Literal["normal", "zeros"] = "zeros"
+    hidden_init: str = "zeros"  # one of decentral.brain.brain_rnn.HIDDEN_INITS
     """Hidden state at episode start: zeros or N(0, 1) (the report retained N(0, 1))."""
-    activation: Literal["tanh", "relu", "elu", "sigmoid"] = "tanh"
+    activation: str = "tanh"  # one of decentral.brain.core.ACTIVATIONS
     """Neuron activation function."""
     p_in: float = 1.0
     """Fraction of each joint network's nodes that receive the observation (seeded choice); 1.0 learned
     faster than 0.5 in our runs."""
     motor_last: bool = True
     """Force motor neurons (the readout) into the last layer, as the report does."""
-    coloring: str = "largest_first"
+    coloring: str = "largest_first"  # one of decentral.brain.layering.COLORING_STRATEGIES
     """networkx greedy colouring strategy used to layer the graph."""
     dale_signs: dict[str, float] = field(
         default_factory=lambda: {"acetylcholine": 1.0, "gaba": -1.0, "glutamate": -1.0, "unknown": 1.0}
@@ -376,6 +377,118 @@ def validate(config: Config, source: str) -> None:
                         f"got {config.brain.coordination!r}")
     if not 0.0 < config.brain.p_in <= 1.0:
         raise UserError(f"`brain.p_in` in {source} must be in (0, 1], got {config.brain.p_in}")
+    check_ranges(config, source)
+    check_registered_names(config, source)
+
+
+# --------------------------------------------------------------------------------------------------
+# Value ranges and registered names: what the type check alone lets through (a negative learning rate,
+# gamma 1.5, `activation: elu`) would otherwise fail deep inside torch or train silently on nonsense.
+
+_SEED_MAX = 2**32 - 1  # numpy's legacy seeding (np.random.seed) accepts [0, 2**32 - 1]
+
+# key -> (predicate, what is expected); NaN fails every predicate, so `.nan` is caught as well.
+RANGES: dict[str, tuple[typing.Callable[[float], bool], str]] = {
+    "run.iterations": (lambda v: v >= 1, ">= 1"),
+    "run.seed": (lambda v: 0 <= v <= _SEED_MAX, "in [0, 2**32 - 1]"),
+    "brain.seed": (lambda v: 0 <= v <= _SEED_MAX, "in [0, 2**32 - 1]"),
+    "connectome.synthetic_seed": (lambda v: 0 <= v <= _SEED_MAX, "in [0, 2**32 - 1]"),
+    "connectome.min_weight": (lambda v: v >= 1, "a synapse count >= 1"),
+    "connectome.k_hops": (lambda v: v >= 0, ">= 0"),
+    "env.max_cycles": (lambda v: v >= 1, ">= 1"),
+    "env.neighbourhood_k": (lambda v: v >= 0, ">= 0"),
+    "ppo.num_learning_epochs": (lambda v: v >= 1, ">= 1"),
+    "ppo.learning_rate": (lambda v: 0 < v < math.inf, "a finite number > 0"),
+    "ppo.desired_kl": (lambda v: 0 < v < math.inf, "a finite number > 0"),
+    "ppo.clip_param": (lambda v: 0 < v < math.inf, "a finite number > 0"),
+    "ppo.gamma": (lambda v: 0 < v <= 1, "in (0, 1]"),
+    "ppo.lam": (lambda v: 0 <= v <= 1, "in [0, 1]"),
+    "ppo.value_loss_coef": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
+    "ppo.entropy_coef": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
+    "ppo.max_grad_norm": (lambda v: 0 < v < math.inf, "a finite number > 0"),
+    "ppo.init_noise_std": (lambda v: 0 < v < math.inf, "a finite number > 0"),
+}
+
+
+def _value_at(config: Config, key: str) -> Any:
+    value: Any = config
+    for part in key.split("."):
+        value = getattr(value, part)
+    return value
+
+
+def check_ranges(config: Config, source: str) -> None:
+    """Every number in its valid range, every hidden-size list non-empty and positive, every weight finite."""
+    for key, (ok, expected) in RANGES.items():
+        value = _value_at(config, key)
+        if not ok(value):
+            raise UserError(f"`{key}` in {source} must be {expected}, got {value!r}")
+    for key in ("brain.mlp_hidden_dims", "brain.critic_hidden_dims"):
+        dims = _value_at(config, key)
+        if not dims or any(d < 1 for d in dims):
+            raise UserError(f"`{key}` in {source} must be a non-empty list of layer sizes >= 1, got {dims}")
+    weights = {f"reward.{name}": value for name, value in dataclasses.asdict(config.reward).items()}
+    weights.update({f"brain.dale_signs.{name}": value for name, value in config.brain.dale_signs.items()})
+    for i, phase in enumerate(config.schedule.phases):
+        for group, overrides in phase.weights.items():
+            weights.update({f"schedule.phases[{i}].weights.{group}.{name}": v for name, v in overrides.items()})
+    for key, value in weights.items():
+        if not math.isfinite(value):
+            raise UserError(f"`{key}` in {source} must be a finite number, got {value!r}")
+
+
+# key -> (module, tuple): the names the component itself accepts, so a new entry there is valid here too.
+# Imported when checked (the brain modules import torch; `decentral --help` should not).
+REGISTERED_NAMES = {
+    "brain.init": ("decentral.brain.init", "INIT_SCHEMES"),
+    "brain.hidden_init": ("decentral.brain.brain_rnn", "HIDDEN_INITS"),
+    "brain.activation": ("decentral.brain.core", "ACTIVATIONS"),
+    "brain.coloring": ("decentral.brain.layering", "COLORING_STRATEGIES"),
+}
+
+
+def registered_names(key: str) -> tuple[str, ...]:
+    import importlib
+
+    module, name = REGISTERED_NAMES[key]
+    return tuple(getattr(importlib.import_module(module), name))
+
+
+def check_registered_names(config: Config, source: str) -> None:
+    for key in REGISTERED_NAMES:
+        value, allowed = _value_at(config, key), registered_names(key)
+        if value not in allowed:
+            raise UserError(f"`{key}` expects {' | '.join(map(repr, allowed))}, got {value!r} in {source}")
+
+
+class UniqueKeyLoader(yaml.SafeLoader):
+    """`yaml.SafeLoader` that refuses a key given twice in one mapping (PyYAML silently keeps the last)."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            first_line: dict[Any, int] = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":  # `<<: *anchor` may legitimately repeat keys
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    hash(key)
+                except TypeError:
+                    continue  # the base class reports unhashable keys
+                if key in first_line:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"duplicate key `{key}` (first given at line {first_line[key]})",
+                        key_node.start_mark)
+                first_line[key] = key_node.start_mark.line + 1
+        return super().construct_mapping(node, deep)
+
+
+UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, UniqueKeyLoader.construct_mapping)
+
+
+def parse_yaml(text: str) -> Any:
+    """`yaml.safe_load` that also rejects duplicate keys (raises `yaml.YAMLError`)."""
+    return yaml.load(text, Loader=UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
 
 
 def read_yaml(path: str | Path) -> dict:
@@ -400,7 +513,7 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     if len(parts) < 2 or not all(parts):
         raise UserError(f"--set expects section.key=value, got {text!r}")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else ""
+        value = parse_yaml(raw) if raw.strip() else ""
     except yaml.YAMLError:
         value = raw
     return parts, value
@@ -425,6 +538,11 @@ def load_config(path: str | Path | None = None, overrides: list[str] | None = No
     """Load `path` (or the defaults when None), apply `--set` overrides, validate everything."""
     data = read_yaml(path) if path is not None else {}
     source = str(path) if path is not None else "the default config"
+    return config_with_overrides(data, source, overrides)
+
+
+def config_with_overrides(data: dict, source: str, overrides: list[str] | None = None) -> Config:
+    """Validate mapping `data` (read from `source`) with `--set` overrides applied on top."""
     if not isinstance(data, dict):
         raise UserError(f"{source} must hold a mapping of sections, got {type(data).__name__}")
     for text in overrides or []:
@@ -476,7 +594,9 @@ def describe_config() -> str:
             default = getattr(getattr(defaults, section.name), f.name)
             if f.name == "phases":
                 default = "hips, then hips+knees at 50"
-            type_name = _type_name(hints[f.name]).replace("|", "\\|")  # a bare | would split the cell
+            key = f"{section.name}.{f.name}"
+            type_name = (" | ".join(map(repr, registered_names(key))) if key in REGISTERED_NAMES
+                         else _type_name(hints[f.name])).replace("|", "\\|")  # a bare | would split the cell
             rows.append(f"| `{section.name}.{f.name}` | {type_name} | `{default}` | "
                         f"{docs.get(f.name, '')} |")
     return "\n".join(rows)

@@ -41,3 +41,23 @@ def atomic_write_with(path: str | os.PathLike, writer: Callable[[Path], None]) -
     """Call `writer(tmp_path)` and move the result onto `path` atomically."""
     with atomic_path(path) as tmp:
         writer(tmp)
+
+
+def check_writable_folder(path: str | os.PathLike, what: str, hint: str = "") -> None:
+    """Raise a one-line `UserError` unless `path` is a folder this process can write into, or can be created.
+
+    Checked before long work starts, so that a file given as a folder or a read-only place fails at once
+    instead of with a traceback when the first result is written.
+    """
+    from decentral.errors import UserError
+
+    path = Path(path)
+    existing = path
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        where = "" if existing == path else f" ({existing} is a file)"
+        raise UserError(f"{what} {path} is not a folder{where}{hint and '; ' + hint}")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        where = "" if existing == path else f" ({existing} is read-only, so it cannot be created)"
+        raise UserError(f"{what} {path} is not writable{where}{hint and '; ' + hint}")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -64,7 +65,10 @@ def test_wrong_type_names_key_expected_type_and_value(tmp_path):
         load_config(path)
     message = str(info.value)
     assert "`env.num_envs`" in message and "expects int" in message and "'sixteen'" in message and str(path) in message
-    with pytest.raises(UserError, match=r"`brain.init` expects 'connectome' \| 'pytorch' \| 'dale', got 'foo'"):
+    from decentral.brain.init import INIT_SCHEMES  # the names come from the registry, not a copy
+
+    expected = " | ".join(map(repr, INIT_SCHEMES))
+    with pytest.raises(UserError, match=re.escape(f"`brain.init` expects {expected}, got 'foo'")):
         load_config(None, ["brain.init=foo"])
     with pytest.raises(UserError, match=r"`env.lidar` expects bool, got 3"):
         load_config(None, ["env.lidar=3"])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from decentral.errors import UserError
@@ -13,8 +14,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "evaluate", help="evaluate a trained run (statistics, figures, video)",
         description=(
-            "Run the deterministic policy of RUN_DIR's latest checkpoint for N episodes and report mean/std "
-            "return, distance walked, falls and episode length. Writes into RUN_DIR/eval/: summary.json, "
+            "Run the deterministic policy of RUN_DIR's latest readable checkpoint for N episodes and report the "
+            "mean return and its sample standard deviation over episodes, distance walked, falls and episode "
+            "length. Writes into RUN_DIR/eval/ (or --out): summary.json, "
             "training.png (return and losses over training), joint_angles.png, phase_portraits.png and "
             "actions.png (trained agent vs reference gait), and with --video an episode.gif. --render shows the "
             "episodes live in a window instead."
@@ -24,11 +26,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--episodes", type=int, default=5, help="evaluation episodes (default 5)")
     parser.add_argument("--seed", type=int, default=12345, help="seed of the first episode; episode i uses seed+i")
     parser.add_argument("--checkpoint", type=Path, default=None, help="a specific checkpoint (default: latest)")
+    parser.add_argument("--out", type=Path, default=None, metavar="DIR",
+                        help="folder for the summary and figures (default: RUN_DIR/eval)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument("--video", action="store_true", help="also write eval/episode.gif of the first episode")
     parser.add_argument("--render", action="store_true",
                         help="show the episodes live in a window (pygame, real time) as they run")
     parser.set_defaults(func=run)
+
+
+def format_return(summary: dict) -> str:
+    """`268.6 ± 72.0 (mean ± sample std, n=10)`; one episode has no spread to show."""
+    if summary["std_return"] is None:
+        return f"{summary['mean_return']:.1f} (n=1, no spread)"
+    return f"{summary['mean_return']:.1f} ± {summary['std_return']:.1f} (mean ± sample std, n={summary['episodes']})"
 
 
 def run(args: argparse.Namespace) -> int:
@@ -39,16 +50,20 @@ def run(args: argparse.Namespace) -> int:
     from decentral.evaluation import figures
     from decentral.evaluation.policy import load_trained_policy
     from decentral.evaluation.rollout import run_episode, summarise
-    from decentral.io import atomic_write_text
+    from decentral.io import atomic_write_text, check_writable_folder
     from decentral.runners.setup import load_reference
 
+    out = args.out or Path(args.run_dir) / "eval"
+    if Path(args.run_dir).is_dir():  # a missing run folder is reported below, by the checkpoint lookup
+        check_writable_folder(out, "evaluation folder", "" if args.out else "pass --out DIR to write elsewhere")
     policy = load_trained_policy(args.run_dir, args.checkpoint)
+    for note in policy.notes:
+        print(f"decentral evaluate: note: {note}", file=sys.stderr)
     episodes = [run_episode(policy, seed=args.seed + i, record_frames=args.video and i == 0, live=args.render)
                 for i in range(args.episodes)]
     summary = summarise(episodes)
     summary.update({"run_dir": str(args.run_dir), "checkpoint": str(policy.checkpoint),
-                    "iteration": policy.iteration, "seed": args.seed})
-    out = Path(args.run_dir) / "eval"
+                    "iteration": policy.iteration, "seed": args.seed, "checkpoint_notes": policy.notes})
     out.mkdir(parents=True, exist_ok=True)
     reference = load_reference(policy.config)
     first = episodes[0]
@@ -67,8 +82,8 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        print(f"{args.run_dir} (iteration {policy.iteration}): return {summary['mean_return']:.1f} "
-              f"+- {summary['std_return']:.1f} over {summary['episodes']} episodes, distance "
-              f"{summary['mean_distance']:.1f}, falls {summary['falls']}, length {summary['mean_length']:.0f}")
+        print(f"{args.run_dir} (iteration {policy.iteration}): return {format_return(summary)}, mean distance "
+              f"{summary['mean_distance']:.1f}, falls {summary['falls']} of {summary['episodes']}, mean length "
+              f"{summary['mean_length']:.0f} steps")
         print(f"wrote {out}/: " + ", ".join(p.name for p in written) + ", summary.json")
     return 0

@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
-from decentral.commands.common import add_config_options, config_from_args
+from decentral.commands.common import DEFAULT_CONFIG, add_config_options
+from decentral.config import load_config
 from decentral.errors import UserError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    from decentral.runners.resume import CHANGEABLE_ON_RESUME
+
     parser = subparsers.add_parser(
         "train", help="train a controller with shared-critic PPO",
         description=(
@@ -19,30 +23,53 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "iterations, and exported/policy.pt at the end. Ctrl-C saves a checkpoint first."
         ),
     )
-    add_config_options(parser)
+    add_config_options(parser, default=None, config_help=(
+        f"YAML config (default: {DEFAULT_CONFIG}; with --resume: the run's own config.yaml); every key is "
+        "documented in the README"))
     parser.add_argument("--run-dir", type=Path, default=None, metavar="DIR",
                         help="run folder (default: runs/<run.name>)")
     parser.add_argument("--resume", action="store_true",
                         help="continue the run in --run-dir from its latest checkpoint (iteration, optimiser, "
-                             "normalisers, schedule phase, RNG); run.iterations is the total to reach")
+                             "normalisers, schedule phase, RNG) with the run's own config.yaml; run.iterations is "
+                             f"the total to reach; --set may change only {', '.join(CHANGEABLE_ON_RESUME)}")
     parser.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    config = config_from_args(args)
-    run_dir = args.run_dir or Path("runs") / config.run.name
-    if args.resume:
-        from decentral.runners.checkpoint import latest_checkpoint
+def refuse_multi_process() -> None:
+    """rsl_rl turns on multi-GPU training when launched with WORLD_SIZE > 1 (torchrun); this project's update
+    does not all-reduce gradients, so each process would silently train its own copy. No config key asks
+    for it: the environment variable is the only way in."""
+    world = os.environ.get("WORLD_SIZE", "1").strip() or "1"
+    if world != "1":
+        raise UserError(f"WORLD_SIZE={world}: multi-process (multi-GPU) training is not supported; decentral "
+                        "trains in one process (run it without torchrun / unset WORLD_SIZE)")
 
-        if not run_dir.is_dir() or latest_checkpoint(run_dir) is None:
-            raise UserError(f"--resume: no checkpoint in {run_dir / 'checkpoints'}")
-    elif (run_dir / "checkpoints").is_dir() and any((run_dir / "checkpoints").glob("model_*.pt")):
-        raise UserError(f"run folder {run_dir} already holds checkpoints; use --resume to continue it "
-                        f"or --run-dir to start a new one")
+
+def run(args: argparse.Namespace) -> int:
+    from decentral.io import check_writable_folder
+
+    refuse_multi_process()
+    resume_from = None
+    if args.resume:
+        from decentral.runners.resume import resume_point
+
+        run_dir = args.run_dir or Path("runs") / load_config(args.config or DEFAULT_CONFIG, args.overrides).run.name
+        point = resume_point(run_dir, args.config, args.overrides)
+        config, resume_from = point.config, point.checkpoint
+    else:
+        config = load_config(args.config or DEFAULT_CONFIG, args.overrides)
+        run_dir = args.run_dir or Path("runs") / config.run.name
+        if (run_dir / "checkpoints").is_dir() and any((run_dir / "checkpoints").glob("model_*.pt")):
+            raise UserError(f"run folder {run_dir} already holds checkpoints; use --resume to continue it "
+                            f"or --run-dir to start a new one")
+    check_writable_folder(run_dir, "run folder")
+    for sub in ("checkpoints", "exported", "tensorboard"):
+        if (run_dir / sub).exists():
+            check_writable_folder(run_dir / sub, "run folder")
     from decentral.runners.train_runner import DecentralRunner
 
     runner = DecentralRunner(config, run_dir)
-    last = runner.train(config.run.iterations, resume=args.resume)
+    last = runner.train(config.run.iterations, resume_from=resume_from)
     print(f"trained {runner.current_learning_iteration} iterations ({runner.env_steps} env steps) into {run_dir}; "
           f"last checkpoint {last}")
     return 0

@@ -45,6 +45,16 @@ def check_min_weight(min_weight: float) -> float:
     return value
 
 
+def check_edges_left(edges: pd.DataFrame, keep: np.ndarray, path: Path, min_weight: float) -> None:
+    """No edges at all, or none at `min_weight` or above, is said here rather than as a later selection error."""
+    if len(edges) == 0:
+        raise UserError(f"{path}: the edge table has no rows (only a header?); a connectome needs connections")
+    if not keep.any():
+        strongest = edges["weight"].max()
+        raise UserError(f"{path}: all {len(edges):,} edges are below min_weight {min_weight:g} synapses (the "
+                        f"strongest has {strongest:g}); lower min_weight (connectome.min_weight, --min-weight)")
+
+
 def _read_neurons(path: Path) -> pd.DataFrame:
     frame = canonical_columns(read_table(path), NEURON_ALIASES)
     require_columns(frame, path, ("bodyId",), NEURON_ALIASES)
@@ -135,6 +145,7 @@ def load_connectome(
 
     edge_frame = _edge_table(files.edges, EDGE_ALIASES, ("bodyId_pre", "bodyId_post"), known, files.neurons)
     keep = (edge_frame["weight"] >= min_weight).to_numpy()
+    check_edges_left(edge_frame, keep, files.edges, min_weight)
     dropped = {
         "edges_below_min_weight": int((~keep).sum()),
         "synapses_below_min_weight": float(edge_frame["weight"].to_numpy()[~keep].sum()),

@@ -264,6 +264,26 @@ def _first_bad(mask: np.ndarray) -> int:
     return int(np.flatnonzero(mask)[0])
 
 
+INT64_MAX = int(np.iinfo(np.int64).max)
+
+
+def _shown(value) -> str:
+    """A table cell as the user wrote it: `-12`, `nan`, `'abc'`, never `np.int64(-12)`."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    return repr(value)
+
+
+def _outside_int64(values: pd.Series) -> np.ndarray:
+    """Which numeric values do not fit an int64 (uint64 columns and floats beyond +-2**63)."""
+    if values.dtype.kind == "u":
+        return values.to_numpy() > INT64_MAX
+    if values.dtype.kind == "i":
+        return np.zeros(len(values), dtype=bool)
+    as_float = values.to_numpy(dtype=np.float64)
+    return (as_float >= 2.0**63) | (as_float < -(2.0**63))
+
+
 def integer_ids(frame: pd.DataFrame, column: str, path: Path) -> np.ndarray:
     """A bodyId column as int64; names the first empty, non-numeric or fractional value."""
     raw = frame[column]
@@ -272,13 +292,19 @@ def integer_ids(frame: pd.DataFrame, column: str, path: Path) -> np.ndarray:
     if bad.any():
         i = _first_bad(bad)
         shown = raw.iloc[i]
-        what = "is empty" if pd.isna(shown) or str(shown).strip() == "" else "is not an integer bodyId"
-        raise UserError(f"{path}: column '{column}', {where(path, i)}: {shown!r} {what}")
+        empty = pd.isna(shown) or str(shown).strip() == ""
+        what = "the value is empty" if empty else f"{_shown(shown)} is not an integer bodyId"
+        raise UserError(f"{path}: column '{column}', {where(path, i)}: {what}")
     as_float = values.to_numpy(dtype=np.float64)
     fractional = as_float != np.round(as_float)
     if fractional.any():
         i = _first_bad(fractional)
-        raise UserError(f"{path}: column '{column}', {where(path, i)}: {raw.iloc[i]!r} is not an integer bodyId")
+        raise UserError(f"{path}: column '{column}', {where(path, i)}: {_shown(raw.iloc[i])} is not an integer bodyId")
+    too_large = _outside_int64(values)
+    if too_large.any():  # casting would wrap it to another (negative) bodyId
+        i = _first_bad(too_large)
+        raise UserError(f"{path}: column '{column}', {where(path, i)}: bodyId {_shown(raw.iloc[i])} is outside "
+                        f"the 64-bit integer range (at most {INT64_MAX})")
     return values.to_numpy().astype(np.int64)
 
 
@@ -290,12 +316,19 @@ def synapse_counts(frame: pd.DataFrame, column: str, path: Path) -> np.ndarray:
     if bad.any():
         i = _first_bad(bad)
         shown = raw.iloc[i]
-        what = "is empty" if pd.isna(shown) or str(shown).strip() == "" else "is not a number"
-        raise UserError(f"{path}: column '{column}', {where(path, i)}: {shown!r} {what}")
+        empty = pd.isna(shown) or str(shown).strip() == ""
+        what = "the value is empty" if empty else f"{_shown(shown)} is not a number"
+        raise UserError(f"{path}: column '{column}', {where(path, i)}: {what}")
     negative = values < 0
     if negative.any():
         i = _first_bad(negative)
-        raise UserError(f"{path}: column '{column}', {where(path, i)}: {raw.iloc[i]!r} is negative (synapse counts are >= 0)")
+        raise UserError(f"{path}: column '{column}', {where(path, i)}: {_shown(raw.iloc[i])} is negative "
+                        f"(synapse counts are >= 0)")
+    too_large = values >= 2.0**63
+    if too_large.any():  # counts are stored as int64; a larger one would wrap to a negative count
+        i = _first_bad(too_large)
+        raise UserError(f"{path}: column '{column}', {where(path, i)}: synapse count {_shown(raw.iloc[i])} is "
+                        f"outside the 64-bit integer range (at most {INT64_MAX})")
     return values
 
 

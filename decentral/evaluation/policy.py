@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +12,7 @@ from tensordict import TensorDict
 
 from decentral.config import Config, config_from_dict
 from decentral.errors import UserError
-from decentral.runners.checkpoint import latest_checkpoint, load_checkpoint
+from decentral.runners.checkpoint import checkpoints_newest_first, load_checkpoint
 from decentral.runners.schedule import RewardSchedule
 from decentral.runners.setup import rsl_train_cfg
 from envs.joint_walker import AGENTS, JointWalkerSpec
@@ -28,6 +28,8 @@ class TrainedPolicy:
     learning: np.ndarray
     iteration: int
     checkpoint: Path
+    notes: list[str] = field(default_factory=list)
+    """Why another checkpoint than the newest was used (unreadable newer ones), for the user to see."""
 
     def reset(self) -> None:
         self.actor.reset(hidden_state=None)
@@ -44,21 +46,37 @@ class TrainedPolicy:
         return np.clip(actions, -1.0, 1.0)
 
 
-def resolve_checkpoint(run_dir: Path, checkpoint: Path | None = None) -> Path:
-    run_dir = Path(run_dir)
+def readable_checkpoint(run_dir: Path, checkpoint: Path | None = None) -> tuple[Path, dict, list[str]]:
+    """(path, payload, notes): `checkpoint` if given, else the run's newest checkpoint that can be read.
+
+    An unreadable newest checkpoint (truncated by a full disk, copied in half) is named in `notes` and the
+    previous one is used; if none can be read, the error names the newest.
+    """
     if checkpoint is not None:
-        return Path(checkpoint)
+        return Path(checkpoint), load_checkpoint(checkpoint), []
+    run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise UserError(f"run folder {run_dir} not found")
-    last = latest_checkpoint(run_dir)
-    if last is None:
+    found = checkpoints_newest_first(run_dir)
+    if not found:
         raise UserError(f"run folder {run_dir} has no checkpoint in {run_dir / 'checkpoints'} (train it first)")
-    return last
+    notes: list[str] = []
+    for path in found:
+        try:
+            payload = load_checkpoint(path)
+        except UserError as error:
+            notes.append(str(error))
+            continue
+        if notes:
+            skipped = ", ".join(p.name for p in found[: len(notes)])
+            notes.append(f"using {path.name} instead of the unreadable {skipped}")
+        return path, payload, notes
+    more = f" (nor can the {len(found) - 1} older one(s))" if len(found) > 1 else ""
+    raise UserError(f"{notes[0]}{more}")
 
 
 def load_trained_policy(run_dir: Path, checkpoint: Path | None = None) -> TrainedPolicy:
-    path = resolve_checkpoint(run_dir, checkpoint)
-    payload = load_checkpoint(path)
+    path, payload, notes = readable_checkpoint(run_dir, checkpoint)
     config = config_from_dict(payload["config"], source=f"{path} (stored config)")
     spec = payload["controller_spec"]
     cfg = rsl_train_cfg(config, spec)
@@ -76,4 +94,4 @@ def load_trained_policy(run_dir: Path, checkpoint: Path | None = None) -> Traine
     phase = payload.get("phase")
     learning = schedule.learning(phase if phase is not None else 0)
     return TrainedPolicy(config=config, actor=actor, multi_agent=spec is not None, learning=learning,
-                         iteration=int(payload["iteration"]), checkpoint=path)
+                         iteration=int(payload["iteration"]), checkpoint=path, notes=notes)

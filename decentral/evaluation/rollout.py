@@ -71,11 +71,13 @@ def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, m
 
 
 def summarise(episodes: list[EpisodeTrace]) -> dict:
+    """Episode statistics; `std_return` is the sample standard deviation (ddof 1), None for one episode."""
     returns = np.array([e.native_return for e in episodes])
     return {
         "episodes": len(episodes),
         "mean_return": float(returns.mean()),
-        "std_return": float(returns.std()),
+        "std_return": float(returns.std(ddof=1)) if len(returns) > 1 else None,
+        "std_return_kind": "sample standard deviation over episodes (ddof=1)",
         "mean_distance": float(np.mean([e.distance for e in episodes])),
         "falls": int(sum(e.fell for e in episodes)),
         "mean_length": float(np.mean([e.length for e in episodes])),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import random
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -41,10 +42,31 @@ def checkpoint_path(run_dir: Path, iteration: int) -> Path:
     return Path(run_dir) / "checkpoints" / f"model_{iteration}.pt"
 
 
-def latest_checkpoint(run_dir: Path) -> Path | None:
+def checkpoints_newest_first(run_dir: Path) -> list[Path]:
+    """The run's `checkpoints/model_N.pt` files, highest N first."""
     folder = Path(run_dir) / "checkpoints"
     found = [(int(m.group(1)), p) for p in folder.glob("model_*.pt") if (m := CHECKPOINT_RE.search(p.name))]
-    return max(found)[1] if found else None
+    return [p for _, p in sorted(found, reverse=True)]
+
+
+def latest_checkpoint(run_dir: Path) -> Path | None:
+    found = checkpoints_newest_first(run_dir)
+    return found[0] if found else None
+
+
+def remove_stale_temp_files(run_dir: Path) -> list[Path]:
+    """Delete the temporary files a process killed mid-write left (`decentral.io.atomic_path` names them
+    `.<target>.<random>.tmp`): a checkpoint, the exported policy or config.yaml. The named files beside them
+    are all complete, so nothing is lost."""
+    run_dir = Path(run_dir)
+    patterns = [(run_dir / "checkpoints", ".model_*.tmp"), (run_dir / "exported", ".policy.*.tmp"),
+                (run_dir, ".config.yaml.*.tmp")]
+    removed = []
+    for folder, pattern in patterns:
+        for stale in folder.glob(pattern):
+            stale.unlink(missing_ok=True)
+            removed.append(stale)
+    return removed
 
 
 def load_checkpoint(path: Path) -> dict:
@@ -52,9 +74,17 @@ def load_checkpoint(path: Path) -> dict:
     if not path.is_file():
         raise UserError(f"checkpoint {path} not found")
     try:
-        payload = torch.load(path, map_location="cpu", weights_only=False)
+        with warnings.catch_warnings():  # torch.load warns before it hands a TorchScript file to torch.jit.load
+            warnings.simplefilter("ignore")
+            payload = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as error:  # a truncated or foreign file
-        raise UserError(f"checkpoint {path} could not be read: {type(error).__name__}: {error}") from None
+        reason = " ".join(str(error).split())
+        raise UserError(f"checkpoint {path} could not be read: {type(error).__name__}: {reason}") from None
+    if isinstance(payload, torch.jit.ScriptModule):
+        raise UserError(f"{path} is a TorchScript export (like exported/policy.pt), not a training checkpoint; "
+                        f"pass a checkpoints/model_N.pt file")
+    if not isinstance(payload, dict):
+        raise UserError(f"checkpoint {path} is not a decentral checkpoint (it holds a {type(payload).__name__})")
     missing = {"iteration", "algorithm", "controller_kind"} - set(payload)
     if missing:
         raise UserError(f"checkpoint {path} is not a decentral checkpoint (missing {', '.join(sorted(missing))})")

@@ -23,7 +23,20 @@ def load_reference(config: Config):
     path = Path(config.env.reference)
     if not path.is_file():
         raise UserError(f"reference gait {path} (env.reference) not found")
-    return load_reference_gait(path)
+    what = f"reference gait {path} (env.reference)"
+    expected = "expected a .npz written by `decentral reference record` or `decentral reference convert`"
+    with path.open("rb") as f:
+        magic = f.read(6)
+    if magic == b"\x93NUMPY":
+        raise UserError(f"{what} is a single .npy array, not a gait file; {expected} (convert builds one from "
+                        f"states and actions .npy files)")
+    if not magic.startswith(b"PK"):  # .npz files are zip archives
+        raise UserError(f"{what} is not a .npz archive; {expected}")
+    try:
+        return load_reference_gait(path)
+    except Exception as error:  # np.load and the gait's own checks raise many types for a foreign file
+        reason = " ".join(str(error).split()).removeprefix(f"{path}: ") or type(error).__name__
+        raise UserError(f"{what} cannot be used: {reason}; {expected}") from None
 
 
 def make_vec_env(config: Config, num_envs: int | None = None, seed: int | None = None) -> JointWalkerVecEnv:

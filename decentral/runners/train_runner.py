@@ -34,6 +34,7 @@ from decentral.runners.checkpoint import (
     checkpoint_path,
     latest_checkpoint,
     load_checkpoint,
+    remove_stale_temp_files,
     rng_state,
     save_checkpoint,
     set_rng_state,
@@ -121,16 +122,23 @@ class DecentralRunner(OnPolicyRunner):
 
     # -- training -----------------------------------------------------------------------------------
 
-    def train(self, total_iterations: int, resume: bool = False) -> Path | None:
-        """Train until `total_iterations` iterations are done (counting those of a resumed run)."""
+    def train(self, total_iterations: int, resume: bool = False, resume_from: Path | None = None) -> Path | None:
+        """Train until `total_iterations` iterations are done (counting those of a resumed run).
+
+        `resume` continues from the latest checkpoint, `resume_from` from that one (`decentral.runners.resume`
+        checks a resume before this is called).
+        """
         assert self.run_dir is not None
         self.run_dir.mkdir(parents=True, exist_ok=True)
+        remove_stale_temp_files(self.run_dir)  # left by a process killed mid-write (kill -9)
+        if resume_from is None and resume:
+            resume_from = latest_checkpoint(self.run_dir)
+        if resume_from is not None:
+            self.load_checkpoint(resume_from)
+            tqdm.write(f"resuming {self.run_dir} from {resume_from.name} "
+                       f"(iteration {self.current_learning_iteration})")
+        # Only now: a resume whose checkpoint fails to load must leave the run's config.yaml as it was.
         save_config(self.config, self.run_dir / "config.yaml")
-        for stale in (self.run_dir / "checkpoints").glob(".model_*.tmp"):
-            stale.unlink()  # left by a process killed mid-write; the named checkpoints are all complete
-        if resume and (last := latest_checkpoint(self.run_dir)) is not None:
-            self.load_checkpoint(last)
-            tqdm.write(f"resuming {self.run_dir} from {last.name} (iteration {self.current_learning_iteration})")
         metrics = MetricsLogger(self.run_dir)
         metrics.truncate_after(self.current_learning_iteration - 1)
         stop = _StopRequest()
