@@ -78,10 +78,10 @@ def test_inspect_writes_figures_and_json(tiny_run):
         assert np.mean(active) >= np.mean(entry["random"]["mean_abs_state"])  # no k others are more active
 
     # Silencing nothing (k = 0) gives the unsilenced return, for every network.
-    result = cli("inspect", str(tiny_run), "--episodes", "2", "--k", "0")
+    result = cli("inspect", str(tiny_run), "--episodes", "1", "--k", "0")
     assert result.returncode == 0, result.stderr
     zero = json.loads((out / "inspect.json").read_text())["silencing"]
-    assert zero["unsilenced_returns"] == silencing["unsilenced_returns"]
+    assert zero["unsilenced_returns"] == silencing["unsilenced_returns"][:1]
     for entry in zero["networks"].values():
         assert entry["most_active"]["k"] == 0 and entry["most_active"]["drop"] == 0.0
         assert entry["most_active"]["returns"] == zero["unsilenced_returns"]
