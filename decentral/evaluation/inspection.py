@@ -17,6 +17,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from decentral.errors import UserError
 from decentral.evaluation import inspect_figures as figures
@@ -105,6 +106,9 @@ def inspect_run(run_dir: Path, episodes: int = 3, k: int = 5, seed: int = 12345,
     run_dir = Path(run_dir)
     policy = load_trained_policy(run_dir, checkpoint)
     union = union_of(policy)
+    # As in training: one thread is fastest for these small networks (measured 2 ms vs 33 ms per step on two
+    # busy cores with torch's default of one thread per core).
+    torch.set_num_threads(policy.config.run.torch_threads)
     seeds = [seed + i for i in range(episodes)]
     baseline = [record_episode(policy, s) for s in seeds]
     first = baseline[0]
