@@ -18,8 +18,10 @@ from typing import Any
 from decentral.config import Config, config_from_dict, config_with_overrides, load_config, read_yaml
 from decentral.errors import UserError
 
-#: Config keys a resume may change: the budget and how progress is shown and saved, nothing that is learned.
-CHANGEABLE_ON_RESUME = ("run.iterations", "run.progress", "run.save_interval", "run.torch_threads", "run.export")
+#: Config keys a resume may change: the budget, how progress is shown and saved, and how many processes step
+#: the environments (same results for any count: tests/test_env_vector.py), nothing that changes what is learned.
+CHANGEABLE_ON_RESUME = ("run.iterations", "run.progress", "run.save_interval", "run.torch_threads", "run.export",
+                        "env.workers")
 
 
 @dataclass(frozen=True)
