@@ -1,4 +1,4 @@
-"""`decentral evaluate` and `decentral ablate` on tiny runs, and `decentral reference record`."""
+"""`decentral evaluate` on tiny runs, and `decentral reference record`."""
 
 from __future__ import annotations
 
@@ -80,43 +80,4 @@ def test_reference_record_writes_a_loadable_gait(tiny_run, tmp_path):
         assert result.returncode == 2 and "reference record:" in result.stderr and not out.exists()
 
 
-def test_ablate_aggregates_and_reuses_finished_runs(tmp_path):
-    base = tmp_path / "tiny.yaml"
-    base.write_text(TINY_CONFIG)
-    spec = tmp_path / "ablation.yaml"
-    spec.write_text(f"base: {base}\nbudget: 128\nseeds: 2\nthreshold: -50\njobs: 2\n"
-                    "variants:\n  full: {}\n  no_coordination: {brain.coordination: none}\n")
-    out = tmp_path / "out"
-    first = cli("ablate", "--config", str(spec), "--out", str(out))
-    assert first.returncode == 0, first.stderr
-    for name in ("ablation.md", "ablation.csv", "ablation.png"):
-        assert (out / name).is_file()
-    table = (out / "ablation.md").read_text()
-    assert "| full | 2 |" in table and "| no_coordination | 2 |" in table
-    runs = sorted(out.glob("*/seed_*/done.json"))
-    assert len(runs) == 4
-    stamps = {p: p.stat().st_mtime_ns for p in out.glob("*/seed_*/checkpoints/*.pt")}
-
-    second = cli("ablate", "--config", str(spec), "--out", str(out))
-    assert second.returncode == 0, second.stderr
-    assert second.stdout.count("finished earlier, reused") == 4
-    assert stamps == {p: p.stat().st_mtime_ns for p in out.glob("*/seed_*/checkpoints/*.pt")}
-
-
-def test_ablation_file_errors_name_the_key(tmp_path):
-    spec = tmp_path / "ablation.yaml"
-    spec.write_text("variants:\n  full: {}\n  bad: {brain.coordnation: none}\n")
-    result = cli("ablate", "--config", str(spec), "--out", str(tmp_path / "out"))
-    assert result.returncode == 2
-    assert "variant `bad`" in result.stderr and "did you mean `brain.coordination`" in result.stderr
-    spec.write_text("budgt: 5\nvariants: {full: {}}\n")
-    result = cli("ablate", "--config", str(spec))
-    assert result.returncode == 2 and "did you mean `budget`" in result.stderr
-
-
-def test_shipped_ablation_file_is_valid():
-    from decentral.ablation.spec import load_ablation
-
-    spec = load_ablation(REPO / "configs" / "ablation_coordination.yaml")
-    assert set(spec.variants) == {"full", "no_coordination", "rewired", "random", "rewired_all", "mlp_per_joint"}
-    assert spec.seeds >= 5 and spec.budget >= 1_000_000
+# The ablate tests are in tests/test_ablation_*.py.

@@ -1,8 +1,20 @@
-"""Aggregate ablation runs: a table of mean +- 95% CI over seeds, and learning curves with bands."""
+"""Aggregate ablation runs: per-run figures, per-variant means with 95% t-intervals, each variant against the
+reference (`full`) with Welch's interval and a p-value, and learning curves with 95% bands.
+
+Three figures per run, read from its `metrics.csv` (cut at the asked budget's iteration count):
+- `mean_return`: the area under the learning curve per env step, i.e. the mean over all iterations of the
+  logged mean return (last 100 episodes), over the iterations that have one;
+- `final_return`: the logged mean return at the last iteration;
+- `steps_to_threshold`: env steps at the first iteration whose mean return reached the threshold. A run that
+  never reaches it is censored at the budget (counted as the budget, a lower bound) and counted in
+  `reached`; its p-value is from an exact permutation test on these censored values (ties at the budget are
+  handled), the other two figures use Welch's t-test.
+"""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -12,85 +24,188 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from decentral.ablation.stats import compare, mean_ci  # noqa: E402
+from decentral.errors import UserError  # noqa: E402
 from decentral.io import atomic_path, atomic_write_text  # noqa: E402
 
-# Two-sided 95% Student-t quantiles for 1..30 degrees of freedom (normal beyond).
-_T95 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145,
-        2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048,
-        2.045, 2.042]
+FIGURES = {  # name -> (label, test of its p-value)
+    "mean_return": ("mean return over training", "welch"),
+    "final_return": ("final return", "welch"),
+    "steps_to_threshold": ("env steps to threshold", "permutation"),
+}
 
 
-def mean_ci95(values: list[float]) -> tuple[float, float]:
-    """Mean and half-width of the 95% t-interval (NaN half-width for a single seed); NaNs are ignored."""
-    x = np.asarray([v for v in values if v == v], dtype=float)
-    if len(x) == 0:
-        return float("nan"), float("nan")
-    if len(x) == 1:
-        return float(x[0]), float("nan")
-    t = _T95[len(x) - 2] if len(x) - 1 <= len(_T95) else 1.96
-    return float(x.mean()), float(t * x.std(ddof=1) / math.sqrt(len(x)))
+@dataclass(frozen=True)
+class RunRef:
+    """One finished run of an ablation, evaluated at `iterations` (the asked budget)."""
+
+    variant: str
+    seed: int
+    run_dir: Path
+    iterations: int
 
 
-def run_figures(metrics_csv: Path, threshold: float) -> dict[str, float]:
-    data = pd.read_csv(metrics_csv)
-    returns = data["mean_return"].to_numpy(dtype=float)
-    tail = returns[-max(1, math.ceil(0.1 * len(returns))):]
-    reached = data["env_steps"][data["mean_return"] >= threshold]
+def load_curve(run: RunRef) -> pd.DataFrame:
+    """The run's metrics rows for its first `iterations` iterations (a longer run is cut to the budget)."""
+    path = run.run_dir / "metrics.csv"
+    try:
+        data = pd.read_csv(path)
+    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as error:
+        raise UserError(f"{path} could not be read: {error}") from None
+    data = data[data["iteration"] < run.iterations]
+    if len(data) < run.iterations:
+        raise UserError(f"{path} has {len(data)} iterations, the budget needs {run.iterations}")
+    return data
+
+
+def run_figures(curve: pd.DataFrame, threshold: float) -> dict[str, float]:
+    returns = curve["mean_return"].to_numpy(dtype=float)
+    steps = curve["env_steps"].to_numpy(dtype=float)
+    reached = np.flatnonzero(returns >= threshold)
     return {
+        "mean_return": float(np.nanmean(returns)) if np.isfinite(returns).any() else math.nan,
         "final_return": float(returns[-1]),
-        "last10_return": float(np.nanmean(tail)) if np.isfinite(tail).any() else float("nan"),
-        "steps_to_threshold": float(reached.iloc[0]) if len(reached) else float("nan"),
+        "steps_to_threshold": float(steps[reached[0]]) if len(reached) else float(steps[-1]),
+        "reached": bool(len(reached)),
+        "budget_steps": float(steps[-1]),
     }
 
 
-def aggregate(runs: dict[str, list[Path]], threshold: float, out: Path) -> pd.DataFrame:
+def per_run_table(runs: dict[str, list[RunRef]], threshold: float) -> pd.DataFrame:
     rows = []
-    for variant, dirs in runs.items():
-        per_run = [run_figures(d / "metrics.csv", threshold) for d in dirs]
-        row = {"variant": variant, "seeds": len(dirs)}
-        for key in ("final_return", "last10_return", "steps_to_threshold"):
-            mean, half = mean_ci95([r[key] for r in per_run])
-            row[f"{key}_mean"], row[f"{key}_ci95"] = mean, half
-        row["reached_threshold"] = sum(r["steps_to_threshold"] == r["steps_to_threshold"] for r in per_run)
+    for variant, refs in runs.items():
+        for ref in refs:
+            rows.append({"variant": variant, "seed": ref.seed, **run_figures(load_curve(ref), threshold),
+                         "run_dir": str(ref.run_dir)})
+    return pd.DataFrame(rows)
+
+
+def variant_table(per_run: pd.DataFrame) -> pd.DataFrame:
+    rows = []
+    for variant, group in per_run.groupby("variant", sort=False):
+        row: dict = {"variant": variant, "seeds": len(group), "reached": int(group["reached"].sum())}
+        for figure in FIGURES:
+            interval = mean_ci(group[figure])
+            row.update({f"{figure}_mean": interval.mean, f"{figure}_ci95_low": interval.low,
+                        f"{figure}_ci95_high": interval.high})
         rows.append(row)
-    table = pd.DataFrame(rows)
+    return pd.DataFrame(rows)
+
+
+def comparison_table(per_run: pd.DataFrame, reference: str) -> pd.DataFrame:
+    base = per_run[per_run["variant"] == reference]
+    rows = []
+    for variant, group in per_run.groupby("variant", sort=False):
+        if variant == reference:
+            continue
+        for figure, (_, test) in FIGURES.items():
+            result = compare(group[figure], base[figure], test=test)
+            rows.append({"variant": variant, "figure": figure, "difference": result.difference,
+                         "ci95_low": result.low, "ci95_high": result.high, "p_value": result.p_value,
+                         "test": result.test, "seeds_for_80pct_power": result.seeds_for_power})
+    return pd.DataFrame(rows, columns=["variant", "figure", "difference", "ci95_low", "ci95_high", "p_value",
+                                       "test", "seeds_for_80pct_power"])
+
+
+def aggregate(runs: dict[str, list[RunRef]], threshold: float, out: Path, reference: str = "full",
+              header: str = "") -> dict[str, pd.DataFrame]:
+    """Write ablation.md, ablation.csv (per variant), ablation_vs_full.csv, ablation_runs.csv, ablation.png."""
+    reference = reference if reference in runs else next(iter(runs))
+    per_run = per_run_table(runs, threshold)
+    variants = variant_table(per_run)
+    comparisons = comparison_table(per_run, reference)
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / "ablation.csv", table.to_csv(index=False))
-    atomic_write_text(out / "ablation.md", to_markdown(table, threshold))
+    atomic_write_text(out / "ablation_runs.csv", per_run.to_csv(index=False))
+    atomic_write_text(out / "ablation.csv", variants.to_csv(index=False))
+    atomic_write_text(out / "ablation_vs_full.csv", comparisons.to_csv(index=False))
+    atomic_write_text(out / "ablation.md", to_markdown(variants, comparisons, threshold, reference, header))
     learning_curves(runs, out / "ablation.png")
-    return table
+    return {"runs": per_run, "variants": variants, "comparisons": comparisons}
 
 
-def _pm(mean: float, half: float, digits: int = 1) -> str:
+# --------------------------------------------------------------------------------------------------
+# Markdown
+
+
+def _number(value: float, digits: int) -> str:
+    if value != value:
+        return "n/a"
+    return f"{value:,.{digits}f}"
+
+
+def _interval(mean: float, low: float, high: float, digits: int = 1) -> str:
     if mean != mean:
-        return "not reached"
-    return f"{mean:.{digits}f}" + (f" ± {half:.{digits}f}" if half == half else "")
+        return "n/a"
+    if low != low:
+        return _number(mean, digits)
+    return f"{_number(mean, digits)} [{_number(low, digits)}, {_number(high, digits)}]"
 
 
-def to_markdown(table: pd.DataFrame, threshold: float) -> str:
-    lines = [
-        f"| variant | seeds | final return | return, last 10% | env steps to return {threshold:g} (runs reaching it) |",
+def _p(value: float) -> str:
+    if value != value:
+        return "n/a"
+    return f"{value:.3f}" if value >= 0.001 else f"{value:.1e}"
+
+
+def _seeds(value: float) -> str:
+    return "> 100,000" if math.isinf(value) else f"{int(value):,}"
+
+
+def to_markdown(variants: pd.DataFrame, comparisons: pd.DataFrame, threshold: float, reference: str,
+                header: str = "") -> str:
+    digits = {"mean_return": 1, "final_return": 1, "steps_to_threshold": 0}
+    lines = [header.rstrip(), ""] if header else []
+    lines += [
+        f"| variant | seeds | mean return over training | final return | env steps to return {threshold:g} "
+        "(runs reaching it) |",
         "|---|---|---|---|---|",
     ]
-    for _, r in table.iterrows():
-        lines.append(f"| {r['variant']} | {r['seeds']} | {_pm(r['final_return_mean'], r['final_return_ci95'])} | "
-                     f"{_pm(r['last10_return_mean'], r['last10_return_ci95'])} | "
-                     f"{_pm(r['steps_to_threshold_mean'], r['steps_to_threshold_ci95'], 0)} "
-                     f"({r['reached_threshold']}/{r['seeds']}) |")
-    return "\n".join(lines) + "\n\nMean ± 95% confidence interval (Student t) over seeds.\n"
+    for _, r in variants.iterrows():
+        cells = [_interval(r[f"{f}_mean"], r[f"{f}_ci95_low"], r[f"{f}_ci95_high"], digits[f]) for f in FIGURES]
+        lines.append(f"| {r['variant']} | {r['seeds']} | {cells[0]} | {cells[1]} | {cells[2]} "
+                     f"({r['reached']}/{r['seeds']}) |")
+    lines += ["", "Mean over seeds [95% Student-t confidence interval]. Env steps to the threshold: a run that "
+                  "never reaches it counts as the budget (censored, so such a mean is a lower bound).", ""]
+    if len(comparisons):
+        lines += [
+            f"Each variant against `{reference}` (variant minus {reference}):",
+            "",
+            "| variant | figure | difference [95% CI] | p | seeds per variant for 80% power |",
+            "|---|---|---|---|---|",
+        ]
+        for _, r in comparisons.iterrows():
+            label = FIGURES[r["figure"]][0]
+            cell = _interval(r["difference"], r["ci95_low"], r["ci95_high"], digits[r["figure"]])
+            lines.append(f"| {r['variant']} | {label} | {cell} | {_p(r['p_value'])} ({r['test']}) | "
+                         f"{_seeds(r['seeds_for_80pct_power'])} |")
+        lines += ["", "Interval: Welch-Satterthwaite t interval of the difference in mean. p: two-sided; `welch` = "
+                      "Welch's t-test, `permutation` = exact permutation test of the difference in mean (all "
+                      "relabellings of the seeds). Seeds for 80% power: per group, for a two-sided two-sample "
+                      "t-test at alpha 0.05 to detect the measured difference with the measured (pooled) standard "
+                      "deviation.", ""]
+    return "\n".join(lines)
 
 
-def learning_curves(runs: dict[str, list[Path]], out: Path, title: str = "ablation: mean and 95% CI") -> Path:
+# --------------------------------------------------------------------------------------------------
+# Learning curves
+
+
+def learning_curves(runs: dict[str, list[RunRef]], out: Path,
+                    title: str = "ablation: mean over seeds and 95% t-interval") -> Path:
     fig, ax = plt.subplots(figsize=(8, 4.5))
-    for variant, dirs in runs.items():
-        curves = [pd.read_csv(d / "metrics.csv") for d in dirs]
-        grid = np.linspace(0, min(c["env_steps"].iloc[-1] for c in curves), 100)
-        values = np.array([np.interp(grid, c["env_steps"], c["mean_return"].ffill().fillna(0.0)) for c in curves])
+    for variant, refs in runs.items():
+        curves = [load_curve(r) for r in refs]
+        grid = np.linspace(0, min(c["env_steps"].iloc[-1] for c in curves), 200)
+        # A run has no mean return before its first finished episode: NaN there, not a made-up value.
+        values = np.array([np.interp(grid, c["env_steps"], c["mean_return"], left=np.nan) for c in curves])
+        defined = ~np.isnan(values).any(0)
         mean = values.mean(0)
-        line, = ax.plot(grid, mean, label=f"{variant} ({len(dirs)} seed{'s' if len(dirs) > 1 else ''})")
-        if len(dirs) > 1:
-            half = [mean_ci95(list(col))[1] for col in values.T]
-            ax.fill_between(grid, mean - half, mean + half, color=line.get_color(), alpha=0.2)
+        line, = ax.plot(grid, mean, label=f"{variant} ({len(refs)} seed{'s' if len(refs) > 1 else ''})")
+        if len(refs) > 1:
+            bands = [mean_ci(col) if ok else None for col, ok in zip(values.T, defined)]
+            low = np.array([b.low if b else np.nan for b in bands])
+            high = np.array([b.high if b else np.nan for b in bands])
+            ax.fill_between(grid, low, high, color=line.get_color(), alpha=0.2)
     ax.set(xlabel="env steps", ylabel="mean return (last 100 episodes)", title=title)
     ax.legend(fontsize=8)
     with atomic_path(out) as tmp:

@@ -1,70 +1,201 @@
-"""Train every (variant, seed) of an ablation, reusing finished runs, then aggregate.
+"""One (variant, seed) run of an ablation: its folder, whether it is finished, and training it.
 
-Each run is an ordinary `decentral train` in its own process and run folder
-(`<out>/<variant>/seed_<s>/`), so an interrupted ablation resumes: finished runs (a `done.json` with the
-same budget) are reused, interrupted ones continue from their last checkpoint with `--resume`.
+Each run is an ordinary `decentral train` in its own process and run folder (`<out>/<variant>/seed_<s>/`),
+so an interrupted ablation resumes:
+- a run that has trained at least the asked iterations (its `done.json`, or a checkpoint that far) is
+  reused and evaluated at the asked budget: the aggregate reads only its first `iterations` rows of
+  `metrics.csv`. Nothing in training depends on the total, so these rows are what a run of exactly that
+  budget logs; the log line says when a longer run is cut;
+- a run with a checkpoint short of the budget continues from it (`train --resume`);
+- a run folder whose `config.yaml` differs from the asked config in anything but `run.iterations` is an
+  error (it would silently mix two configurations).
+The same function trains a run in the local process pool and in a Ray task; `should_stop` is polled while
+the training process runs, and when it says stop the process gets one SIGTERM (which `decentral train` handles
+like Ctrl-C: it saves a checkpoint and exits). Not SIGINT: a Ray worker blocks SIGINT, and its children inherit
+that mask.
 """
 
 from __future__ import annotations
 
 import json
+import signal
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
-from decentral.ablation.spec import AblationSpec
-from decentral.config import save_config
+from decentral.config import Config, config_to_dict, load_config, save_config
 from decentral.errors import UserError
 from decentral.io import atomic_write_text
-from decentral.runners.checkpoint import latest_checkpoint
+from decentral.runners.checkpoint import CHECKPOINT_RE, latest_checkpoint
+
+IGNORED_KEYS = {"run.iterations"}  # may differ between the asked config and a run folder's
 
 
 def run_dir_for(out: Path, variant: str, seed: int) -> Path:
     return out / variant / f"seed_{seed}"
 
 
-def is_finished(run_dir: Path, iterations: int) -> bool:
-    done = run_dir / "done.json"
-    if not done.is_file():
-        return False
+@dataclass(frozen=True)
+class RunJob:
+    variant: str
+    seed: int
+    run_dir: Path  # absolute, so that a worker with another working directory finds it
+    config: Config  # the run's whole config; run.iterations = the budget's iterations
+
+    @property
+    def iterations(self) -> int:
+        return self.config.run.iterations
+
+    @property
+    def name(self) -> str:
+        return f"{self.variant} seed {self.seed}"
+
+
+@dataclass(frozen=True)
+class RunResult:
+    variant: str
+    seed: int
+    status: str  # reused | trained | interrupted | not_started | failed
+    iterations: int  # iterations the run folder holds now
+    final_return: float = float("nan")  # logged mean return at the asked budget's last iteration
+    wall_s: float = 0.0  # training time in this call
+    message: str = ""
+
+
+def trained_iterations(run_dir: Path) -> int:
+    """Iterations the run folder has trained: the larger of its done.json's and its latest checkpoint's."""
+    done = read_done(run_dir) or {}
+    last = latest_checkpoint(run_dir)
+    from_checkpoint = int(CHECKPOINT_RE.search(last.name).group(1)) if last is not None else 0
+    from_done = done.get("iterations", 0)
+    return max(from_checkpoint, from_done if isinstance(from_done, int) else 0)
+
+
+def read_done(run_dir: Path) -> dict | None:
+    path = run_dir / "done.json"
+    if not path.is_file():
+        return None
     try:
-        return json.loads(done.read_text()).get("iterations") == iterations
-    except json.JSONDecodeError:
-        return False
+        done = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+    return done if isinstance(done, dict) else None
 
 
-def train_one(spec: AblationSpec, out: Path, variant: str, seed: int, log) -> Path:
-    run_dir = run_dir_for(out, variant, seed)
-    config = spec.config(variant, seed)
-    iterations = config.run.iterations
-    if is_finished(run_dir, iterations):
-        log(f"{variant} seed {seed}: finished earlier, reused")
-        return run_dir
-    run_dir.mkdir(parents=True, exist_ok=True)
-    # The exact config of this run, so it trains (and resumes) from that file alone.
-    config.run.progress = False
-    config.run.export = False
-    save_config(config, run_dir / "config.yaml")
-    command = [sys.executable, "-m", "decentral.cli", "train", "--config", str(run_dir / "config.yaml"),
-               "--run-dir", str(run_dir)]
-    if latest_checkpoint(run_dir) is not None:
-        command.append("--resume")
-    log(f"{variant} seed {seed}: training {iterations} iterations" + (" (resuming)" if "--resume" in command else ""))
-    result = subprocess.run(command, capture_output=True, text=True)
-    if result.returncode != 0:
-        tail = (result.stderr.strip().splitlines() or ["(no output)"])[-1]
-        raise UserError(f"ablation run {run_dir} failed (exit {result.returncode}): {tail}")
-    atomic_write_text(run_dir / "done.json", json.dumps({"iterations": iterations, "variant": variant,
-                                                         "seed": seed}) + "\n")
-    return run_dir
+def _flatten(data: dict, prefix: str = "") -> dict[str, object]:
+    out: dict[str, object] = {}
+    for key, value in data.items():
+        path = f"{prefix}{key}"
+        if isinstance(value, dict) and value and all(isinstance(k, str) for k in value):
+            out.update(_flatten(value, path + "."))
+        else:
+            out[path] = value
+    return out
 
 
-def run_ablation(spec: AblationSpec, out: Path, log=print) -> dict[str, list[Path]]:
-    jobs = [(variant, seed) for variant in spec.variants for seed in range(spec.seeds)]
-    with ThreadPoolExecutor(max_workers=spec.jobs) as pool:
-        futures = {job: pool.submit(train_one, spec, out, *job, log) for job in jobs}
-        runs: dict[str, list[Path]] = {variant: [] for variant in spec.variants}
-        for (variant, _), future in futures.items():
-            runs[variant].append(future.result())
-    return runs
+def check_same_config(job: RunJob) -> None:
+    """A run folder trained with another config (but for run.iterations) must not be reused or resumed."""
+    path = job.run_dir / "config.yaml"
+    if not path.is_file():
+        return
+    try:
+        existing = _flatten(config_to_dict(load_config(path)))
+    except UserError as error:
+        raise UserError(f"run folder {job.run_dir} holds a config that no longer loads ({error}); remove the "
+                        f"folder or pass --out to start elsewhere") from None
+    wanted = _flatten(config_to_dict(job.config))
+    for key in sorted(set(existing) | set(wanted)):
+        if key not in IGNORED_KEYS and existing.get(key) != wanted.get(key):
+            raise UserError(f"run folder {job.run_dir} was trained with another config (`{key}`: "
+                            f"{existing.get(key)!r} there, {wanted.get(key)!r} now); remove the folder or pass "
+                            f"--out to start elsewhere")
+
+
+def plan(job: RunJob) -> tuple[str, int]:
+    """("reuse" | "resume" | "fresh", iterations the folder holds)."""
+    trained = trained_iterations(job.run_dir)
+    if trained >= job.iterations:
+        return "reuse", trained
+    return ("resume" if latest_checkpoint(job.run_dir) is not None else "fresh"), trained
+
+
+def final_return(run_dir: Path, iterations: int) -> float:
+    """The logged mean return at iteration `iterations - 1` (NaN if not logged)."""
+    import pandas as pd
+
+    try:
+        data = pd.read_csv(run_dir / "metrics.csv")
+        row = data[data["iteration"] == iterations - 1]
+        return float(row["mean_return"].iloc[-1]) if len(row) else float("nan")
+    except (OSError, KeyError, ValueError, pd.errors.ParserError, pd.errors.EmptyDataError):
+        return float("nan")
+
+
+def _last_line(log: Path) -> str:
+    try:
+        lines = [line for line in log.read_text(errors="replace").splitlines() if line.strip()]
+    except OSError:
+        return "(no output)"
+    return lines[-1] if lines else "(no output)"
+
+
+def train_one(job: RunJob, should_stop: Callable[[], bool] = lambda: False, cwd: str | None = None,
+              poll_s: float = 0.25) -> RunResult:
+    """Train (or resume) one run to its budget in a `decentral train` process; never raises for the run's own
+    failure (status "failed", with the last line of its train.log)."""
+    action, trained = plan(job)
+    if action == "reuse":
+        return RunResult(job.variant, job.seed, "reused", trained, final_return(job.run_dir, job.iterations))
+    if should_stop():
+        return RunResult(job.variant, job.seed, "not_started", trained)
+    job.run_dir.mkdir(parents=True, exist_ok=True)
+    # The exact config of this run, so it trains (and resumes) from that file alone; only run.iterations
+    # can differ from an earlier call's (check_same_config).
+    save_config(job.config, job.run_dir / "config.yaml")
+    command = [sys.executable, "-m", "decentral.cli", "train", "--config", str(job.run_dir / "config.yaml"),
+               "--run-dir", str(job.run_dir)] + (["--resume"] if action == "resume" else [])
+    log = job.run_dir / "train.log"
+    start = time.monotonic()
+    with open(log, "a") as output:
+        output.write(f"# {time.strftime('%Y-%m-%d %H:%M:%S')} {' '.join(command)}\n")
+        output.flush()
+        # Its own process group: a terminal's Ctrl-C reaches only the ablation, which sends exactly one
+        # SIGTERM (a second signal would stop the run without its clean checkpoint).
+        process = subprocess.Popen(command, stdout=output, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                   cwd=cwd, process_group=0)
+        signalled = False
+        try:
+            while True:
+                try:
+                    returncode = process.wait(timeout=poll_s)
+                    break
+                except subprocess.TimeoutExpired:
+                    if not signalled and should_stop():
+                        process.send_signal(signal.SIGTERM)
+                        signalled = True
+        except BaseException:  # e.g. a Ray task cancelled: let the run save its checkpoint, then go on
+            if not signalled:
+                process.send_signal(signal.SIGTERM)
+            process.wait()
+            raise
+    wall = time.monotonic() - start
+    if returncode == 0:
+        atomic_write_text(job.run_dir / "done.json", json.dumps({
+            "iterations": job.iterations, "env_steps": job.iterations * _batch(job.config),
+            "variant": job.variant, "seed": job.seed, "wall_s": round(wall, 1)}) + "\n")
+        return RunResult(job.variant, job.seed, "trained", job.iterations, final_return(job.run_dir, job.iterations),
+                         wall)
+    now = trained_iterations(job.run_dir)
+    if signalled:
+        return RunResult(job.variant, job.seed, "interrupted", now, wall_s=wall,
+                         message=f"saved at iteration {now}")
+    return RunResult(job.variant, job.seed, "failed", now, wall_s=wall,
+                     message=f"exit {returncode}: {_last_line(log)} (see {log})")
+
+
+def _batch(config: Config) -> int:
+    return config.env.num_envs * config.ppo.num_steps_per_env
+

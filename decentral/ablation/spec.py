@@ -10,8 +10,9 @@ variants:
   full: {}
   no_coordination: {brain.coordination: none}
 ```
-Each overlay maps `section.key` to a value, exactly like `--set`; every variant is validated before
-anything trains, so a misspelt key fails at once.
+Each overlay maps `section.key` to a value, exactly like `--set`; before anything trains, every run's config
+is loaded with its overlay and seed (keys and values) and every variant's controller is built once, so a
+misspelt key or a bad value fails at once.
 """
 
 from __future__ import annotations
@@ -56,7 +57,9 @@ def _yaml_scalar(value: object) -> str:
     return yaml.safe_dump(value, default_flow_style=True).strip().removesuffix("...").strip()
 
 
-def load_ablation(path: Path, seeds: int | None = None, budget: int | None = None) -> AblationSpec:
+def load_ablation(path: Path, seeds: int | None = None, budget: int | None = None,
+                  variants: list[str] | None = None, jobs: int | None = None) -> AblationSpec:
+    """Read and check an ablation file; `seeds`, `budget`, `jobs` override it, `variants` selects some."""
     data = read_yaml(path)
     if not isinstance(data, dict):
         raise UserError(f"{path} must hold a mapping with keys {', '.join(KEYS)}")
@@ -87,11 +90,35 @@ def load_ablation(path: Path, seeds: int | None = None, budget: int | None = Non
                         seeds=seeds if seeds is not None else number("seeds", 3, int),
                         threshold=number("threshold", 100.0, float), jobs=number("jobs", 1, int),
                         variants={str(k): dict(v or {}) for k, v in variants.items()})
+    if jobs is not None:
+        spec.jobs = jobs
     if spec.seeds < 1 or spec.budget < 1 or spec.jobs < 1:
         raise UserError(f"`seeds`, `budget` and `jobs` in {path} must be >= 1")
-    for name in spec.variants:  # validate every overlay before training anything
-        try:
-            spec.config(name, 0)
-        except UserError as error:
-            raise UserError(f"variant `{name}` of {path}: {error}") from None
+    if variants:
+        unknown = [v for v in variants if v not in spec.variants]
+        if unknown:
+            raise UserError(f"unknown variant(s) {', '.join(unknown)}; {path} has {', '.join(spec.variants)}")
+        spec.variants = {v: spec.variants[v] for v in variants}
+    check_variants(spec)
     return spec
+
+
+def check_variants(spec: AblationSpec) -> None:
+    """Every run's config loads (keys and values, through `decentral.config`'s loader with the overlay and the
+    seed applied), and every variant's controller, reference gait and PPO config can be built, before anything
+    trains: a mistake fails at once, not hours into the sweep."""
+    from decentral.runners.setup import controller_spec_for, load_reference, rsl_train_cfg
+
+    for name in spec.variants:
+        try:
+            configs = [spec.config(name, seed) for seed in range(spec.seeds)]
+        except UserError as error:
+            raise UserError(f"variant `{name}` of {spec.path}: {error}") from None
+        try:
+            rsl_train_cfg(configs[0], controller_spec_for(configs[0]))
+            load_reference(configs[0])
+        except UserError as error:
+            raise UserError(f"variant `{name}` of {spec.path}: {error}") from None
+        except Exception as error:  # a value only the builder rejects: still one line, naming the variant
+            raise UserError(f"variant `{name}` of {spec.path}: its controller cannot be built: "
+                            f"{type(error).__name__}: {error}") from None

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import shlex
+import sys
 from pathlib import Path
 
 
@@ -10,10 +12,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "ablate", help="train and compare ablation variants over seeds",
         description=(
-            "Train every variant of the ablation file for every seed (runs already finished are reused, "
-            "interrupted ones resume), then write <out>/ablation.md and ablation.csv (final return, mean "
-            "return over the last 10%% of training, env steps to the return threshold; mean +- 95%% CI over "
-            "seeds) and ablation.png (learning curves, mean and band per variant)."
+            "Train every variant of the ablation file for every seed (finished runs are reused, interrupted "
+            "ones resume; a run trained longer than the budget is evaluated at the budget), then write to "
+            "<out>: ablation.md, ablation.csv (per variant: mean return over training, final return, env steps "
+            "to the threshold, each mean with its 95%% t-interval), ablation_vs_full.csv (each variant minus "
+            "full, Welch's 95%% interval, p-value, seeds needed for 80%% power), ablation_runs.csv (per run) "
+            "and ablation.png (learning curves, mean and 95%% band). Ctrl-C stops the ablation: running runs "
+            "save a checkpoint, queued ones do not start; the same command continues it."
         ),
     )
     parser.add_argument("--config", type=Path, default=Path("configs/ablation_coordination.yaml"), metavar="FILE",
@@ -21,29 +26,47 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--seeds", type=int, default=None, help="seeds per variant (overrides the file)")
     parser.add_argument("--budget", type=int, default=None, metavar="STEPS",
                         help="env steps per run (overrides the file)")
-    parser.add_argument("--jobs", type=int, default=None, help="runs trained in parallel (overrides the file)")
+    parser.add_argument("--jobs", type=int, default=None,
+                        help="runs trained at once (overrides the file; with --address: runs in flight, default "
+                             "all, scheduled by the cluster)")
     parser.add_argument("--variants", nargs="+", default=None, metavar="NAME", help="only these variants")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default: runs/<file stem>)")
+    parser.add_argument("--backend", choices=("local", "ray"), default="local",
+                        help="local: processes on this machine (default); ray: one Ray task per run")
+    parser.add_argument("--address", default=None, metavar="ADDRESS",
+                        help="with --backend ray: a running cluster (`auto` or the head node's host:port); "
+                             "default: a local Ray started for this call")
+    parser.add_argument("--cpus-per-run", type=float, default=1.0, metavar="N",
+                        help="with --backend ray: CPUs each run's task asks for (default 1)")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from decentral.ablation.aggregate import aggregate
-    from decentral.ablation.run import run_ablation
     from decentral.ablation.spec import load_ablation
+    from decentral.ablation.sweep import run_ablation
     from decentral.errors import UserError
 
-    spec = load_ablation(args.config, seeds=args.seeds, budget=args.budget)
-    if args.jobs is not None:
-        spec.jobs = max(1, args.jobs)
-    if args.variants:
-        unknown = [v for v in args.variants if v not in spec.variants]
-        if unknown:
-            raise UserError(f"unknown variant(s) {', '.join(unknown)}; {args.config} has {', '.join(spec.variants)}")
-        spec.variants = {v: spec.variants[v] for v in args.variants}
+    if args.backend != "ray" and (args.address is not None or args.cpus_per_run != 1.0):
+        raise UserError("--address and --cpus-per-run need --backend ray")
+    if args.cpus_per_run <= 0:
+        raise UserError(f"--cpus-per-run must be > 0, got {args.cpus_per_run}")
+    for name in ("seeds", "budget", "jobs"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            raise UserError(f"--{name} must be >= 1, got {value}")
+    spec = load_ablation(args.config, seeds=args.seeds, budget=args.budget,
+                         variants=args.variants, jobs=args.jobs)
     out = args.out or Path("runs") / args.config.stem
-    runs = run_ablation(spec, out)
-    aggregate(runs, spec.threshold, out)
+    runs = run_ablation(spec, out, backend=args.backend, address=args.address, cpus_per_run=args.cpus_per_run,
+                        max_in_flight=args.jobs)
+    first = next(iter(runs.values()))[0]
+    config = spec.config(first.variant, 0)
+    steps = first.iterations * config.env.num_envs * config.ppo.num_steps_per_env
+    command = shlex.join(["decentral", *sys.argv[1:]]) if sys.argv[1:2] == ["ablate"] else "decentral ablate"
+    header = (f"Budget {spec.budget:,} env steps per run ({first.iterations} iterations = {steps:,} env steps), "
+              f"seeds 0-{spec.seeds - 1}, threshold {spec.threshold:g}; made by `{command}`.")
+    aggregate(runs, spec.threshold, out, header=header)
     print((out / "ablation.md").read_text())
-    print(f"wrote {out}/ablation.md, ablation.csv, ablation.png")
+    print(f"wrote {out}/ablation.md, ablation.csv, ablation_vs_full.csv, ablation_runs.csv, ablation.png")
     return 0
