@@ -119,7 +119,7 @@ def aggregate(runs: dict[str, list[RunRef]], threshold: float, out: Path, refere
     atomic_write_text(out / "ablation.csv", variants.to_csv(index=False))
     atomic_write_text(out / "ablation_vs_full.csv", comparisons.to_csv(index=False))
     atomic_write_text(out / "ablation.md", to_markdown(variants, comparisons, threshold, reference, header))
-    learning_curves(runs, out / "ablation.png")
+    learning_curves(runs, out / "ablation.png", threshold=threshold)
     return {"runs": per_run, "variants": variants, "comparisons": comparisons}
 
 
@@ -190,9 +190,11 @@ def to_markdown(variants: pd.DataFrame, comparisons: pd.DataFrame, threshold: fl
 # Learning curves
 
 
-def learning_curves(runs: dict[str, list[RunRef]], out: Path,
+def learning_curves(runs: dict[str, list[RunRef]], out: Path, threshold: float | None = None,
                     title: str = "ablation: mean over seeds and 95% t-interval") -> Path:
     fig, ax = plt.subplots(figsize=(8, 4.5))
+    if threshold is not None:
+        ax.axhline(threshold, color="grey", linestyle=":", linewidth=1, label=f"threshold {threshold:g}")
     for variant, refs in runs.items():
         curves = [load_curve(r) for r in refs]
         grid = np.linspace(0, min(c["env_steps"].iloc[-1] for c in curves), 200)
