@@ -28,7 +28,8 @@ def edges(wiring, internal=(COORDINATION,)) -> list[tuple[tuple[str, int], tuple
         if sub is not None and name in internal:
             for i, j in zip(*np.nonzero(sub.adjacency)):
                 out.append(((name, int(i)), (name, int(j)), float(sub.adjacency[i, j])))
-    out += [((e.src_net, e.src_index), (e.dst_net, e.dst_index), e.weight) for e in wiring.interface_edges]
+    between = list(wiring.interface_edges) + wiring.kept_hip_knee_edges()
+    out += [((e.src_net, e.src_index), (e.dst_net, e.dst_index), e.weight) for e in between]
     return out
 
 
@@ -120,6 +121,25 @@ def test_rewired_all_keeps_every_neurons_total_degree_and_the_motor_neurons(wiri
         net = controller["networks"][k]
         assert sorted(net["output_nodes"]) == np.flatnonzero(wiring.joints[agent].is_motor).tolist()
     assert len(controller["delayed_edges"]) == len(variant.interface_edges)
+
+
+def test_rewired_all_rewires_the_kept_hip_knee_edges_within_each_leg():
+    wiring = load_wiring(load_config(None, ["connectome.hip_knee_edges=delayed"]).connectome)
+    assert wiring.kept_hip_knee_edges()
+    every = tuple(wiring.networks())
+    variant = apply_coordination_variant("rewired_all", wiring, seed=0)
+    real, rewired = edges(wiring, every), edges(variant, every)
+    assert degrees(rewired) == degrees(real)
+    assert sorted(w for *_, w in rewired) == sorted(w for *_, w in real)
+    legs = {"hip_0": 0, "knee_0": 0, "hip_1": 1, "knee_1": 1}
+    for a, b, _ in rewired:  # joint -> other joint only inside one leg
+        if COORDINATION not in (a[0], b[0]) and a[0] != b[0]:
+            assert legs[a[0]] == legs[b[0]], (a, b)
+    hip_knee = {(e.src_net, e.src_index, e.dst_net, e.dst_index) for e in wiring.kept_hip_knee_edges()}
+    moved = {(e.src_net, e.src_index, e.dst_net, e.dst_index) for e in variant.kept_hip_knee_edges()}
+    assert moved != hip_knee
+    # The pathway controls leave the hip-knee edges alone.
+    assert apply_coordination_variant("rewired", wiring, seed=0).kept_hip_knee_edges() == wiring.kept_hip_knee_edges()
 
 
 @pytest.mark.parametrize("name", ["rewired", "random", "rewired_all"])

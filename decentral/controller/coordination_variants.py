@@ -14,7 +14,8 @@ Adding a variant is one function in this file:
 plus its line `my_variant: {brain.coordination: my_variant}` in `configs/ablation_coordination.yaml`.
 
 The "pathway" of the rewired/random variants is the coordination network's internal edges plus every
-interface edge to and from the joint networks (on the synthetic default: 79 + 1,109 edges).
+interface edge to and from the joint networks (on the synthetic default: 79 + 1,109 edges). Hip-knee edges
+(`connectome.hip_knee_edges: delayed`) are not on it; only `rewired_all` rewires them.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from decentral.connectome.selection import COORDINATION, InterfaceEdge, Subgraph, WalkerWiring
+from decentral.connectome.wiring import COORDINATION, InterfaceEdge, Subgraph, WalkerWiring, leg_of
 from decentral.controller.variants import (random_block, random_same_density, rewire_degree_preserving,
                                            rewire_edge_list)
 from decentral.errors import UserError
@@ -78,10 +79,13 @@ class GlobalGraph:
     pre: np.ndarray
     post: np.ndarray
     weight: np.ndarray
+    hip_knee: bool           # the wiring's kept hip-knee edges are among the edges
 
     @classmethod
-    def from_wiring(cls, wiring: WalkerWiring, internal: set[str]) -> GlobalGraph:
-        """Edges: the internal edges of the networks named in `internal`, plus every interface edge."""
+    def from_wiring(cls, wiring: WalkerWiring, internal: set[str], hip_knee: bool = False) -> GlobalGraph:
+        """Edges: the internal edges of the networks named in `internal`, every interface edge, and (if
+        `hip_knee`) the hip-knee edges the controller keeps (`connectome.hip_knee_edges: delayed`)."""
+        hip_knee = hip_knee and wiring.hip_knee == "delayed"
         subs = wiring.networks()
         nets = list(subs)
         sizes = np.array([subs[n].n_nodes for n in nets])
@@ -93,23 +97,28 @@ class GlobalGraph:
                 i, j = np.nonzero(subs[name].adjacency)
                 pre.append(i + offsets[k]), post.append(j + offsets[k]), weight.append(subs[name].adjacency[i, j])
         net_id = {n: k for k, n in enumerate(nets)}
-        edges = wiring.interface_edges
+        edges = list(wiring.interface_edges) + (wiring.kept_hip_knee_edges() if hip_knee else [])
         pre.append(np.array([offsets[net_id[e.src_net]] + e.src_index for e in edges], dtype=np.int64))
         post.append(np.array([offsets[net_id[e.dst_net]] + e.dst_index for e in edges], dtype=np.int64))
         weight.append(np.array([e.weight for e in edges], dtype=float))
         return cls(nets, offsets, net_of, np.concatenate(pre).astype(np.int64),
-                   np.concatenate(post).astype(np.int64), np.concatenate(weight).astype(float))
+                   np.concatenate(post).astype(np.int64), np.concatenate(weight).astype(float), hip_knee)
 
     def allowed_blocks(self, joints_internal: bool) -> np.ndarray:
         """Which network -> network blocks an edge may lie in: coordination <-> any joint network and
-        coordination -> coordination; a joint network -> itself only if `joints_internal`. Never from one
-        joint network to another (the controller has no such path)."""
+        coordination -> coordination; a joint network -> itself only if `joints_internal`; hip <-> knee of one
+        leg only if the hip-knee edges are among the edges. Never anything else between two joint networks
+        (the controller has no such path)."""
         n = len(self.nets)
         c = self.nets.index(COORDINATION)
         allowed = np.zeros((n, n), dtype=bool)
         allowed[c, :] = allowed[:, c] = True
         if joints_internal:
             allowed[np.arange(n), np.arange(n)] = True
+        if self.hip_knee:
+            for i, a in enumerate(self.nets):
+                for j, b in enumerate(self.nets):
+                    allowed[i, j] |= a != b and COORDINATION not in (a, b) and leg_of(a) == leg_of(b)
         return allowed
 
     def to_wiring(self, wiring: WalkerWiring, internal: set[str]) -> WalkerWiring:
@@ -126,19 +135,24 @@ class GlobalGraph:
             adjacency[self.pre[mask] - self.offsets[k], self.post[mask] - self.offsets[k]] = self.weight[mask]
             new_subs[name] = dataclasses.replace(subs[name], adjacency=adjacency)
         cross = src_net != dst_net
-        interface = [InterfaceEdge(self.nets[s], int(a - self.offsets[s]), self.nets[d], int(b - self.offsets[d]),
-                                   float(w))
-                     for a, b, s, d, w in zip(self.pre[cross], self.post[cross], src_net[cross], dst_net[cross],
-                                              self.weight[cross])]
-        interface.sort(key=lambda e: (self.nets.index(e.src_net), e.src_index, self.nets.index(e.dst_net),
-                                      e.dst_index))
+        between = [InterfaceEdge(self.nets[s], int(a - self.offsets[s]), self.nets[d], int(b - self.offsets[d]),
+                                 float(w))
+                   for a, b, s, d, w in zip(self.pre[cross], self.post[cross], src_net[cross], dst_net[cross],
+                                            self.weight[cross])]
+        between.sort(key=lambda e: (self.nets.index(e.src_net), e.src_index, self.nets.index(e.dst_net),
+                                    e.dst_index))
+        interface = [e for e in between if COORDINATION in (e.src_net, e.dst_net)]
+        hip_knee = [e for e in between if COORDINATION not in (e.src_net, e.dst_net)]
         joints = {name: new_subs[name] for name in wiring.joints}
-        return dataclasses.replace(wiring, joints=joints, coordination=new_subs[COORDINATION],
-                                   interface_edges=interface)
+        changes = dict(joints=joints, coordination=new_subs[COORDINATION], interface_edges=interface)
+        if self.hip_knee:
+            changes["hip_knee_edges"] = hip_knee
+        return dataclasses.replace(wiring, **changes)
 
 
-def _rewire(wiring: WalkerWiring, seed: int, internal: set[str], joints_internal: bool) -> WalkerWiring:
-    graph = GlobalGraph.from_wiring(wiring, internal)
+def _rewire(wiring: WalkerWiring, seed: int, internal: set[str], joints_internal: bool,
+            hip_knee: bool = False) -> WalkerWiring:
+    graph = GlobalGraph.from_wiring(wiring, internal, hip_knee)
     graph.post = rewire_edge_list(graph.pre, graph.post, seed=seed, net_of=graph.net_of,
                                   allowed=graph.allowed_blocks(joints_internal))
     return graph.to_wiring(wiring, internal)
@@ -220,12 +234,13 @@ def random_internal(wiring: WalkerWiring, seed: int) -> WalkerWiring:
 @coordination_variant(
     "rewired_all",
     keeps=("every network's neurons (so each joint network keeps its motor neurons as its outputs and its "
-           "observation inputs); every neuron's total in- and out-degree over all its edges (internal and "
-           "interface), the synapse counts (travelling with the edges), no new self-loop or duplicate edge, no "
-           "edge between two joint networks"),
+           "observation inputs); every neuron's total in- and out-degree over all its edges (internal, interface "
+           "and, when kept, hip-knee), the synapse counts (travelling with the edges), no new self-loop or "
+           "duplicate edge, no edge between two joint networks the controller does not connect"),
     destroys=("all wiring beyond the degrees: who connects to whom inside every joint network, inside the "
               "coordination network and between them; edges may move between a joint network's inside and its "
-              "interface, so per-network edge counts change"),
+              "interface (or hip-knee) edges, so per-network edge counts change; mirrored legs stop being mirror "
+              "images"),
 )
 def rewired_all(wiring: WalkerWiring, seed: int) -> WalkerWiring:
-    return _rewire(wiring, seed, internal=set(wiring.networks()), joints_internal=True)
+    return _rewire(wiring, seed, internal=set(wiring.networks()), joints_internal=True, hip_knee=True)
