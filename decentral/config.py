@@ -41,6 +41,15 @@ class ConnectomeConfig:
     """Premotor interneurons within this many synaptic hops upstream of a joint's motor pools join it."""
     leg_neuropils: dict[int, str] = field(default_factory=lambda: {0: "LegNpT1_L", 1: "LegNpT1_R"})
     """Walker leg number -> fly leg neuropil its joint networks are taken from."""
+    mirror: bool = False
+    """Let two walker legs map to one leg neuropil: the second gets a mirrored copy of the first's joint networks
+    (same neurons, edges and synapse counts) and the same interface edges to the coordination network. Assumes
+    bilateral symmetry; needed for the one-leg real excerpt (`configs/real_excerpt.yaml`)."""
+    hip_knee_edges: Literal["drop", "delayed"] = "drop"
+    """Synapses between a leg's hip and knee networks (35% of the within-leg synapses on the synthetic default,
+    17.5% on the real excerpt): `drop` leaves them out (the legs' joints then talk only through the coordination
+    network); `delayed` keeps them as one-tick delayed, trainable edges between the two joint networks, with
+    their source network's init and Dale sign, like the interface edges."""
 
 
 @dataclass
@@ -56,9 +65,12 @@ class BrainConfig:
     coordination pathway degree-preserving rewired / randomised per block), `rewired_internal` /
     `random_internal` (its internal edges only), `rewired_all` (every network and edge, degree-preserving)."""
     init: str = "pytorch"  # one of decentral.brain.init.INIT_SCHEMES (checked in `validate`)
-    """Weight initialisation: report 3.1.4 (synapse-count scaled), PyTorch uniform, or Dale's law signs.
-    The report's scheme (and `dale`, which uses its magnitudes) makes the joint networks chaotic: gradient norms
-    of 1e11-1e12 at the first update, so PPO cannot train them; `pytorch` is the default."""
+    """Weight initialisation: report 3.1.4 (synapse-count scaled), PyTorch uniform, Dale's law signs, or the
+    count-scaled schemes (|w| proportional to the synapse count, scaled per network to the PyTorch init's mean
+    square; random or Dale signs). The report's scheme (and `dale`, which uses its magnitudes) makes the joint
+    networks chaotic (a 1e-6 state perturbation grows ~1e6-fold over a rollout); the scaled schemes do not, and
+    their first-update gradient norm is within 2x of PyTorch's (`benchmarks/init_gradients.py`); `pytorch` is
+    the default."""
     hidden_init: str = "zeros"  # one of decentral.brain.brain_rnn.HIDDEN_INITS
     """Hidden state at episode start: zeros or N(0, 1) (the report retained N(0, 1))."""
     activation: str = "tanh"  # one of decentral.brain.core.ACTIVATIONS
