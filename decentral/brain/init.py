@@ -16,8 +16,11 @@ Five schemes for the edge weights, named by `INIT_SCHEMES`:
   square equals that of the ``"pytorch"`` scheme on the same edges: sum (c N_ij)^2 = sum 1 / (3 fan_in_j).
   The counts then set the *relative* strengths (a 470-synapse edge is 94x a 5-synapse one) while the network
   as a whole starts at the PyTorch scale, so it is not chaotic. The report's scheme compresses the counts
-  through exp(2 (N/N_max - 1)) (at most a factor e^2 between edges) and adds +-1 noise, at a scale about 10x
-  the PyTorch one: the joint networks start chaotic and the first PPO update sees gradient norms of 1e11-1e12.
+  through exp(2 (N/N_max - 1)) (at most a factor e^2 between edges) and adds +-1 noise, at about 3.4x the
+  PyTorch RMS weight: the networks start chaotic (a 1e-6 state perturbation grows ~1e6-fold over 128 ticks;
+  `decentral.brain.sensitivity`, `benchmarks/init_gradients.py`). Rescaling the report's weights to a target
+  spectral radius does not fix that on the synthetic graph (still chaotic at radius 0.6, because one tick
+  composes the forward edges of all layers); the mean-square rule here does.
 - ``"dale_scaled"``: the same count-proportional, PyTorch-scaled magnitudes with Dale signs (as ``"dale"``).
 
 Biases, observation-input weights and the readout use PyTorch's Linear scheme under every option.
