@@ -7,8 +7,8 @@ so an interrupted ablation resumes:
   `metrics.csv`. Nothing in training depends on the total, so these rows are what a run of exactly that
   budget logs; the log line says when a longer run is cut;
 - a run with a checkpoint short of the budget continues from it (`train --resume`);
-- a run folder whose `config.yaml` differs from the asked config in anything but `run.iterations` is an
-  error (it would silently mix two configurations).
+- a run folder whose `config.yaml` differs from the asked config in anything `train --resume` may not change
+  (`CHANGEABLE_ON_RESUME`: run.iterations, ...) is an error (it would silently mix two configurations).
 The same function trains a run in the local process pool and in a Ray task; `should_stop` is polled while
 the training process runs, and when it says stop the process gets one SIGTERM (which `decentral train` handles
 like Ctrl-C: it saves a checkpoint and exits). Not SIGINT: a Ray worker blocks SIGINT, and its children inherit
@@ -30,8 +30,11 @@ from decentral.config import Config, config_to_dict, load_config, save_config
 from decentral.errors import UserError
 from decentral.io import atomic_write_text
 from decentral.runners.checkpoint import CHECKPOINT_RE, latest_checkpoint
+from decentral.runners.resume import CHANGEABLE_ON_RESUME
 
-IGNORED_KEYS = {"run.iterations"}  # may differ between the asked config and a run folder's
+# May differ between the asked config and a run folder's: what `train --resume` may change (the budget, how the
+# run is logged and saved, env worker processes), nothing that changes what is learned.
+IGNORED_KEYS = set(CHANGEABLE_ON_RESUME)
 
 
 def run_dir_for(out: Path, variant: str, seed: int) -> Path:
@@ -97,7 +100,7 @@ def _flatten(data: dict, prefix: str = "") -> dict[str, object]:
 
 
 def check_same_config(job: RunJob) -> None:
-    """A run folder trained with another config (but for run.iterations) must not be reused or resumed."""
+    """A run folder trained with another config (but for `IGNORED_KEYS`) must not be reused or resumed."""
     path = job.run_dir / "config.yaml"
     if not path.is_file():
         return
@@ -152,8 +155,8 @@ def train_one(job: RunJob, should_stop: Callable[[], bool] = lambda: False, cwd:
     if should_stop():
         return RunResult(job.variant, job.seed, "not_started", trained)
     job.run_dir.mkdir(parents=True, exist_ok=True)
-    # The exact config of this run, so it trains (and resumes) from that file alone; only run.iterations
-    # can differ from an earlier call's (check_same_config).
+    # The exact config of this run, so it trains (and resumes) from that file alone; only `IGNORED_KEYS`
+    # can differ from an earlier call's (check_same_config), and `train --resume` accepts those.
     save_config(job.config, job.run_dir / "config.yaml")
     command = [sys.executable, "-m", "decentral.cli", "train", "--config", str(job.run_dir / "config.yaml"),
                "--run-dir", str(job.run_dir)] + (["--resume"] if action == "resume" else [])
