@@ -44,6 +44,18 @@ def test_finished_runs_are_reused(local_ablation):
     assert stamps == {p: p.stat().st_mtime_ns for p in out.glob("*/seed_*/checkpoints/*.pt")}
 
 
+def test_the_local_backend_never_imports_ray(local_ablation):
+    import subprocess
+    import sys
+
+    spec, out, _ = local_ablation
+    code = ("import sys; from decentral.cli import main; "
+            f"code = main(['ablate', '--config', {str(spec)!r}, '--out', {str(out)!r}]); "
+            "assert 'ray' not in sys.modules, 'ray was imported'; sys.exit(code)")
+    result = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+
+
 def test_a_smaller_budget_evaluates_the_longer_runs_at_that_budget(local_ablation, tmp_path):
     spec, out, _ = local_ablation
     result = cli("ablate", "--config", str(spec), "--out", str(out), "--budget", "64")
