@@ -15,9 +15,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "Train every variant of the ablation file for every seed (finished runs are reused, interrupted "
             "ones resume; a run trained longer than the budget is evaluated at the budget), then write to "
             "<out>: ablation.md, ablation.csv (per variant: mean return over training, final return, env steps "
-            "to the threshold, each mean with its 95%% t-interval), ablation_vs_full.csv (each variant minus "
-            "full, Welch's 95%% interval, p-value, seeds needed for 80%% power), ablation_runs.csv (per run) "
-            "and ablation.png (learning curves, mean and 95%% band). Ctrl-C stops the ablation: running runs "
+            "to the threshold, each mean with its 95% t-interval), ablation_vs_full.csv (each variant minus "
+            "full, Welch's 95% interval, p-value, seeds needed for 80% power), ablation_runs.csv (per run) "
+            "and ablation.png (learning curves, mean and 95% band). Ctrl-C stops the ablation: running runs "
             "save a checkpoint, queued ones do not start; the same command continues it."
         ),
     )
