@@ -175,6 +175,10 @@ class PPOConfig:
     """Passes over each rollout."""
     num_mini_batches: int = 4
     """Mini-batches per epoch (split over environments for recurrent actors)."""
+    bptt_chunk_length: int = 8
+    """Truncated backpropagation through time for recurrent actors: the update cuts each environment's rollout
+    into chunks of this many steps, each started from the hidden state stored during the rollout (0 = whole
+    trajectories, rsl_rl's layout). Must divide `num_steps_per_env`."""
     clip_param: float = 0.2
     """PPO ratio clipping."""
     gamma: float = 0.99
@@ -382,6 +386,10 @@ def validate(config: Config, source: str) -> None:
     if config.env.num_envs % config.ppo.num_mini_batches:
         raise UserError(f"`env.num_envs` ({config.env.num_envs}) in {source} must be divisible by "
                         f"`ppo.num_mini_batches` ({config.ppo.num_mini_batches}) for recurrent mini-batches")
+    chunk = config.ppo.bptt_chunk_length
+    if chunk < 0 or (chunk and config.ppo.num_steps_per_env % chunk):
+        raise UserError(f"`ppo.bptt_chunk_length` in {source} must be 0 (whole trajectories) or divide "
+                        f"`ppo.num_steps_per_env` ({config.ppo.num_steps_per_env}), got {chunk}")
     from decentral.controller.coordination_variants import COORDINATION_VARIANTS  # the registry (imports torch)
 
     if config.brain.coordination not in COORDINATION_VARIANTS:

@@ -83,10 +83,10 @@ def rsl_train_cfg(config: Config, controller_spec: dict | None) -> dict:
     distribution = {"class_name": "GaussianDistribution", "init_std": ppo.init_noise_std}
     critic = {"class_name": "MLPModel", "hidden_dims": list(brain.critic_hidden_dims), "activation": "elu",
               "obs_normalization": ppo.obs_normalization}
-    if controller_spec is None:  # rsl_rl's own single-agent PPO + MLP actor-critic
+    if controller_spec is None:  # rsl_rl's single-agent PPO (time-outs bootstrapped like VectorPPO) + MLP
         actor = {"class_name": "MLPModel", "hidden_dims": list(brain.mlp_hidden_dims), "activation": "elu",
                  "obs_normalization": ppo.obs_normalization, "distribution_cfg": distribution}
-        algorithm["class_name"] = "PPO"
+        algorithm["class_name"] = "decentral.algorithms.baseline_ppo:BaselinePPO"
         obs_groups = {"actor": ["state"], "critic": ["state"]}
     else:
         actor = {"class_name": controller_spec.get("actor_class", "decentral.models.decentral_actor:DecentralActor"),
@@ -96,10 +96,14 @@ def rsl_train_cfg(config: Config, controller_spec: dict | None) -> dict:
         obs_groups = {"actor": list(AGENTS), "critic": ["state"]}
     return {
         "num_steps_per_env": ppo.num_steps_per_env,
+        "bptt_chunk_length": ppo.bptt_chunk_length,
         "save_interval": config.run.save_interval,
         "obs_groups": obs_groups,
         "algorithm": algorithm,
         "actor": actor,
         "critic": critic,
         "check_for_nan": True,
+        # Single process: rsl_rl's multi-GPU gradient all-reduce is not wired into VectorPPO.update, and no
+        # config key asks for it (rsl_rl's construction functions read this key).
+        "multi_gpu": None,
     }

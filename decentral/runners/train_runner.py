@@ -1,4 +1,4 @@
-"""The training loop: rsl_rl's `OnPolicyRunner` with a reward schedule, run folder, checkpoints and resume.
+"""The training loop: a reward schedule, a run folder, checkpoints and resume around rsl_rl's algorithm.
 
 One iteration, top to bottom (`train`, then `rollout_and_update`):
 1. apply the schedule phase of this iteration (which agents learn, their reward weights);
@@ -6,9 +6,10 @@ One iteration, top to bottom (`train`, then `rollout_and_update`):
 3. compute per-agent returns and advantages (`alg.compute_returns`) and update (`alg.update`);
 4. log a row to `metrics.csv` / TensorBoard, advance the progress bar, checkpoint every `save_interval`.
 
-The algorithm, storage, models, observation normalisation and export come from rsl_rl (plus the
-vector-reward subclasses); this runner replaces only rsl_rl's `learn` loop, whose console logger would
-fight a progress bar and which has no notion of schedule phases or exact resume.
+The algorithm, storage, models and observation normalisation come from rsl_rl (plus the vector-reward
+subclasses), built with rsl_rl's own construction function (`construct_algorithm`). The runner owns them
+(composition, not rsl_rl's `OnPolicyRunner`): rsl_rl's `learn` loop has no notion of schedule phases or exact
+resume, and its console logger would fight the progress bar.
 """
 
 from __future__ import annotations
@@ -25,11 +26,13 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from rsl_rl.runners import OnPolicyRunner
+from rsl_rl.utils import resolve_callable
 from tqdm import tqdm
 
 from decentral.adapters.rsl_vec_env import JointWalkerRslEnv
+from decentral.io import atomic_path
 from decentral.config import Config, save_config
+from decentral.errors import UserError
 from decentral.runners.checkpoint import (
     checkpoint_path,
     latest_checkpoint,
@@ -45,8 +48,8 @@ from decentral.runners.setup import controller_spec_for, make_vec_env, rsl_train
 from envs.joint_walker import AGENTS
 
 
-class DecentralRunner(OnPolicyRunner):
-    """Builds the run from a `Config` and trains it into `run_dir`."""
+class DecentralRunner:
+    """Builds the run from a `Config` (environments, controller, algorithm) and trains it into `run_dir`."""
 
     def __init__(self, config: Config, run_dir: Path | None, controller_spec: dict | None = None,
                  num_envs: int | None = None) -> None:
@@ -61,9 +64,12 @@ class DecentralRunner(OnPolicyRunner):
         env = JointWalkerRslEnv(make_vec_env(config, num_envs=num_envs), multi_agent=multi_agent,
                                 frozen_action=config.schedule.frozen_action)
         env.reset(seed=config.run.seed)
+        self.env = env
+        self.cfg = rsl_train_cfg(config, self.controller_spec)
+        alg_class = resolve_callable(self.cfg["algorithm"]["class_name"])
         with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints every model it builds
-            super().__init__(env, rsl_train_cfg(config, self.controller_spec), log_dir=None, device="cpu")
-        self.env: JointWalkerRslEnv
+            self.alg = alg_class.construct_algorithm(env.get_observations(), env, self.cfg, "cpu")
+        self.current_learning_iteration = 0
         self.schedule = RewardSchedule(config.schedule, config.reward)
         self.phase: int | None = None
         self.env_steps = 0
@@ -152,6 +158,7 @@ class DecentralRunner(OnPolicyRunner):
                 iteration = self.current_learning_iteration
                 self.apply_phase(iteration, metrics)
                 obs, losses, collect_time, iteration_time = self.rollout_and_update(obs, between_steps=stop.check)
+                self._check_finite(iteration, losses)
                 batch = self.env.num_envs * self.cfg["num_steps_per_env"]
                 row = self._metrics_row(iteration, self.env_steps + batch, losses, collect_time, iteration_time)
                 metrics.log(row)
@@ -213,7 +220,7 @@ class DecentralRunner(OnPolicyRunner):
             "episodes": len(stats["returns"]),
             "episode_length": statistics.fmean(stats["lengths"]) if stats["lengths"] else float("nan"),
             "learning_rate": self.alg.learning_rate,
-            "action_std": float(self.alg.get_policy().distribution.std_param.detach().mean()),
+            "action_std": float(self.alg.get_policy().distribution.std.detach().mean()),
         }
         shaped = np.array(stats["shaped_returns"]) if stats["shaped_returns"] else None
         for k, agent in enumerate(AGENTS):
@@ -234,17 +241,31 @@ class DecentralRunner(OnPolicyRunner):
 
         export_policy_onnx(policy, self.controller_kind, self.controller_spec, folder / "policy.onnx")
         target = folder / "policy.pt"
-        if self.controller_spec is None:
-            self.export_policy_to_jit(str(folder), "policy.pt")
-            return target
-        module = policy.as_jit().eval()
-        with torch.no_grad():
-            traced = torch.jit.trace(module, module.get_dummy_inputs(), check_trace=False)
-        from decentral.io import atomic_path
-
+        module = policy.as_jit().to("cpu").eval()
+        if self.controller_spec is None:  # rsl_rl's MLP policy is scriptable
+            exported = torch.jit.script(module)
+        else:
+            with torch.no_grad():
+                exported = torch.jit.trace(module, module.get_dummy_inputs(), check_trace=False)
         with atomic_path(target) as tmp:
-            traced.save(str(tmp))
+            exported.save(str(tmp))
         return target
+
+    # -- checks -----------------------------------------------------------------------------------------
+
+    def _check_finite(self, iteration: int, losses: dict[str, float]) -> None:
+        """A non-finite loss or parameter stops training; the checkpoints written so far stay as they are."""
+        if not self.cfg.get("check_for_nan", True):
+            return
+        bad = [f"loss `{key}`" for key, value in losses.items() if not np.isfinite(value)]
+        for model_name, model in (("actor", self.alg.actor), ("critic", self.alg.critic)):
+            bad += [f"{model_name} parameter `{name}`" for name, p in model.named_parameters()
+                    if not torch.isfinite(p).all()]
+        if bad:
+            last = latest_checkpoint(self.run_dir) if self.run_dir is not None else None
+            kept = f"the last good checkpoint is {last}" if last is not None else "no checkpoint was written yet"
+            raise UserError(f"training diverged at iteration {iteration}: non-finite {', '.join(bad[:3])}"
+                            f"{' and more' if len(bad) > 3 else ''}; {kept}")
 
 
 class _StopRequest:
