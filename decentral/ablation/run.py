@@ -18,7 +18,9 @@ that mask.
 from __future__ import annotations
 
 import json
+import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -35,6 +37,7 @@ from decentral.runners.resume import CHANGEABLE_ON_RESUME
 # May differ between the asked config and a run folder's: what `train --resume` may change (the budget, how the
 # run is logged and saved, env worker processes), nothing that changes what is learned.
 IGNORED_KEYS = set(CHANGEABLE_ON_RESUME)
+TRAINING_MARKER = ".training"  # "host pid" of the `decentral train` process training the folder right now
 
 
 def run_dir_for(out: Path, variant: str, seed: int) -> Path:
@@ -117,6 +120,29 @@ def check_same_config(job: RunJob) -> None:
                             f"--out to start elsewhere")
 
 
+def check_not_training(run_dir: Path) -> None:
+    """A run folder still trained by a process of this machine (its ablation was killed with kill -9, which
+    cannot stop the training processes, since they run in their own process group) must not be trained twice.
+    A marker from another machine cannot be checked and is ignored."""
+    marker = run_dir / TRAINING_MARKER
+    try:
+        host, pid = marker.read_text().split()
+        pid = int(pid)
+    except (OSError, ValueError):
+        return
+    if host != socket.gethostname():
+        return
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return
+    except PermissionError:
+        pass
+    raise UserError(f"run folder {run_dir} is still being trained by process {pid} (from an ablation that was "
+                    f"killed?); wait for it to end, stop it (kill -TERM {pid} saves a checkpoint), or remove "
+                    f"{marker} if that process is something else")
+
+
 def plan(job: RunJob) -> tuple[str, int]:
     """("reuse" | "resume" | "fresh", iterations the folder holds)."""
     trained = trained_iterations(job.run_dir)
@@ -169,6 +195,8 @@ def train_one(job: RunJob, should_stop: Callable[[], bool] = lambda: False, cwd:
         # SIGTERM (a second signal would stop the run without its clean checkpoint).
         process = subprocess.Popen(command, stdout=output, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                    cwd=cwd, process_group=0)
+        marker = job.run_dir / TRAINING_MARKER
+        atomic_write_text(marker, f"{socket.gethostname()} {process.pid}\n")
         signalled = False
         try:
             while True:
@@ -184,6 +212,8 @@ def train_one(job: RunJob, should_stop: Callable[[], bool] = lambda: False, cwd:
                 process.send_signal(signal.SIGTERM)
             process.wait()
             raise
+        finally:
+            marker.unlink(missing_ok=True)
     wall = time.monotonic() - start
     if returncode == 0:
         atomic_write_text(job.run_dir / "done.json", json.dumps({

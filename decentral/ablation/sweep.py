@@ -16,8 +16,8 @@ from pathlib import Path
 
 from decentral.ablation.aggregate import RunRef
 from decentral.ablation.progress import Progress
-from decentral.ablation.run import RunJob, RunResult, check_same_config, plan, run_dir_for, train_one, \
-    trained_iterations
+from decentral.ablation.run import (RunJob, RunResult, check_not_training, check_same_config, plan, run_dir_for,
+                                   train_one, trained_iterations)
 from decentral.ablation.spec import AblationSpec
 from decentral.errors import UserError
 
@@ -106,8 +106,9 @@ def run_ablation(spec: AblationSpec, out: Path, backend: str = "local", address:
                  log: Callable[[str], None] = print) -> dict[str, list[RunRef]]:
     """Train what is missing, then return every run (evaluated at the asked budget) by variant."""
     jobs = make_jobs(spec, out)
-    for job in jobs:  # before anything trains: a folder trained with another config is an error
+    for job in jobs:  # before anything trains: a folder trained with another config, or still training, is an error
         check_same_config(job)
+        check_not_training(job.run_dir)
     progress = Progress(total=len(jobs), parallel=spec.jobs, log=log)
     todo = []
     for job in jobs:
