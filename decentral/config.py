@@ -134,10 +134,19 @@ class RewardConfig:
 
 @dataclass
 class PhaseConfig:
-    """One phase of a per-joint reward schedule, active from `start_iteration` until the next phase."""
+    """One phase of a per-joint reward schedule, active from its start until the next phase.
 
-    start_iteration: int = 0
-    """First training iteration of this phase."""
+    A phase gives exactly one start (`decentral.runners.schedule.resolve_phase_starts` turns it into an iteration).
+    """
+
+    start_iteration: int | None = None
+    """First training iteration of this phase (or give `start_step` or `start_fraction` instead)."""
+    start_step: int | None = None
+    """Start at the first iteration whose env-step count (steps collected before it) reaches this many env steps;
+    keeps its meaning when `env.num_envs` or `ppo.num_steps_per_env` changes."""
+    start_fraction: float | None = None
+    """Start at this fraction, in [0, 1), of the run's env-step budget (`run.iterations` x `env.num_envs` x
+    `ppo.num_steps_per_env`), resolved like `start_step`."""
     learn: list[str] = field(default_factory=lambda: ["hip", "knee"])
     """Agents (`hip_0`) or joint groups (`hip`, `knee`, `all`) that learn in this phase; others are frozen."""
     weights: dict[str, dict[str, float]] = field(default_factory=dict)
@@ -146,7 +155,7 @@ class PhaseConfig:
 
 @dataclass
 class ScheduleConfig:
-    """Per-joint reward schedule: phases by training iteration."""
+    """Per-joint reward schedule: phases by training iteration, env step or fraction of the budget."""
 
     phases: list[PhaseConfig] = field(
         default_factory=lambda: [
@@ -154,7 +163,8 @@ class ScheduleConfig:
             PhaseConfig(start_iteration=50, learn=["hip", "knee"]),
         ]
     )
-    """Phases in order of `start_iteration`; the first must start at 0."""
+    """Phases in order of their start (`start_iteration`, `start_step` or `start_fraction`, one per phase); the first
+    must start at 0, and the starts, resolved to iterations, must strictly increase."""
     frozen_action: Literal["reference", "zero"] = "reference"
     """What a frozen agent does: the reference gait's action at the current phase, or 0."""
 
@@ -237,6 +247,8 @@ class Config:
 
 
 def _type_name(tp: Any) -> str:
+    if tp is type(None):
+        return "null"
     origin = typing.get_origin(tp)
     if origin is Literal:
         return " | ".join(repr(a) for a in typing.get_args(tp))
@@ -273,6 +285,17 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
         if value not in typing.get_args(tp):
             fail()
         return value
+    if origin in (typing.Union, types.UnionType):  # `int | None`: null, or the first member that takes the value
+        members = typing.get_args(tp)
+        if value is None and type(None) in members:
+            return None
+        for member in members:
+            if member is not type(None):
+                try:
+                    return _convert(value, member, key, source)
+                except _ConfigValueError:
+                    pass
+        fail()
     if origin is list:
         if not isinstance(value, list):
             fail()
@@ -354,11 +377,6 @@ def config_from_dict(data: dict, source: str = "<dict>") -> Config:
 def validate(config: Config, source: str) -> None:
     """Checks that span several fields (single values are checked by type above)."""
     phases = config.schedule.phases
-    if not phases or phases[0].start_iteration != 0:
-        raise UserError(f"`schedule.phases` in {source} must start with a phase at start_iteration 0")
-    starts = [p.start_iteration for p in phases]
-    if starts != sorted(set(starts)):
-        raise UserError(f"`schedule.phases` in {source} must have strictly increasing start_iteration, got {starts}")
     groups = {"hip", "knee", "all", "hip_0", "knee_0", "hip_1", "knee_1"}
     weight_keys = {f.name for f in dataclasses.fields(RewardConfig)}
     for i, phase in enumerate(phases):
@@ -398,6 +416,9 @@ def validate(config: Config, source: str) -> None:
     if not 0.0 < config.brain.p_in <= 1.0:
         raise UserError(f"`brain.p_in` in {source} must be in (0, 1], got {config.brain.p_in}")
     check_ranges(config, source)
+    from decentral.runners.schedule import resolve_phase_starts  # the one resolution of phase starts
+
+    resolve_phase_starts(phases, config.env.num_envs * config.ppo.num_steps_per_env, config.run.iterations, source)
     check_registered_names(config, source)
 
 
@@ -593,9 +614,14 @@ def to_yaml(config: Config) -> str:
 def save_config(config: Config, path: str | Path) -> None:
     """Write the resolved config atomically (a run folder's `config.yaml`)."""
     from decentral.io import atomic_write_text
+    from decentral.runners.schedule import resolve_phase_starts
 
+    steps = config.env.num_envs * config.ppo.num_steps_per_env
+    starts = resolve_phase_starts(config.schedule.phases, steps, config.run.iterations, str(path))
+    phases = ", ".join(f"phase {i} at iteration {start} (env step {start * steps:,})"
+                       for i, start in enumerate(starts))
     atomic_write_text(path, "# Fully resolved decentral config: `decentral train --config` this file "
-                            "reproduces the run.\n" + to_yaml(config))
+                            f"reproduces the run.\n# Schedule: {phases}.\n" + to_yaml(config))
 
 
 def describe_config() -> str:

@@ -44,7 +44,7 @@ def test_train_writes_run_folder_and_resume_continues(tmp_path):
     assert actions.shape == (1, 4) and new_hidden.shape == (1, hidden)
     assert any((run_dir / "tensorboard").iterdir())
     assert iterations_logged(run_dir) == [0, 1, 2]
-    assert "phase 1 (from iteration 2)" in result.stdout + result.stderr  # the phase change is logged
+    assert "phase 1 (from iteration 2 = env step 128)" in result.stdout + result.stderr  # the phase change is logged
 
     # Training again into the same folder without --resume is refused, nothing is overwritten.
     again = train(run_dir, "--set", "run.iterations=3")

@@ -90,7 +90,7 @@ def load_trained_policy(run_dir: Path, checkpoint: Path | None = None) -> Traine
     actor = actor_class(obs, cfg["obs_groups"], "actor", len(AGENTS), **actor_cfg)
     actor.load_state_dict(payload["algorithm"]["actor_state_dict"])
     actor.eval()
-    schedule = RewardSchedule(config.schedule, config.reward)
+    schedule = RewardSchedule.for_config(config)
     phase = payload.get("phase")
     learning = schedule.learning(phase if phase is not None else 0)
     return TrainedPolicy(config=config, actor=actor, multi_agent=spec is not None, learning=learning,

@@ -70,7 +70,7 @@ class DecentralRunner:
         with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints every model it builds
             self.alg = alg_class.construct_algorithm(env.get_observations(), env, self.cfg, "cpu")
         self.current_learning_iteration = 0
-        self.schedule = RewardSchedule(config.schedule, config.reward)
+        self.schedule = RewardSchedule.for_config(config, num_envs=env.num_envs)  # phase starts in iterations
         self.phase: int | None = None
         self.env_steps = 0
         self.returns_window: deque[float] = deque(maxlen=100)
