@@ -128,3 +128,12 @@ def test_ray_backend_gives_the_local_metrics_run_for_run(local_ablation):
     assert [p.relative_to(local_out) for p in local_runs] == [p.relative_to(out) for p in ray_runs]
     for local_run, ray_run in zip(local_runs, ray_runs):
         pd.testing.assert_frame_equal(metrics_without_time(local_run), metrics_without_time(ray_run))
+
+
+def test_a_ray_address_with_no_head_node_is_a_one_line_error(tmp_path):
+    pytest.importorskip("ray")
+    spec = write_ablation(tmp_path)
+    result = cli("ablate", "--config", str(spec), "--out", str(tmp_path / "out"), "--backend", "ray",
+                 "--address", "127.0.0.1:1")
+    assert result.returncode == 2 and result.stderr.strip().count("\n") == 0
+    assert "--address 127.0.0.1:1: no Ray head node answers there" in result.stderr

@@ -13,7 +13,7 @@ class LocalBackend:
     name = "local"
 
     def __init__(self, jobs: int):
-        self.capacity = max(1, jobs)
+        self.capacity = self.parallel = max(1, jobs)
         self._stop = threading.Event()
         self._pool = cf.ThreadPoolExecutor(max_workers=self.capacity, thread_name_prefix="ablation-run")
         self._cwd = os.getcwd()

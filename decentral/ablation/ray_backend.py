@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import os
+import socket
 from pathlib import Path
 
 from decentral.ablation.run import RunJob, RunResult, train_one
@@ -24,6 +25,18 @@ from decentral.errors import UserError
 from decentral.io import atomic_write_text
 
 LOCAL_OBJECT_STORE_BYTES = 100 * 1024 * 1024  # results are small; Ray's default reserves 30% of memory
+
+
+def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """A HOST:PORT with nothing listening fails here in seconds (Ray itself retries for minutes)."""
+    if address == "auto" or "://" in address or ":" not in address:
+        return
+    host, _, port = address.rpartition(":")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout_s):
+            pass
+    except (OSError, ValueError) as error:
+        raise UserError(f"--address {address}: no Ray head node answers there ({error})") from None
 
 
 def _train_task(job: RunJob, cwd: str, stop_file: str) -> RunResult:
@@ -43,6 +56,8 @@ class RayBackend:
         except ImportError:
             raise UserError("--backend ray needs Ray: pip install -e '.[ray]'") from None
         self._ray = ray
+        if address is not None:
+            _check_reachable(address)
         options = dict(log_to_driver=False, configure_logging=False)
         try:
             if address is None:
@@ -57,6 +72,8 @@ class RayBackend:
         self.stop_file.unlink(missing_ok=True)
         # A local Ray has `jobs` runs' CPUs, so it runs `jobs` at once; a cluster schedules every run it is given.
         self.capacity = max(1, jobs) if address is None else (max_in_flight or 1_000_000)
+        cluster_runs = int(ray.cluster_resources().get("CPU", 1) // cpus_per_run) or 1
+        self.parallel = min(self.capacity, cluster_runs)  # runs at once, for the time estimate
         self._remote = ray.remote(num_cpus=cpus_per_run)(_train_task)
         self._cwd = os.getcwd()
 

@@ -122,8 +122,9 @@ def run_ablation(spec: AblationSpec, out: Path, backend: str = "local", address:
     results: list[RunResult] = []
     if todo:
         log(f"training {len(todo)} of {len(jobs)} runs on the {backend} backend")
-        results, interrupted = execute(make_backend(backend, spec, out, address, cpus_per_run, max_in_flight),
-                                       todo, progress, log)
+        runner = make_backend(backend, spec, out, address, cpus_per_run, max_in_flight)
+        progress.parallel = runner.parallel
+        results, interrupted = execute(runner, todo, progress, log)
         if interrupted:
             saved = [r for r in results if r.status == "interrupted"]
             log(f"interrupted: {progress.done} of {len(jobs)} runs finished, {len(saved)} saved at a checkpoint "
