@@ -15,8 +15,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "evaluate", help="evaluate a trained run (statistics, figures, video)",
         description=(
             "Run the deterministic policy of RUN_DIR's latest readable checkpoint for N episodes and report the "
-            "mean return and its sample standard deviation over episodes, distance walked, falls and episode "
-            "length. Writes into RUN_DIR/eval/ (or --out): summary.json, "
+            "mean return and its sample standard deviation over episodes, distance walked, falls, episode "
+            "length and the per-joint imitation score (mean r_P and r_V of report eq. 1 per joint over each "
+            "episode, against the run's reference gait). Writes into RUN_DIR/eval/ (or --out): summary.json, "
             "training.png (return and losses over training), joint_angles.png, phase_portraits.png and "
             "actions.png (trained agent vs reference gait), and with --video an episode.gif. --render shows the "
             "episodes live in a window instead."
@@ -40,6 +41,13 @@ def format_return(summary: dict) -> str:
     if summary["std_return"] is None:
         return f"{summary['mean_return']:.1f} (n=1, no spread)"
     return f"{summary['mean_return']:.1f} ± {summary['std_return']:.1f} (mean ± sample std, n={summary['episodes']})"
+
+
+def format_imitation(summary: dict) -> str:
+    """`imitation r_P/r_V per joint (mean over steps and episodes): hip_0 0.81/0.42, ...`."""
+    joints = ", ".join(f"{agent} {terms['pose']:.2f}/{terms['velocity']:.2f}"
+                       for agent, terms in summary["imitation"].items())
+    return f"imitation r_P/r_V per joint (mean over steps and episodes): {joints}"
 
 
 def run(args: argparse.Namespace) -> int:
@@ -85,5 +93,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"{args.run_dir} (iteration {policy.iteration}): return {format_return(summary)}, mean distance "
               f"{summary['mean_distance']:.1f}, falls {summary['falls']} of {summary['episodes']}, mean length "
               f"{summary['mean_length']:.0f} steps")
+        print(format_imitation(summary))
         print(f"wrote {out}/: " + ", ".join(p.name for p in written) + ", summary.json")
     return 0

@@ -24,6 +24,10 @@ class EpisodeTrace:
     native_return: float
     length: int
     fell: bool
+    pose_rewards: np.ndarray = field(default_factory=lambda: np.zeros((0, len(AGENTS))), repr=False)
+    """Per step and joint (agent order): r_P of report eq. 1 against the run's reference gait."""
+    velocity_rewards: np.ndarray = field(default_factory=lambda: np.zeros((0, len(AGENTS))), repr=False)
+    """Per step and joint: r_V of report eq. 1."""
     frames: list[np.ndarray] = field(default_factory=list, repr=False)
 
     @property
@@ -44,6 +48,7 @@ def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, m
     policy.reset()
     walker = env.unwrapped_walker  # hull position and fall flag are not in the observation
     angles, speeds, actions, velocity, hull_x, frames = [], [], [], [], [walker.hull.position.x], []
+    pose, joint_velocity = [], []
     total, fell = 0.0, False
     state = env.state()
     try:
@@ -62,17 +67,32 @@ def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, m
             actions.append(action)
             hull_x.append(walker.hull.position.x)
             total += infos[AGENTS[0]]["reward_native"]
+            pose.append([infos[a]["reward_pose"] for a in AGENTS])
+            joint_velocity.append([infos[a]["reward_velocity"] for a in AGENTS])
             fell = bool(walker.game_over or walker.hull.position.x < 0)
     finally:
         env.close()
     return EpisodeTrace(joint_angles=np.array(angles), joint_speeds=np.array(speeds), actions=np.array(actions),
                         hull_velocity=np.array(velocity), hull_x=np.array(hull_x), native_return=total,
-                        length=len(actions), fell=fell, frames=frames)
+                        length=len(actions), fell=fell, pose_rewards=np.array(pose),
+                        velocity_rewards=np.array(joint_velocity), frames=frames)
+
+
+def imitation_score(episode: EpisodeTrace) -> dict[str, dict[str, float]]:
+    """`{agent: {"pose": mean r_P, "velocity": mean r_V}}` over the episode's steps (report eq. 1, per joint)."""
+    pose, velocity = episode.pose_rewards.mean(axis=0), episode.velocity_rewards.mean(axis=0)
+    return {agent: {"pose": float(pose[i]), "velocity": float(velocity[i])} for i, agent in enumerate(AGENTS)}
 
 
 def summarise(episodes: list[EpisodeTrace]) -> dict:
-    """Episode statistics; `std_return` is the sample standard deviation (ddof 1), None for one episode."""
+    """Episode statistics; `std_return` is the sample standard deviation (ddof 1), None for one episode.
+
+    `imitation` is the per-joint imitation score: each episode's mean r_P and r_V per joint, then their mean
+    over episodes (`imitation_per_episode` keeps each episode's)."""
     returns = np.array([e.native_return for e in episodes])
+    per_episode = [imitation_score(e) for e in episodes]
+    imitation = {agent: {term: float(np.mean([score[agent][term] for score in per_episode]))
+                         for term in ("pose", "velocity")} for agent in AGENTS}
     return {
         "episodes": len(episodes),
         "mean_return": float(returns.mean()),
@@ -82,4 +102,9 @@ def summarise(episodes: list[EpisodeTrace]) -> dict:
         "falls": int(sum(e.fell for e in episodes)),
         "mean_length": float(np.mean([e.length for e in episodes])),
         "returns": returns.round(2).tolist(),
+        "imitation": imitation,
+        "imitation_kind": "per joint: mean over each episode's steps of r_P and r_V (report eq. 1, each in [0, 1], "
+                          "1 = the reference gait's pose / joint speed), then the mean over episodes",
+        "imitation_per_episode": [{agent: {term: round(v, 4) for term, v in terms.items()}
+                                   for agent, terms in score.items()} for score in per_episode],
     }
