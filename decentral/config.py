@@ -160,7 +160,7 @@ class ScheduleConfig:
     phases: list[PhaseConfig] = field(
         default_factory=lambda: [
             PhaseConfig(start_iteration=0, learn=["hip"]),
-            PhaseConfig(start_iteration=50, learn=["hip", "knee"]),
+            PhaseConfig(start_iteration=20, learn=["hip", "knee"]),
         ]
     )
     """Phases in order of their start (`start_iteration`, `start_step` or `start_fraction`, one per phase); the first
@@ -173,7 +173,7 @@ class ScheduleConfig:
 class PPOConfig:
     """Shared-critic PPO hyper-parameters (names follow rsl_rl's PPO)."""
 
-    num_steps_per_env: int = 64
+    num_steps_per_env: int = 128
     """Rollout length per environment per iteration."""
     learning_rate: float = 3e-4
     """Adam learning rate."""
@@ -215,7 +215,7 @@ class RunConfig:
 
     name: str = "default"
     """Run folder name under `runs/` when `--run-dir` is not given."""
-    iterations: int = 200
+    iterations: int = 1500
     """Training iterations (each = num_envs * num_steps_per_env env steps)."""
     seed: int = 0
     """Seed for torch, numpy and the environments."""
@@ -624,6 +624,11 @@ def save_config(config: Config, path: str | Path) -> None:
                             f"reproduces the run.\n# Schedule: {phases}.\n" + to_yaml(config))
 
 
+def _cell(text: str) -> str:
+    """Text for a markdown table cell: a bare | would split it."""
+    return text.replace("|", "\\|")
+
+
 def describe_config() -> str:
     """Markdown table of every key with type, default and docstring (for the README and `--help`)."""
     import ast
@@ -648,10 +653,10 @@ def describe_config() -> str:
         for f in dataclasses.fields(cls):
             default = getattr(getattr(defaults, section.name), f.name)
             if f.name == "phases":
-                default = "hips, then hips+knees at 50"
+                default = "; ".join(f"{'+'.join(p.learn)} from iteration {p.start_iteration}" for p in default)
             key = f"{section.name}.{f.name}"
             type_name = (" | ".join(map(repr, registered_names(key))) if key in REGISTERED_NAMES
                          else _type_name(hints[f.name])).replace("|", "\\|")  # a bare | would split the cell
             rows.append(f"| `{section.name}.{f.name}` | {type_name} | `{default}` | "
-                        f"{docs.get(f.name, '')} |")
+                        f"{_cell(docs.get(f.name, ''))} |")
     return "\n".join(rows)

@@ -19,11 +19,11 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
+from typing import Protocol
 
 import torch
 import torch.nn as nn
 from rsl_rl.algorithms import PPO
-from rsl_rl.env import VecEnv
 from rsl_rl.utils import resolve_class, resolve_obs_groups
 from tensordict import TensorDict
 
@@ -31,6 +31,17 @@ from decentral.algorithms.frozen import FrozenAgents
 from decentral.algorithms.time_outs import bootstrap_time_outs
 from decentral.models.per_agent_actor import PerAgentActor
 from decentral.storage import VectorRolloutStorage
+
+
+class MultiAgentVecEnv(Protocol):
+    """What `VectorPPO` needs of an rsl_rl `VecEnv` beyond rsl_rl's own interface."""
+
+    num_envs: int
+    num_actions: int
+    num_agents: int
+    """Agents, i.e. reward, value and return columns."""
+    agent_of_action: list[int]
+    """The agent each action dimension belongs to."""
 
 
 class VectorPPO(PPO):
@@ -170,18 +181,18 @@ class VectorPPO(PPO):
     # -- construction from an rsl_rl-style config ---------------------------------------------------
 
     @staticmethod
-    def construct_algorithm(obs: TensorDict, env: VecEnv, cfg: dict, device: str) -> "VectorPPO":
+    def construct_algorithm(obs: TensorDict, env: MultiAgentVecEnv, cfg: dict, device: str) -> "VectorPPO":
         """Like `PPO.construct_algorithm`, but with one critic output and one reward column per agent."""
         alg_class, alg_cfg = resolve_class(cfg["algorithm"])
         actor_class, actor_cfg = resolve_class(cfg["actor"])
         critic_class, critic_cfg = resolve_class(cfg["critic"])
         cfg["obs_groups"] = resolve_obs_groups(obs, cfg["obs_groups"], ["actor", "critic"])
-        num_agents = env.num_agents  # type: ignore[attr-defined]
+        num_agents = env.num_agents
         actor = actor_class(obs, cfg["obs_groups"], "actor", env.num_actions, **actor_cfg).to(device)
         critic = critic_class(obs, cfg["obs_groups"], "critic", num_agents, **critic_cfg).to(device)
         storage = VectorRolloutStorage(env.num_envs, cfg["num_steps_per_env"], obs, [env.num_actions], num_agents,
                                        device, chunk_length=cfg.get("bptt_chunk_length") or None)
-        return alg_class(actor, critic, storage, agent_of_action=env.agent_of_action,  # type: ignore[attr-defined]
+        return alg_class(actor, critic, storage, agent_of_action=env.agent_of_action,
                          device=device, **alg_cfg, multi_gpu_cfg=cfg.get("multi_gpu"))
 
 

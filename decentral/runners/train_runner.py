@@ -220,7 +220,7 @@ class DecentralRunner:
             "episodes": len(stats["returns"]),
             "episode_length": statistics.fmean(stats["lengths"]) if stats["lengths"] else float("nan"),
             "learning_rate": self.alg.learning_rate,
-            "action_std": float(self.alg.get_policy().distribution.std.detach().mean()),
+            "action_std": float(_std_parameter(self.alg.get_policy().distribution).detach().mean()),
         }
         shaped = np.array(stats["shaped_returns"]) if stats["shaped_returns"] else None
         for k, agent in enumerate(AGENTS):
@@ -266,6 +266,11 @@ class DecentralRunner:
             kept = f"the last good checkpoint is {last}" if last is not None else "no checkpoint was written yet"
             raise UserError(f"training diverged at iteration {iteration}: non-finite {', '.join(bad[:3])}"
                             f"{' and more' if len(bad) > 3 else ''}; {kept}")
+
+
+def _std_parameter(distribution) -> torch.Tensor:
+    """The action std per action dimension (rsl_rl's Gaussian keeps it as std or as log std)."""
+    return distribution.std_param if distribution.std_type == "scalar" else distribution.log_std_param.exp()
 
 
 class _StopRequest:
