@@ -13,7 +13,9 @@ BENCHMARKS = {
     "brainrnn_speed": "BrainRNN construction, forward calls/s and forward+backward time",
     "env_overhead": "steps/s of parallel_env and the training path vs raw Gymnasium",
     "train_throughput": "env-steps/s of the training loop, decentral vs MLP baseline",
-    "learning": "return vs env steps, default config vs MLP baseline",
+    "learning": "return vs env steps per seed of labelled settings (default: default config vs MLP baseline)",
+    "update_profile": "seconds per phase of one PPO update, decentral (chunked or not) vs MLP baseline",
+    "init_gradients": "first-update gradient norm and chaos growth of each BrainRNN initialisation",
 }
 
 
