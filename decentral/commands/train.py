@@ -36,9 +36,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def refuse_multi_process() -> None:
-    """rsl_rl turns on multi-GPU training when launched with WORLD_SIZE > 1 (torchrun); this project's update
-    does not all-reduce gradients, so each process would silently train its own copy. No config key asks
-    for it: the environment variable is the only way in."""
+    """No config key asks for multi-GPU training (`setup.rsl_train_cfg` passes rsl_rl `multi_gpu: None`), but a
+    `torchrun` launch (WORLD_SIZE > 1) would start several processes, each silently training its own copy
+    into the same run folder, with no gradient all-reduce between them."""
     world = os.environ.get("WORLD_SIZE", "1").strip() or "1"
     if world != "1":
         raise UserError(f"WORLD_SIZE={world}: multi-process (multi-GPU) training is not supported; decentral "
