@@ -23,7 +23,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "episodes live in a window instead."
         ),
     )
-    parser.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a run folder written by `decentral train`")
+    parser.add_argument("run_dir", type=Path, metavar="RUN_DIR", nargs="?", default=None,
+                        help="a run folder written by `decentral train`")
+    parser.add_argument("--pretrained", default=None, metavar="NAME",
+                        help="evaluate a controller shipped with the package instead of RUN_DIR (`default`: the "
+                             "trained default config; figures go to runs/pretrained-NAME/eval unless --out)")
     parser.add_argument("--episodes", type=int, default=5, help="evaluation episodes (default 5)")
     parser.add_argument("--seed", type=int, default=12345, help="seed of the first episode; episode i uses seed+i")
     parser.add_argument("--checkpoint", type=Path, default=None, help="a specific checkpoint (default: latest)")
@@ -61,6 +65,13 @@ def run(args: argparse.Namespace) -> int:
     from decentral.io import atomic_write_text, check_writable_folder
     from decentral.runners.setup import load_reference
 
+    if (args.run_dir is None) == (args.pretrained is None):
+        raise UserError("give a RUN_DIR or --pretrained NAME (one of them)")
+    if args.pretrained is not None:
+        from decentral.pretrained import pretrained_run_dir
+
+        args.run_dir = pretrained_run_dir(args.pretrained)
+        args.out = args.out or Path("runs") / f"pretrained-{args.pretrained}" / "eval"
     out = args.out or Path(args.run_dir) / "eval"
     if Path(args.run_dir).is_dir():  # a missing run folder is reported below, by the checkpoint lookup
         check_writable_folder(out, "evaluation folder", "" if args.out else "pass --out DIR to write elsewhere")

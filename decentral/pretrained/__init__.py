@@ -1,0 +1,60 @@
+"""Trained controllers shipped with the package, each a small run folder (`decentral evaluate --pretrained NAME`).
+
+A shipped run folder holds `config.yaml`, `metrics.csv` (its training curve), `PROVENANCE.md` (command, seed,
+budget, commit, evaluation figures) and one *stripped* checkpoint under `checkpoints/`: the actor's weights,
+the controller spec and the config, without the critic and the optimiser state (which only training needs),
+so it is small enough for the repository. `ship_run` makes one from a finished run.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import torch
+
+from decentral.errors import UserError
+from decentral.io import atomic_path
+
+PRETRAINED_DIR = Path(__file__).resolve().parent
+KEPT_KEYS = ("iteration", "phase", "env_steps", "controller_kind", "controller_spec", "config")
+
+
+def available() -> list[str]:
+    return sorted(p.name for p in PRETRAINED_DIR.iterdir() if (p / "checkpoints").is_dir())
+
+
+def pretrained_run_dir(name: str) -> Path:
+    """The shipped run folder `name`; a one-line error lists the available ones."""
+    folder = PRETRAINED_DIR / name
+    if not (folder / "checkpoints").is_dir():
+        raise UserError(f"no pretrained controller {name!r}; available: {', '.join(available()) or 'none'}")
+    return folder
+
+
+def strip_checkpoint(source: Path, target: Path) -> Path:
+    """Write the evaluation part of a training checkpoint (actor, spec, config) to `target`, atomically."""
+    payload = torch.load(source, map_location="cpu", weights_only=False)
+    stripped = {key: payload[key] for key in KEPT_KEYS if key in payload}
+    stripped["algorithm"] = {"actor_state_dict": payload["algorithm"]["actor_state_dict"]}
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(target) as tmp:
+        torch.save(stripped, tmp)
+    return target
+
+
+def ship_run(run_dir: Path, checkpoint: Path, name: str, provenance: str, figures: dict) -> Path:
+    """Copy a finished run into the package as pretrained controller `name` (replacing an older one)."""
+    folder = PRETRAINED_DIR / name
+    staging = PRETRAINED_DIR / f".{name}.tmp"
+    shutil.rmtree(staging, ignore_errors=True)
+    (staging / "checkpoints").mkdir(parents=True)
+    strip_checkpoint(checkpoint, staging / "checkpoints" / checkpoint.name)
+    for file in ("config.yaml", "metrics.csv"):
+        shutil.copy2(run_dir / file, staging / file)
+    (staging / "PROVENANCE.md").write_text(provenance)
+    (staging / "provenance.json").write_text(json.dumps(figures, indent=2) + "\n")  # read by the tests
+    shutil.rmtree(folder, ignore_errors=True)
+    staging.rename(folder)
+    return folder

@@ -1,0 +1,65 @@
+"""Ship a finished run as a pretrained controller: `python -m decentral.pretrained RUN_DIR [options]`.
+
+Strips the chosen checkpoint (`decentral.pretrained.strip_checkpoint`), evaluates it deterministically and
+writes PROVENANCE.md (the training command, seed, budget, commit, wiring and the evaluation figures).
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from decentral.pretrained import PRETRAINED_DIR, ship_run
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m decentral.pretrained", description=__doc__)
+    parser.add_argument("run_dir", type=Path)
+    parser.add_argument("--checkpoint", type=Path, default=None, help="default: the run's latest")
+    parser.add_argument("--name", default="default")
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--command", default="", help="the command that trained the run, for the provenance")
+    args = parser.parse_args(argv)
+
+    from decentral.evaluation.policy import load_trained_policy
+    from decentral.evaluation.rollout import run_episode, summarise
+
+    policy = load_trained_policy(args.run_dir, args.checkpoint)
+    episodes = [run_episode(policy, seed=12345 + i) for i in range(args.episodes)]
+    summary = summarise(episodes)
+    config = policy.config
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                            cwd=PRETRAINED_DIR).stdout.strip() or "unknown"
+    steps = int(policy.iteration) * config.env.num_envs * config.ppo.num_steps_per_env
+    returns = ", ".join(f"{e:.1f}" for e in summary["returns"]) if "returns" in summary else ""
+    provenance = f"""# Pretrained controller `{args.name}`
+
+Shipped with the package; evaluate it with `decentral evaluate --pretrained {args.name}`.
+
+- Trained by the project: `{args.command or '(command not recorded)'}`
+- Run folder it came from: `{args.run_dir}`, checkpoint `{policy.checkpoint.name}` (iteration {policy.iteration},
+  {steps:,} env steps), seed run.seed = {config.run.seed}, brain.seed = {config.brain.seed}
+- Wiring: connectome.source = `{config.connectome.source}`{' (synthetic MANC-like, not real fly wiring)'
+  if config.connectome.source == 'synthetic' else ''}, coordination `{config.brain.coordination}`,
+  init `{config.brain.init}`, hip-knee edges `{config.connectome.hip_knee_edges}`
+- Code: commit {commit} (shipped {time.strftime('%Y-%m-%d')})
+- Checkpoint stripped to the actor, the controller spec and the config (no critic, no optimiser state).
+
+Deterministic evaluation, {summary['episodes']} episodes (seeds 12345-{12345 + args.episodes - 1}):
+return {summary['mean_return']:.1f} ± {summary['std_return'] or 0:.1f} (mean ± sample std), falls
+{summary['falls']} of {summary['episodes']}, mean distance {summary['mean_distance']:.1f}, mean length
+{summary['mean_length']:.0f} steps.{' Returns: ' + returns + '.' if returns else ''}
+"""
+    figures = {"iteration": int(policy.iteration), "env_steps": steps, "eval_seed": 12345, **{
+        k: summary[k] for k in ("episodes", "mean_return", "std_return", "falls", "mean_distance", "returns")}}
+    folder = ship_run(Path(args.run_dir), policy.checkpoint, args.name, provenance, figures)
+    print(provenance)
+    print(f"wrote {folder}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

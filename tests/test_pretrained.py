@@ -1,0 +1,43 @@
+"""The controller shipped with the package loads, acts and walks as its provenance says.
+
+If a code change breaks loading, or changes what the shipped weights do, this fails: re-train or re-ship with
+`python -m decentral.pretrained RUN_DIR` (see PROVENANCE.md).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from decentral.evaluation.policy import load_trained_policy
+from decentral.evaluation.rollout import run_episode
+from decentral.pretrained import available, pretrained_run_dir
+
+
+def test_the_default_controller_ships_small():
+    assert "default" in available()
+    folder = pretrained_run_dir("default")
+    checkpoints = list((folder / "checkpoints").glob("model_*.pt"))
+    assert len(checkpoints) == 1 and checkpoints[0].stat().st_size < 300_000
+    assert (folder / "PROVENANCE.md").is_file() and (folder / "metrics.csv").is_file()
+
+
+def test_the_shipped_controller_reproduces_its_recorded_first_episode():
+    folder = pretrained_run_dir("default")
+    recorded = json.loads((folder / "provenance.json").read_text())
+    policy = load_trained_policy(folder)
+    episode = run_episode(policy, seed=recorded["eval_seed"])
+    assert episode.native_return == pytest.approx(recorded["returns"][0], abs=1.0)
+
+
+def test_evaluate_pretrained_from_the_cli(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "decentral.cli", "evaluate", "--pretrained", "default",
+                          "--episodes", "1", "--out", str(tmp_path / "eval")], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "eval" / "summary.json").is_file()
+    bad = subprocess.run([sys.executable, "-m", "decentral.cli", "evaluate", "--pretrained", "nope"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "no pretrained controller 'nope'" in bad.stderr
