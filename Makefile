@@ -1,5 +1,6 @@
 # The two set-up commands of the README. Both create (or update) the same virtual environment first.
-#   make demo   install, then train the default decentral controller on the embedded default connectome
+#   make demo   install, show the shipped (trained) default controller walking, then train a short fresh run of
+#               the default decentral controller on the embedded default connectome
 #   make test   install, then run the test suite
 VENV ?= .venv
 PYTHON ?= python3
@@ -21,9 +22,14 @@ $(VENV)/.installed: pyproject.toml
 
 demo: install
 	$(BIN)/decentral --help
+	@echo "== 1. the shipped default controller (trained by the project, see decentral/pretrained/default/PROVENANCE.md)"
+	$(BIN)/decentral evaluate --pretrained default --episodes 2 --video --out runs/pretrained-default/eval
+	@echo "== 2. the embedded synthetic connectome it is wired from"
 	$(BIN)/decentral connectome summary --synthetic
+	@echo "== 3. a short fresh training run ($(DEMO_ITERATIONS) iterations): far too short to walk; a fresh run needs ~1M env steps"
 	$(BIN)/decentral train --config configs/default.yaml --run-dir $(DEMO_RUN) --set run.iterations=$(DEMO_ITERATIONS)
 	$(BIN)/decentral evaluate $(DEMO_RUN) --episodes 3
+	@echo "== the shipped controller walking: runs/pretrained-default/eval/episode.gif; the short run: $(DEMO_RUN)/eval/"
 
 test: install
 	$(BIN)/python -m pytest -q
