@@ -39,13 +39,13 @@ def run_record(args: argparse.Namespace) -> int:
     import numpy as np
 
     from decentral.evaluation.policy import load_trained_policy
-    from envs.joint_walker import JointWalkerSpec
+    from decentral.runners.setup import walker_options
     from envs.joint_walker.reference import record_gait
 
     policy = load_trained_policy(args.run_dir, args.checkpoint)
     if policy.config.env.include_phase_in_state:
         raise UserError("reference record: runs trained with env.include_phase_in_state are not supported")
-    spec = JointWalkerSpec(neighbourhood_k=policy.config.env.neighbourhood_k, lidar=policy.config.env.lidar)
+    spec = walker_options(policy.config).spec()
     policy.reset()
     zeros = np.zeros(4, dtype=np.float32)
     try:

@@ -20,8 +20,8 @@ from tensordict import TensorDict
 from decentral.brain import BrainRNNUnion
 from decentral.evaluation.policy import TrainedPolicy, load_trained_policy
 from decentral.runners.checkpoint import checkpoint_path, load_checkpoint
-from decentral.runners.setup import rsl_train_cfg
-from envs.joint_walker import AGENTS, JointWalkerSpec
+from decentral.runners.setup import rsl_train_cfg, walker_options
+from envs.joint_walker import AGENTS
 
 
 @dataclass
@@ -52,8 +52,7 @@ def initial_union(policy: TrainedPolicy, run_dir: Path) -> tuple[BrainRNNUnion, 
     payload = load_checkpoint(policy.checkpoint)
     config, spec = policy.config, payload["controller_spec"]
     cfg = rsl_train_cfg(config, spec)
-    env_spec = JointWalkerSpec(neighbourhood_k=config.env.neighbourhood_k, lidar=config.env.lidar,
-                               include_phase_in_state=config.env.include_phase_in_state)
+    env_spec = walker_options(config).spec()
     shapes = {agent: torch.zeros(1, env_spec.obs_dim(agent)) for agent in AGENTS}
     shapes["state"] = torch.zeros(1, env_spec.state_dim)
     actor_class, actor_cfg = resolve_class(cfg["actor"])

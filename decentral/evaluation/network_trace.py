@@ -17,7 +17,7 @@ import torch
 from decentral.brain import BrainRNNUnion
 from decentral.errors import UserError
 from decentral.evaluation.policy import TrainedPolicy
-from decentral.runners.setup import load_reference
+from decentral.runners.setup import load_reference, walker_options
 from envs.joint_walker import AGENTS, parallel_env
 from envs.joint_walker.spec import JOINT_ANGLE, JOINT_SPEED, LEG_CONTACT
 
@@ -81,10 +81,7 @@ def record_episode(policy: TrainedPolicy, seed: int, silence: dict[int, list[int
     union = union_of(policy)
     zeroed = np.concatenate([np.asarray(v, dtype=np.int64) + union.node_offsets[k]
                              for k, v in (silence or {}).items()] + [np.zeros(0, dtype=np.int64)])
-    env_cfg = policy.config.env
-    env = parallel_env(hardcore=env_cfg.hardcore, max_cycles=env_cfg.max_cycles,
-                       neighbourhood_k=env_cfg.neighbourhood_k, lidar=env_cfg.lidar,
-                       reference=load_reference(policy.config), include_phase_in_state=env_cfg.include_phase_in_state)
+    env = parallel_env(**walker_options(policy.config).as_kwargs(), reference=load_reference(policy.config))
     hidden, actions, raw = [], [], []
     total = 0.0
     with silenced(union, silence or {}):

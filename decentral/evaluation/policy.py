@@ -14,8 +14,8 @@ from decentral.config import Config, config_from_dict
 from decentral.errors import UserError
 from decentral.runners.checkpoint import checkpoints_newest_first, load_checkpoint
 from decentral.runners.schedule import RewardSchedule
-from decentral.runners.setup import rsl_train_cfg
-from envs.joint_walker import AGENTS, JointWalkerSpec
+from decentral.runners.setup import rsl_train_cfg, walker_options
+from envs.joint_walker import AGENTS
 
 
 @dataclass
@@ -80,8 +80,7 @@ def load_trained_policy(run_dir: Path, checkpoint: Path | None = None) -> Traine
     config = config_from_dict(payload["config"], source=f"{path} (stored config)")
     spec = payload["controller_spec"]
     cfg = rsl_train_cfg(config, spec)
-    env_spec = JointWalkerSpec(neighbourhood_k=config.env.neighbourhood_k, lidar=config.env.lidar,
-                               include_phase_in_state=config.env.include_phase_in_state)
+    env_spec = walker_options(config).spec()
     # The models only need the observation shapes to be built.
     shapes = {agent: torch.zeros(1, env_spec.obs_dim(agent)) for agent in AGENTS}
     shapes["state"] = torch.zeros(1, env_spec.state_dim)

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from decentral.evaluation.policy import TrainedPolicy
-from decentral.runners.setup import load_reference
+from decentral.runners.setup import load_reference, walker_options
 from envs.joint_walker import AGENTS, parallel_env
 from envs.joint_walker.spec import JOINT_ANGLE, JOINT_SPEED
 
@@ -38,11 +38,7 @@ class EpisodeTrace:
 def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, max_frames: int = 600,
                 live: bool = False) -> EpisodeTrace:
     """One deterministic episode; `live` shows it in a window as it runs (render_mode "human", 50 steps/s)."""
-    env_cfg = policy.config.env
-    env = parallel_env(hardcore=env_cfg.hardcore, max_cycles=env_cfg.max_cycles,
-                       neighbourhood_k=env_cfg.neighbourhood_k, lidar=env_cfg.lidar,
-                       reference=load_reference(policy.config),
-                       include_phase_in_state=env_cfg.include_phase_in_state,
+    env = parallel_env(**walker_options(policy.config).as_kwargs(), reference=load_reference(policy.config),
                        render_mode="human" if live else "rgb_array" if record_frames else None)
     obs, _ = env.reset(seed=seed)
     policy.reset()

@@ -9,7 +9,7 @@ from decentral.config import Config
 from decentral.errors import UserError
 from envs.joint_walker import (
     AGENTS,
-    JointWalkerSpec,
+    WalkerOptions,
     JointWalkerVecEnv,
     RewardWeights,
     default_reference_gait,
@@ -39,19 +39,21 @@ def load_reference(config: Config):
         raise UserError(f"{what} cannot be used: {reason}; {expected}") from None
 
 
-def make_vec_env(config: Config, num_envs: int | None = None, seed: int | None = None) -> JointWalkerVecEnv:
+def walker_options(config: Config) -> WalkerOptions:
+    """The walker a config describes: the one translation of `env.*` keys into environment options."""
     env = config.env
+    return WalkerOptions(hardcore=env.hardcore, max_cycles=env.max_cycles, neighbourhood_k=env.neighbourhood_k,
+                         lidar=env.lidar, include_phase_in_state=env.include_phase_in_state)
+
+
+def make_vec_env(config: Config, num_envs: int | None = None, seed: int | None = None) -> JointWalkerVecEnv:
     return JointWalkerVecEnv(
-        num_envs=num_envs or env.num_envs,
+        num_envs=num_envs or config.env.num_envs,
         seed=config.run.seed if seed is None else seed,
-        workers=env.workers,
-        hardcore=env.hardcore,
-        max_cycles=env.max_cycles,
-        neighbourhood_k=env.neighbourhood_k,
-        lidar=env.lidar,
+        workers=config.env.workers,
         reward_weights=RewardWeights(**dataclasses.asdict(config.reward)),
         reference=load_reference(config),
-        include_phase_in_state=env.include_phase_in_state,
+        **walker_options(config).as_kwargs(),
     )
 
 
@@ -59,7 +61,7 @@ def controller_spec_for(config: Config) -> dict | None:
     """The decentral controller's spec (None for the `mlp` baseline, which rsl_rl builds itself)."""
     if config.brain.controller == "mlp":
         return None
-    spec = JointWalkerSpec(neighbourhood_k=config.env.neighbourhood_k, lidar=config.env.lidar)
+    spec = walker_options(config).spec()
     obs_dims = {agent: spec.obs_dim(agent) for agent in AGENTS}
     if config.brain.controller == "mlp_per_joint":
         from decentral.controller.mlp_per_joint import mlp_per_joint_spec

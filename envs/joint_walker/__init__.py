@@ -22,7 +22,7 @@ from .reference import (
     record_gait,
 )
 from .rewards import SEED_IMITATION_WEIGHTS, RewardWeights
-from .spec import AGENTS, JointWalkerSpec
+from .spec import AGENTS, JointWalkerSpec, WalkerOptions
 from .vector import JointWalkerVecEnv
 
 __all__ = [
@@ -30,6 +30,7 @@ __all__ = [
     "JointWalkerParallelEnv",
     "JointWalkerSpec",
     "JointWalkerVecEnv",
+    "WalkerOptions",
     "ReferenceGait",
     "RewardWeights",
     "SEED_IMITATION_WEIGHTS",

@@ -15,7 +15,7 @@ from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 
 from . import rewards as R
 from .reference import ReferenceGait, default_reference_gait, load_reference_gait
-from .spec import AGENTS, JointWalkerSpec
+from .spec import AGENTS, JointWalkerSpec, WalkerOptions
 
 metadata = {
     "render_modes": ["human", "rgb_array"],
@@ -25,7 +25,7 @@ metadata = {
 }
 
 #: BipedalWalker-v3's registered time limit.
-DEFAULT_MAX_CYCLES = 1600
+DEFAULT_MAX_CYCLES = WalkerOptions.max_cycles
 
 
 def resolve_reference(reference: ReferenceGait | str | os.PathLike | None) -> ReferenceGait:

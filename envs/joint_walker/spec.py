@@ -186,3 +186,22 @@ class JointWalkerSpec:
         angle = 2.0 * np.pi * np.asarray(phase, dtype=np.float64)
         extra = np.stack([np.sin(angle), np.cos(angle)], axis=-1).astype(np.float32)
         return np.concatenate([obs, extra], axis=-1)
+
+
+@dataclass(frozen=True)
+class WalkerOptions:
+    """The options that define a per-joint walker, in one place: `parallel_env(**options.as_kwargs())` and
+    `JointWalkerVecEnv(n, **options.as_kwargs())` build the same walker, and `spec()` its agent split."""
+
+    hardcore: bool = False
+    max_cycles: int = 1600  # BipedalWalker-v3's own time limit
+    neighbourhood_k: int = 1
+    lidar: bool = False
+    include_phase_in_state: bool = False
+
+    def spec(self) -> JointWalkerSpec:
+        return JointWalkerSpec(self.neighbourhood_k, self.lidar, self.include_phase_in_state)
+
+    def as_kwargs(self) -> dict:
+        return {"hardcore": self.hardcore, "max_cycles": self.max_cycles, "neighbourhood_k": self.neighbourhood_k,
+                "lidar": self.lidar, "include_phase_in_state": self.include_phase_in_state}
