@@ -10,6 +10,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
+from actor_rollout import rollout
 from decentral.config import load_config
 from decentral.controller import build_controller_spec, load_wiring
 from decentral.controller.variants import random_same_density, rewire_degree_preserving
@@ -34,16 +35,6 @@ def make_actor(wiring, coordination: str) -> DecentralActor:
     actor = DecentralActor(obs, {"actor": list(AGENTS)}, "actor", len(AGENTS), controller=controller,
                            obs_normalization=False)
     return actor.eval()
-
-
-def rollout(actor: DecentralActor, sequence: list[TensorDict]) -> torch.Tensor:
-    hidden = actor.union.initial_state(B)
-    actions = []
-    with torch.no_grad():
-        for obs in sequence:
-            mean, hidden = actor.tick(obs, hidden)
-            actions.append(mean)
-    return torch.stack(actions)  # (T, B, agents)
 
 
 def random_sequence(actor: DecentralActor, seed: int = 0) -> list[TensorDict]:

@@ -6,6 +6,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
+from actor_rollout import rollout
 from decentral.brain.init import transmitter_signs
 from decentral.cli import main
 from decentral.config import load_config
@@ -27,16 +28,6 @@ def make_actor(hip_knee: str, coordination: str = "none", init: str = "pytorch")
     torch.manual_seed(0)
     return DecentralActor(obs, {"actor": list(AGENTS)}, "actor", len(AGENTS), controller=controller,
                           obs_normalization=False).eval()
-
-
-def rollout(actor: DecentralActor, sequence: list[TensorDict]) -> torch.Tensor:
-    hidden = actor.union.initial_state(B)
-    actions = []
-    with torch.no_grad():
-        for obs in sequence:
-            mean, hidden = actor.tick(obs, hidden)
-            actions.append(mean)
-    return torch.stack(actions)  # (T, B, agents)
 
 
 def perturbed_pair(actor: DecentralActor, agent: str) -> tuple[torch.Tensor, torch.Tensor]:
