@@ -17,6 +17,7 @@ import torch
 from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
+from decentral.algorithms.frozen import hold_frozen_actions
 from envs.joint_walker import AGENTS, JointWalkerVecEnv, RewardWeights
 
 
@@ -71,9 +72,8 @@ class JointWalkerRslEnv(VecEnv):
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
         act = actions.detach().cpu().numpy().astype(np.float32).reshape(self.num_envs, self.num_actions)
-        if self.multi_agent and not self.learning.all():
-            fixed = self.vec.reference_actions() if self.frozen_action == "reference" else np.zeros_like(act)
-            act[:, ~self.learning] = fixed[:, ~self.learning]
+        if self.multi_agent:
+            act = hold_frozen_actions(act, self.learning, self.frozen_action, self.vec.reference_actions)
         obs, state, rewards, terminated, truncated, infos = self.vec.step(np.clip(act, -1.0, 1.0))
         done = terminated | truncated
         self.episode_length_buf += 1

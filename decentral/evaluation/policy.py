@@ -10,6 +10,7 @@ import torch
 from rsl_rl.utils import resolve_class
 from tensordict import TensorDict
 
+from decentral.algorithms.frozen import hold_frozen_actions
 from decentral.config import Config, config_from_dict
 from decentral.errors import UserError
 from decentral.runners.checkpoint import checkpoints_newest_first, load_checkpoint
@@ -40,9 +41,9 @@ class TrainedPolicy:
         groups = {agent: torch.as_tensor(obs[agent], dtype=torch.float32).reshape(1, -1) for agent in AGENTS}
         groups["state"] = torch.as_tensor(state, dtype=torch.float32).reshape(1, -1)
         actions = self.actor(TensorDict(groups, batch_size=[1])).reshape(-1).numpy().copy()
-        if self.multi_agent and not self.learning.all():
-            fixed = reference_actions if self.config.schedule.frozen_action == "reference" else np.zeros(4)
-            actions[~self.learning] = fixed[~self.learning]
+        if self.multi_agent:
+            actions = hold_frozen_actions(actions, self.learning, self.config.schedule.frozen_action,
+                                          lambda: reference_actions)
         return np.clip(actions, -1.0, 1.0)
 
 
