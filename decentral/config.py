@@ -56,7 +56,7 @@ class ConnectomeConfig:
 class BrainConfig:
     """How each BrainRNN is built from its subgraph, and which controller is used."""
 
-    controller: Literal["decentral", "mlp_per_joint", "mlp"] = "decentral"
+    controller: str = "decentral"  # a name registered in decentral.controller.registry.CONTROLLERS
     """`decentral`: one BrainRNN per joint (+ coordination); `mlp_per_joint`: an MLP per joint with about the
     same parameter count; `mlp`: rsl_rl's own MLP actor-critic on the whole observation (baseline)."""
     coordination: str = "connectome"
@@ -64,7 +64,7 @@ class BrainConfig:
     `connectome` (the real inter-leg subgraph), `none` (independent legs), `rewired` / `random` (the
     coordination pathway degree-preserving rewired / randomised per block), `rewired_internal` /
     `random_internal` (its internal edges only), `rewired_all` (every network and edge, degree-preserving)."""
-    init: str = "pytorch"  # one of decentral.brain.init.INIT_SCHEMES (checked in `validate`)
+    init: str = "pytorch"  # a name registered in decentral.brain.init.INIT_REGISTRY (checked in `validate`)
     """Weight initialisation: report 3.1.4 (synapse-count scaled), PyTorch uniform, Dale's law signs, or the
     count-scaled schemes (|w| proportional to the synapse count, scaled per network to the PyTorch init's mean
     square; random or Dale signs). The report's scheme (and `dale`, which uses its magnitudes) makes the joint
@@ -481,7 +481,8 @@ def check_ranges(config: Config, source: str) -> None:
 # key -> (module, tuple): the names the component itself accepts, so a new entry there is valid here too.
 # Imported when checked (the brain modules import torch; `decentral --help` should not).
 REGISTERED_NAMES = {
-    "brain.init": ("decentral.brain.init", "INIT_SCHEMES"),
+    "brain.controller": ("decentral.controller.registry", "CONTROLLERS"),
+    "brain.init": ("decentral.brain.init", "INIT_REGISTRY"),
     "brain.hidden_init": ("decentral.brain.brain_rnn", "HIDDEN_INITS"),
     "brain.activation": ("decentral.brain.core", "ACTIVATIONS"),
     "brain.coloring": ("decentral.brain.layering", "COLORING_STRATEGIES"),

@@ -10,9 +10,8 @@ from torch import nn
 
 from decentral.brain.core import ACTIVATIONS, LayeredCore, ValueLayout, materialise_cached
 from decentral.brain.init import (
-    DALE_SCHEMES,
     DEFAULT_DALE_SIGNS,
-    INIT_SCHEMES,
+    INIT_REGISTRY,
     edge_init,
     pytorch_weights,
     transmitter_signs,
@@ -59,7 +58,7 @@ class BrainRNN(nn.Module):
         input_nodes: nodes receiving the observation; default: a fraction `p_in` of the non-output nodes
             (all nodes if every node is an output), drawn with `seed`.
         output_nodes: nodes read by the readout; default: the motor nodes, else every node of the last layer.
-        init: edge-weight scheme, one of `INIT_SCHEMES` (see `decentral.brain.init`).
+        init: edge-weight scheme, a name in `INIT_REGISTRY` (see `decentral.brain.init`).
         hidden_init: ``"normal"`` (N(0, 1), the report's choice) or ``"zeros"``, for `initial_state`.
         activation: ``"tanh"``, ``"sigmoid"``, ``"relu"`` or ``"identity"``.
         motor_last, coloring: layering options of `color_layers`.
@@ -98,8 +97,8 @@ class BrainRNN(nn.Module):
             raise ValueError(f"adjacency must be a non-empty square matrix, got shape {adjacency.shape}")
         if not np.isfinite(adjacency).all() or (adjacency < 0).any():
             raise ValueError("adjacency must hold finite, non-negative synapse counts")
-        if init not in INIT_SCHEMES:
-            raise ValueError(f"unknown init {init!r}; expected one of {INIT_SCHEMES}")
+        if init not in INIT_REGISTRY:
+            raise ValueError(f"unknown init {init!r}; expected one of {tuple(INIT_REGISTRY)}")
         if hidden_init not in HIDDEN_INITS:
             raise ValueError(f"unknown hidden_init {hidden_init!r}; expected one of {HIDDEN_INITS}")
         if activation not in ACTIVATIONS:
@@ -154,7 +153,7 @@ class BrainRNN(nn.Module):
         gen = torch.Generator().manual_seed(self.seed)
         in_degree = np.bincount(dst, minlength=n)
         src_sign = None
-        if init in DALE_SCHEMES:
+        if INIT_REGISTRY[init].dale:
             if transmitters is None:
                 raise ValueError(f"init={init!r} needs `transmitters` (one per node)")
             src_sign = transmitter_signs(transmitters, self.dale_signs)[src]

@@ -1,6 +1,6 @@
 """Weight initialisation schemes for connectome edges (report section 3.1.4) and the small dense parts.
 
-Five schemes for the edge weights, named by `INIT_SCHEMES`:
+Five schemes for the edge weights, registered in `INIT_REGISTRY` (names: `INIT_SCHEMES`):
 
 - ``"connectome"`` (the report's retained choice): sigma = 3 exp(2 (N_ij / N_max - 1)), where N_ij is the
   edge's synapse count and N_max the largest count of the graph, and w ~ U([s sigma - 1, s sigma + 1]) with a
@@ -30,12 +30,11 @@ machine.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+
 import numpy as np
 import torch
-
-INIT_SCHEMES = ("connectome", "pytorch", "dale", "connectome_scaled", "dale_scaled")
-#: Schemes whose edge signs are fixed by the presynaptic transmitter (they need `src_sign`).
-DALE_SCHEMES = ("dale", "dale_scaled")
 
 #: Default transmitter -> sign map of the Dale option. "unknown" covers missing or unlisted transmitters.
 DEFAULT_DALE_SIGNS: dict[str, float] = {"acetylcholine": 1.0, "gaba": -1.0, "glutamate": -1.0, "unknown": 1.0}
@@ -106,6 +105,58 @@ def transmitter_signs(transmitters: list[str | None], dale_signs: dict[str, floa
     return out
 
 
+@dataclass(frozen=True)
+class InitScheme:
+    """One edge-initialisation scheme: `values(counts, n_max, fan_in, generator)` gives the initial edge
+    parameters (the magnitudes, for a Dale scheme, whose signs come from the presynaptic transmitters)."""
+
+    name: str
+    values: Callable[[np.ndarray, float, np.ndarray, torch.Generator], torch.Tensor]
+    dale: bool = False
+
+
+INIT_REGISTRY: dict[str, InitScheme] = {}
+"""Every edge-initialisation scheme by name; config validation reads its keys (`brain.init`)."""
+
+
+def init_scheme(name: str, dale: bool = False):
+    """Register an edge-initialisation scheme: adding one is this decorator on one function in this file."""
+    def register(fn):
+        INIT_REGISTRY[name] = InitScheme(name, fn, dale)
+        return fn
+    return register
+
+
+@init_scheme("connectome")
+def _connectome(counts, n_max, fan_in, generator):
+    return connectome_weights(counts, n_max, generator)
+
+
+@init_scheme("pytorch")
+def _pytorch(counts, n_max, fan_in, generator):
+    return pytorch_weights(fan_in, generator)
+
+
+@init_scheme("dale", dale=True)
+def _dale(counts, n_max, fan_in, generator):
+    return dale_magnitudes(counts, n_max, generator)
+
+
+@init_scheme("connectome_scaled")
+def _connectome_scaled(counts, n_max, fan_in, generator):
+    magnitude = count_scaled_magnitudes(counts, fan_in)
+    return random_signs(magnitude.shape[0], generator) * magnitude
+
+
+@init_scheme("dale_scaled", dale=True)
+def _dale_scaled(counts, n_max, fan_in, generator):
+    return count_scaled_magnitudes(counts, fan_in)
+
+
+INIT_SCHEMES = tuple(INIT_REGISTRY)
+DALE_SCHEMES = tuple(name for name, scheme in INIT_REGISTRY.items() if scheme.dale)
+
+
 def edge_init(
     scheme: str,
     counts: np.ndarray,
@@ -114,18 +165,11 @@ def edge_init(
     src_sign: np.ndarray | None,
     generator: torch.Generator,
 ) -> tuple[torch.Tensor, torch.Tensor | None]:
-    """Initial edge parameters under `scheme`, and the fixed signs for the `DALE_SCHEMES` (else None). float64."""
-    if scheme == "connectome":
-        return connectome_weights(counts, n_max, generator), None
-    if scheme == "pytorch":
-        return pytorch_weights(fan_in, generator), None
-    if scheme == "connectome_scaled":
-        magnitude = count_scaled_magnitudes(counts, fan_in)
-        return random_signs(magnitude.shape[0], generator) * magnitude, None
-    if scheme in DALE_SCHEMES:
-        if src_sign is None:
-            raise ValueError(f"init={scheme!r} needs the transmitter of every presynaptic neuron")
-        magnitude = (dale_magnitudes(counts, n_max, generator) if scheme == "dale"
-                     else count_scaled_magnitudes(counts, fan_in))
-        return magnitude, torch.as_tensor(np.asarray(src_sign, dtype=np.float64))
-    raise ValueError(f"unknown init scheme {scheme!r}; expected one of {INIT_SCHEMES}")
+    """Initial edge parameters under `scheme`, and the fixed signs for a Dale scheme (else None). float64."""
+    entry = INIT_REGISTRY.get(scheme)
+    if entry is None:
+        raise ValueError(f"unknown init scheme {scheme!r}; expected one of {tuple(INIT_REGISTRY)}")
+    if entry.dale and src_sign is None:
+        raise ValueError(f"init={scheme!r} needs the transmitter of every presynaptic neuron")
+    values = entry.values(counts, n_max, fan_in, generator)
+    return values, (torch.as_tensor(np.asarray(src_sign, dtype=np.float64)) if entry.dale else None)

@@ -21,7 +21,7 @@ from torch import nn
 
 from decentral.brain.brain_rnn import BrainRNN
 from decentral.brain.core import LayeredCore, ValueLayout, is_tracing, materialise_cached
-from decentral.brain.init import DALE_SCHEMES, INIT_SCHEMES, edge_init, transmitter_signs
+from decentral.brain.init import INIT_REGISTRY, edge_init, transmitter_signs
 
 DelayedEdge = tuple[int, int, int, int, float]
 
@@ -51,8 +51,8 @@ class BrainRNNUnion(nn.Module):
         activations = {net.activation for net in nets}
         if len(activations) != 1:
             raise ValueError(f"all networks of a union must share one activation, got {sorted(activations)}")
-        if init is not None and init not in INIT_SCHEMES:
-            raise ValueError(f"unknown init {init!r}; expected one of {INIT_SCHEMES}")
+        if init is not None and init not in INIT_REGISTRY:
+            raise ValueError(f"unknown init {init!r}; expected one of {tuple(INIT_REGISTRY)}")
         self.nets = nn.ModuleList(nets)
         self.init, self.seed = init, int(seed)
         self.node_offsets = tuple(int(o) for o in np.cumsum([0] + [net.n_nodes for net in nets]))
@@ -79,12 +79,12 @@ class BrainRNNUnion(nn.Module):
         weight = torch.zeros(len(counts), dtype=torch.float64)
         sign = torch.zeros(len(counts), dtype=torch.float64)  # 0 = free sign, +-1 = Dale sign
         schemes = np.array([init or nets[a].init for a in src_net], dtype=object)
-        for scheme in INIT_SCHEMES:
+        for scheme in INIT_REGISTRY:
             sel = np.flatnonzero(schemes == scheme)
             if sel.size == 0:
                 continue
             src_sign = None
-            if scheme in DALE_SCHEMES:
+            if INIT_REGISTRY[scheme].dale:
                 src_sign = np.empty(sel.size)
                 for t, e in enumerate(sel):
                     net = nets[src_net[e]]

@@ -13,6 +13,7 @@ from decentral.brain import BrainRNN
 from decentral.config import BrainConfig, ConnectomeConfig
 from decentral.connectome import WalkerWiring, load_connectome, select_walker_wiring, synthetic_connectome
 from decentral.controller.coordination_variants import apply_coordination_variant
+from decentral.controller.spec import BrainRNNControllerSpec
 from decentral.errors import UserError
 
 
@@ -41,7 +42,7 @@ def hip_knee_delayed_edges(wiring: WalkerWiring, agents: list[str]) -> list[tupl
 
 
 def build_controller_spec(brain: BrainConfig, wiring: WalkerWiring, agents: list[str],
-                          obs_dims: dict[str, int]) -> dict:
+                          obs_dims: dict[str, int]) -> BrainRNNControllerSpec:
     """One BrainRNN per agent (union order = agent order), then the coordination network if enabled."""
     common = dict(init=brain.init, hidden_init=brain.hidden_init, activation=brain.activation,
                   motor_last=brain.motor_last, coloring=brain.coloring, dale_signs=dict(brain.dale_signs))
@@ -66,10 +67,6 @@ def build_controller_spec(brain: BrainConfig, wiring: WalkerWiring, agents: list
         delayed_edges = [(index[e.src_net], int(e.src_index), index[e.dst_net], int(e.dst_index), float(e.weight))
                          for e in wiring.interface_edges]
     delayed_edges += hip_knee_delayed_edges(wiring, agents)
-    return {
-        "agents": list(agents),
-        "agent_net": list(range(len(agents))),
-        "networks": [net.wiring() for net in nets],
-        "delayed_edges": delayed_edges,
-        "coordination": brain.coordination,
-    }
+    return BrainRNNControllerSpec(agents=list(agents), agent_net=list(range(len(agents))),
+                                  networks=[net.wiring() for net in nets], delayed_edges=delayed_edges,
+                                  coordination=brain.coordination)

@@ -6,6 +6,7 @@ import dataclasses
 import math
 
 from decentral.config import Config
+from decentral.controller.spec import JointMLPControllerSpec
 
 
 def brainrnn_trainable_parameters(wiring: dict) -> int:
@@ -29,20 +30,15 @@ def two_layer_width(n_in: int, budget: int) -> int:
     return min(candidates, key=lambda w: abs(mlp_parameters(n_in, [w, w]) - budget))
 
 
-def mlp_per_joint_spec(config: Config, obs_dims: dict[str, int]) -> dict:
+def mlp_per_joint_spec(config: Config, obs_dims: dict[str, int]) -> JointMLPControllerSpec:
     from decentral.controller import build_controller_spec, load_wiring
 
     brain = dataclasses.replace(config.brain, controller="decentral", coordination="none")
     reference = build_controller_spec(brain, load_wiring(config.connectome), list(obs_dims), obs_dims)
     hidden, budgets = {}, {}
-    for agent, wiring in zip(reference["agents"], reference["networks"]):
+    for agent, wiring in zip(reference.agents, reference.networks):
         budgets[agent] = brainrnn_trainable_parameters(wiring)
         width = two_layer_width(obs_dims[agent], budgets[agent])
         hidden[agent] = [width, width]
-    return {
-        "actor_class": "decentral.models.joint_mlp_actor:JointMLPActor",
-        "agents": list(obs_dims),
-        "hidden_dims": hidden,
-        "parameter_budget": budgets,
-        "activation": config.brain.activation,
-    }
+    return JointMLPControllerSpec(agents=list(obs_dims), hidden_dims=hidden, parameter_budget=budgets,
+                                  activation=config.brain.activation)

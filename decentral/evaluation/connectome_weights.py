@@ -18,6 +18,7 @@ from rsl_rl.utils import resolve_class
 from tensordict import TensorDict
 
 from decentral.brain import BrainRNNUnion
+from decentral.controller.spec import controller_spec_from_dict
 from decentral.evaluation.policy import TrainedPolicy, load_trained_policy
 from decentral.runners.checkpoint import checkpoint_path, load_checkpoint
 from decentral.runners.setup import rsl_train_cfg, walker_options
@@ -50,7 +51,7 @@ def initial_union(policy: TrainedPolicy, run_dir: Path) -> tuple[BrainRNNUnion, 
     if first.is_file() and first != policy.checkpoint:
         return load_trained_policy(run_dir, first).actor.union, str(first)
     payload = load_checkpoint(policy.checkpoint)
-    config, spec = policy.config, payload["controller_spec"]
+    config, spec = policy.config, controller_spec_from_dict(payload["controller_spec"])
     cfg = rsl_train_cfg(config, spec)
     env_spec = walker_options(config).spec()
     shapes = {agent: torch.zeros(1, env_spec.obs_dim(agent)) for agent in AGENTS}

@@ -12,6 +12,7 @@ from tensordict import TensorDict
 
 from decentral.algorithms.frozen import hold_frozen_actions
 from decentral.config import Config, config_from_dict
+from decentral.controller.spec import controller_spec_from_dict
 from decentral.errors import UserError
 from decentral.runners.checkpoint import checkpoints_newest_first, load_checkpoint
 from decentral.runners.schedule import RewardSchedule
@@ -79,7 +80,7 @@ def readable_checkpoint(run_dir: Path, checkpoint: Path | None = None) -> tuple[
 def load_trained_policy(run_dir: Path, checkpoint: Path | None = None) -> TrainedPolicy:
     path, payload, notes = readable_checkpoint(run_dir, checkpoint)
     config = config_from_dict(payload["config"], source=f"{path} (stored config)")
-    spec = payload["controller_spec"]
+    spec = controller_spec_from_dict(payload["controller_spec"])
     cfg = rsl_train_cfg(config, spec)
     env_spec = walker_options(config).spec()
     # The models only need the observation shapes to be built.

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import torch
 
+from decentral.controller.spec import BrainRNNControllerSpec, ControllerSpec
 from decentral.io import atomic_path
 
 RECURRENT_INPUTS = ("obs", "hidden")
@@ -34,7 +35,8 @@ OPSET = 18
 _BATCH = 2  # dummy batch > 1, so that the exporter keeps the batch dimension symbolic
 
 
-def export_policy_onnx(actor: torch.nn.Module, controller: str, controller_spec: dict | None, target: Path) -> Path:
+def export_policy_onnx(actor: torch.nn.Module, controller: str, controller_spec: ControllerSpec | None,
+                       target: Path) -> Path:
     """Write the deterministic policy of `actor` (the run's rsl_rl actor) to `target` as ONNX.
 
     `controller` is the run's `brain.controller`; `controller_spec` its spec (None for the `mlp` baseline).
@@ -48,8 +50,9 @@ def export_policy_onnx(actor: torch.nn.Module, controller: str, controller_spec:
         module = actor.as_jit()  # (obs, hidden) -> (actions, hidden), the same module TorchScript traces
         inputs = tuple(torch.zeros(_BATCH, *x.shape[1:]) for x in module.get_dummy_inputs())
         input_names, output_names = list(RECURRENT_INPUTS), list(RECURRENT_OUTPUTS)
-        networks = controller_spec.get("networks") or [{}]  # every network shares brain.hidden_init
-        metadata = {"controller": controller, "agents": list(controller_spec["agents"]),
+        # every network shares brain.hidden_init
+        networks = controller_spec.networks if isinstance(controller_spec, BrainRNNControllerSpec) else [{}]
+        metadata = {"controller": controller, "agents": list(controller_spec.agents),
                     "obs_dims": list(module.obs_dims), "hidden_size": int(inputs[1].shape[1]),
                     "hidden_init": networks[0].get("hidden_init", "zeros")}
     module.eval()

@@ -20,6 +20,7 @@ from rsl_rl.utils import unpad_trajectories
 from tensordict import TensorDict
 
 from decentral.brain import BrainRNN, BrainRNNUnion
+from decentral.controller.spec import ControllerSpec, controller_spec_from_dict
 from decentral.models.per_agent_actor import PerAgentActor
 
 
@@ -34,13 +35,14 @@ class DecentralActor(PerAgentActor):
         obs_groups: dict[str, list[str]],
         obs_set: str,
         output_dim: int,
-        controller: dict | None = None,
+        controller: ControllerSpec | dict | None = None,
         obs_normalization: bool = True,
         distribution_cfg: dict | None = None,
     ) -> None:
         if controller is None:
             raise ValueError("DecentralActor needs a `controller` spec (see decentral.controller.build)")
-        super().__init__(obs, list(controller["agents"]), output_dim, obs_normalization, distribution_cfg)
+        controller = controller_spec_from_dict(controller)
+        super().__init__(obs, list(controller.agents), output_dim, obs_normalization, distribution_cfg)
         self.controller_spec = controller
         self.obs_groups = list(obs_groups[obs_set])
         if self.obs_groups != self.agents:
@@ -48,9 +50,9 @@ class DecentralActor(PerAgentActor):
         if output_dim != len(self.agents):
             raise ValueError(f"one action per agent expected: {len(self.agents)} agents, {output_dim} actions")
 
-        nets = [BrainRNN.from_wiring(w) for w in controller["networks"]]
-        self.union = BrainRNNUnion(nets, delayed_edges=[tuple(e) for e in controller.get("delayed_edges", [])])
-        self.agent_net: list[int] = list(controller["agent_net"])
+        nets = [BrainRNN.from_wiring(w) for w in controller.networks]
+        self.union = BrainRNNUnion(nets, delayed_edges=[tuple(e) for e in controller.delayed_edges])
+        self.agent_net: list[int] = list(controller.agent_net)
         self.num_nets = len(nets)
         for agent, net in zip(self.agents, self.agent_net):
             if nets[net].n_outputs != 1 or nets[net].n_inputs != obs[agent].shape[-1]:

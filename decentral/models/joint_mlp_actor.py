@@ -12,6 +12,7 @@ from rsl_rl.modules import MLP
 from rsl_rl.utils import unpad_trajectories
 from tensordict import TensorDict
 
+from decentral.controller.spec import ControllerSpec, controller_spec_from_dict
 from decentral.models.per_agent_actor import PerAgentActor
 
 
@@ -19,13 +20,15 @@ class JointMLPActor(PerAgentActor):
     is_recurrent: bool = False
 
     def __init__(self, obs: TensorDict, obs_groups: dict[str, list[str]], obs_set: str, output_dim: int,
-                 controller: dict | None = None, obs_normalization: bool = True,
+                 controller: ControllerSpec | dict | None = None, obs_normalization: bool = True,
                  distribution_cfg: dict | None = None) -> None:
-        assert controller is not None
-        super().__init__(obs, list(controller["agents"]), output_dim, obs_normalization, distribution_cfg)
+        if controller is None:
+            raise ValueError("JointMLPActor needs a `controller` spec (see decentral.controller.mlp_per_joint)")
+        controller = controller_spec_from_dict(controller)
+        super().__init__(obs, list(controller.agents), output_dim, obs_normalization, distribution_cfg)
         self.obs_groups = list(obs_groups[obs_set])
         self.mlps = nn.ModuleList(
-            MLP(d, 1, list(controller["hidden_dims"][a]), controller.get("activation", "tanh"))
+            MLP(d, 1, list(controller.hidden_dims[a]), controller.activation)
             for a, d in zip(self.agents, self.obs_dims)
         )
 

@@ -6,6 +6,7 @@ import dataclasses
 from pathlib import Path
 
 from decentral.config import Config
+from decentral.controller.spec import ControllerSpec
 from decentral.errors import UserError
 from envs.joint_walker import (
     AGENTS,
@@ -57,22 +58,15 @@ def make_vec_env(config: Config, num_envs: int | None = None, seed: int | None =
     )
 
 
-def controller_spec_for(config: Config) -> dict | None:
-    """The decentral controller's spec (None for the `mlp` baseline, which rsl_rl builds itself)."""
-    if config.brain.controller == "mlp":
-        return None
+def controller_spec_for(config: Config) -> ControllerSpec | None:
+    """The controller's spec, from the `brain.controller` registry (None for the `mlp` baseline)."""
+    from decentral.controller.registry import CONTROLLERS
+
     spec = walker_options(config).spec()
-    obs_dims = {agent: spec.obs_dim(agent) for agent in AGENTS}
-    if config.brain.controller == "mlp_per_joint":
-        from decentral.controller.mlp_per_joint import mlp_per_joint_spec
-
-        return mlp_per_joint_spec(config, obs_dims)
-    from decentral.controller import build_controller_spec, load_wiring
-
-    return build_controller_spec(config.brain, load_wiring(config.connectome), list(AGENTS), obs_dims)
+    return CONTROLLERS[config.brain.controller](config, {agent: spec.obs_dim(agent) for agent in AGENTS})
 
 
-def rsl_train_cfg(config: Config, controller_spec: dict | None) -> dict:
+def rsl_train_cfg(config: Config, controller_spec: ControllerSpec | None) -> dict:
     """rsl_rl's train config: model and algorithm classes by `class_name`, obs groups, PPO settings."""
     ppo, brain = config.ppo, config.brain
     algorithm = {
@@ -91,7 +85,7 @@ def rsl_train_cfg(config: Config, controller_spec: dict | None) -> dict:
         algorithm["class_name"] = "decentral.algorithms.baseline_ppo:BaselinePPO"
         obs_groups = {"actor": ["state"], "critic": ["state"]}
     else:
-        actor = {"class_name": controller_spec.get("actor_class", "decentral.models.decentral_actor:DecentralActor"),
+        actor = {"class_name": controller_spec.actor_class,
                  "controller": controller_spec, "obs_normalization": ppo.obs_normalization,
                  "distribution_cfg": distribution}
         algorithm["class_name"] = "decentral.algorithms.vector_ppo:VectorPPO"

@@ -32,6 +32,7 @@ from tqdm import tqdm
 from decentral.adapters.rsl_vec_env import JointWalkerRslEnv
 from decentral.io import atomic_path
 from decentral.config import Config, save_config
+from decentral.controller.spec import ControllerSpec, controller_spec_from_dict
 from decentral.errors import UserError
 from decentral.runners.checkpoint import (
     checkpoint_path,
@@ -51,7 +52,7 @@ from envs.joint_walker import AGENTS
 class DecentralRunner:
     """Builds the run from a `Config` (environments, controller, algorithm) and trains it into `run_dir`."""
 
-    def __init__(self, config: Config, run_dir: Path | None, controller_spec: dict | None = None,
+    def __init__(self, config: Config, run_dir: Path | None, controller_spec: ControllerSpec | dict | None = None,
                  num_envs: int | None = None) -> None:
         torch.set_num_threads(config.run.torch_threads)
         torch.manual_seed(config.run.seed)
@@ -59,7 +60,8 @@ class DecentralRunner:
         self.config = config
         self.run_dir = Path(run_dir) if run_dir is not None else None
         self.controller_kind = config.brain.controller
-        self.controller_spec = controller_spec if controller_spec is not None else controller_spec_for(config)
+        self.controller_spec = (controller_spec_from_dict(controller_spec) if controller_spec is not None
+                                else controller_spec_for(config))
         multi_agent = self.controller_spec is not None
         env = JointWalkerRslEnv(make_vec_env(config, num_envs=num_envs), multi_agent=multi_agent,
                                 frozen_action=config.schedule.frozen_action)
@@ -103,7 +105,7 @@ class DecentralRunner:
             "env_steps": self.env_steps,
             "returns_window": list(self.returns_window),
             "controller_kind": self.controller_kind,
-            "controller_spec": self.controller_spec,
+            "controller_spec": None if self.controller_spec is None else self.controller_spec.to_dict(),
             "config": dataclasses.asdict(self.config),
         }
 
