@@ -11,7 +11,7 @@ are reused, interrupted ones resume: the ablation machinery). `--runs LABEL=GLOB
 they are (no training; the seed is read from each folder's config). Default: the default config vs the MLP
 baseline. Writes OUT/learning.csv (every run's curve), OUT/learning_runs.csv and OUT/learning.md (per run:
 mean return at each `--at` step count and env steps to first reach `--threshold`, never-reaching runs marked
-as such) and OUT/learning.png (mean and 95% t-band per setting), and prints the table.
+as such) and OUT/learning.png (every seed, the mean, and a 95% t-band from 3 seeds on), and prints the table.
 """
 
 from __future__ import annotations
@@ -28,7 +28,6 @@ import pandas as pd
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from decentral.ablation.aggregate import RunRef, learning_curves  # noqa: E402
 from decentral.ablation.run import RunJob, run_dir_for, train_one  # noqa: E402
 from decentral.config import load_config  # noqa: E402
 from decentral.io import atomic_write_text  # noqa: E402
@@ -83,6 +82,42 @@ def to_markdown(table: pd.DataFrame, at: list[int], threshold: float) -> str:
     return "\n".join(lines) + "\n"
 
 
+def plot_runs(runs: dict[str, list[Path]], out: Path, threshold: float) -> Path:
+    """Every run as a thin line, the mean over seeds as a thick one; a 95% t-band only from 3 seeds on
+    (with 2 seeds the t-interval is 12.7 standard errors wide and hides the curves)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from decentral.ablation.stats import mean_ci
+    from decentral.io import atomic_path
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    ax.axhline(threshold, color="grey", linestyle=":", linewidth=1, label=f"return {threshold:g}")
+    for (label, dirs), color in zip(runs.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"]):
+        curves = [pd.read_csv(d / "metrics.csv") for d in dirs]
+        if not curves:
+            continue
+        grid = np.linspace(0, min(c["env_steps"].iloc[-1] for c in curves), 200)
+        values = np.array([np.interp(grid, c["env_steps"], c["mean_return"], left=np.nan) for c in curves])
+        for row in values:
+            ax.plot(grid, row, color=color, linewidth=0.7, alpha=0.5)
+        ax.plot(grid, values.mean(0), color=color, linewidth=2, label=f"{label}: mean of {len(curves)} seed(s)")
+        if len(curves) >= 3:
+            bands = [mean_ci(col) if not np.isnan(col).any() else None for col in values.T]
+            ax.fill_between(grid, [b.low if b else np.nan for b in bands], [b.high if b else np.nan for b in bands],
+                            color=color, alpha=0.15)
+    ax.set(xlabel="env steps", ylabel="mean return (last 100 training episodes)",
+           title="learning: return vs env steps (thin: each seed)")
+    ax.legend(fontsize=8)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--budget", type=int, default=1_000_000, help="env steps per run")
@@ -108,10 +143,7 @@ def main() -> None:
     atomic_write_text(args.out / "learning.csv", curves.to_csv(index=False))
     atomic_write_text(args.out / "learning_runs.csv", table.to_csv(index=False))
     atomic_write_text(args.out / "learning.md", to_markdown(table, args.at, args.threshold))
-    refs = {label: [RunRef(label, i, d, len(pd.read_csv(d / "metrics.csv"))) for i, d in enumerate(dirs)]
-            for label, dirs in runs.items() if dirs}
-    learning_curves(refs, args.out / "learning.png", threshold=args.threshold,
-                    title="learning: mean return vs env steps, mean over seeds and 95% t-interval")
+    plot_runs(runs, args.out / "learning.png", args.threshold)
     print(to_markdown(table, args.at, args.threshold))
     print(f"wrote {args.out}/learning.csv, learning_runs.csv, learning.md and learning.png")
 
