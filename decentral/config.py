@@ -111,7 +111,8 @@ class EnvConfig:
     lidar: bool = False
     """Give every agent the 10 lidar readings."""
     reference: str = "default"
-    """Reference gait `.npz` for imitation rewards and frozen agents; `default` = the shipped one."""
+    """Reference gait `.npz` for imitation rewards and frozen agents; `default` = the shipped one (recorded from
+    a trained default controller), `procedural` = gymnasium's scripted walker, the default of runs before it."""
     include_phase_in_state: bool = False
     """Append the reference phase to the critic's global state."""
 

@@ -14,6 +14,7 @@ from envs.joint_walker import (
     JointWalkerVecEnv,
     RewardWeights,
     default_reference_gait,
+    procedural_gait,
     load_reference_gait,
 )
 
@@ -21,6 +22,8 @@ from envs.joint_walker import (
 def load_reference(config: Config):
     if config.env.reference == "default":
         return default_reference_gait()
+    if config.env.reference == "procedural":  # the default before the recorded gait shipped (older runs)
+        return procedural_gait()
     path = Path(config.env.reference)
     if not path.is_file():
         raise UserError(f"reference gait {path} (env.reference) not found")
