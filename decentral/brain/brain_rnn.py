@@ -92,30 +92,9 @@ class BrainRNN(nn.Module):
         backend: str = "auto",
     ) -> None:
         super().__init__()
-        adjacency = np.asarray(adjacency, dtype=np.float64)
-        if adjacency.ndim != 2 or adjacency.shape[0] != adjacency.shape[1] or adjacency.shape[0] == 0:
-            raise ValueError(f"adjacency must be a non-empty square matrix, got shape {adjacency.shape}")
-        if not np.isfinite(adjacency).all() or (adjacency < 0).any():
-            raise ValueError("adjacency must hold finite, non-negative synapse counts")
-        if init not in INIT_REGISTRY:
-            raise ValueError(f"unknown init {init!r}; expected one of {tuple(INIT_REGISTRY)}")
-        if hidden_init not in HIDDEN_INITS:
-            raise ValueError(f"unknown hidden_init {hidden_init!r}; expected one of {HIDDEN_INITS}")
-        if activation not in ACTIVATIONS:
-            raise ValueError(f"unknown activation {activation!r}; expected one of {ACTIVATIONS}")
-        if n_inputs < 0 or n_outputs < 0:
-            raise ValueError("n_inputs and n_outputs must be >= 0")
+        adjacency, is_motor, transmitters = _checked_arguments(adjacency, n_inputs, n_outputs, is_motor, transmitters,
+                                                               init, hidden_init, activation)
         n = adjacency.shape[0]
-        if is_motor is not None:
-            is_motor = np.asarray(is_motor, dtype=bool).reshape(-1)
-            if is_motor.shape != (n,):
-                raise ValueError(f"is_motor must have {n} entries, got {is_motor.shape[0]}")
-        if transmitters is not None:
-            # pandas gives NaN for a missing transmitter: keep it as None ("unknown")
-            transmitters = [None if t is None or (isinstance(t, float) and np.isnan(t)) else str(t)
-                            for t in transmitters]
-            if len(transmitters) != n:
-                raise ValueError(f"transmitters must have {n} entries, got {len(transmitters)}")
         self.name = str(name)
         self.n_nodes, self.n_inputs, self.n_outputs = n, int(n_inputs), int(n_outputs)
         self.init, self.hidden_init, self.activation = init, hidden_init, activation
@@ -124,16 +103,24 @@ class BrainRNN(nn.Module):
         self.is_motor = is_motor
         self.transmitters = transmitters
         self._adjacency = adjacency
+        self._set_layers(layers)
+        self._set_io_nodes(input_nodes, output_nodes)
+        self._init_parameters()
+        self._build_core(backend)
 
-        # Layering: every node in exactly one layer, no edge inside a layer.
+    def _set_layers(self, layers: list | None) -> None:
+        """Layering: every node in exactly one layer, no edge inside a layer (colouring unless given)."""
         if layers is None:
-            layers = color_layers(adjacency, is_motor, motor_last=motor_last, strategy=coloring, seed=seed)
-        self.layers = validate_layers(layers, adjacency)
-        self.layer_of = np.empty(n, dtype=np.int64)
+            layers = color_layers(self._adjacency, self.is_motor, motor_last=self.motor_last, strategy=self.coloring,
+                                  seed=self.seed)
+        self.layers = validate_layers(layers, self._adjacency)
+        self.layer_of = np.empty(self.n_nodes, dtype=np.int64)
         for k, layer in enumerate(self.layers):
             self.layer_of[layer] = k
 
-        # Readout and input nodes (the choice is recorded in `wiring()`).
+    def _set_io_nodes(self, input_nodes, output_nodes) -> None:
+        """Readout and input nodes (the choice is recorded in `wiring()`)."""
+        n, is_motor = self.n_nodes, self.is_motor
         if output_nodes is None:
             if is_motor is not None and is_motor.any():
                 output_nodes = np.flatnonzero(is_motor)
@@ -146,7 +133,9 @@ class BrainRNN(nn.Module):
         if self.n_inputs and self.input_nodes.size == 0:
             raise ValueError("n_inputs > 0 needs at least one input node")
 
-        # Parameters: one weight per edge (never a dense n x n matrix), biases, input weights, readout.
+    def _init_parameters(self) -> None:
+        """One weight per edge (never a dense n x n matrix), biases, input weights, readout; drawn in this order."""
+        adjacency, n, init = self._adjacency, self.n_nodes, self.init
         src, dst = np.nonzero(adjacency)
         self.register_buffer("edge_index", torch.as_tensor(np.stack([src, dst])), persistent=False)
         counts = adjacency[src, dst]
@@ -154,9 +143,9 @@ class BrainRNN(nn.Module):
         in_degree = np.bincount(dst, minlength=n)
         src_sign = None
         if INIT_REGISTRY[init].dale:
-            if transmitters is None:
+            if self.transmitters is None:
                 raise ValueError(f"init={init!r} needs `transmitters` (one per node)")
-            src_sign = transmitter_signs(transmitters, self.dale_signs)[src]
+            src_sign = transmitter_signs(self.transmitters, self.dale_signs)[src]
         weights, signs = edge_init(init, counts, counts.max(initial=1.0), in_degree[dst], src_sign, gen)
         dtype = torch.get_default_dtype()
         self.edge_weight = nn.Parameter(weights.to(dtype))
@@ -170,9 +159,11 @@ class BrainRNN(nn.Module):
             pytorch_weights(np.full((self.n_outputs, n_out_nodes), n_out_nodes), gen).to(dtype))
         self.readout_bias = nn.Parameter(pytorch_weights(np.full(self.n_outputs, n_out_nodes), gen).to(dtype))
 
+    def _build_core(self, backend: str) -> None:
+        """The compiled layered tick (`LayeredCore`) over this network's value layout."""
         layout = ValueLayout()
         self.append_layout(layout, 0, 0, 0)
-        self.core = LayeredCore(self.layer_of, layout, self.n_inputs, self.n_outputs, activation, backend)
+        self.core = LayeredCore(self.layer_of, layout, self.n_inputs, self.n_outputs, self.activation, backend)
         self._cache_key: tuple | None = None
         self._cache: tuple | None = None
         # Tests switch this off to compare the hand-written backward with plain autograd.
@@ -328,3 +319,33 @@ class BrainRNN(nn.Module):
         storage splits trajectories at episode ends).
         """
         return self.core.run(self, xs, h0, node_drive, manual_backward=self.manual_backward)
+
+
+def _checked_arguments(adjacency, n_inputs: int, n_outputs: int, is_motor, transmitters, init: str,
+                       hidden_init: str, activation: str):
+    """(adjacency as float64, is_motor as bools, transmitters with None for unknown), or a ValueError."""
+    adjacency = np.asarray(adjacency, dtype=np.float64)
+    if adjacency.ndim != 2 or adjacency.shape[0] != adjacency.shape[1] or adjacency.shape[0] == 0:
+        raise ValueError(f"adjacency must be a non-empty square matrix, got shape {adjacency.shape}")
+    if not np.isfinite(adjacency).all() or (adjacency < 0).any():
+        raise ValueError("adjacency must hold finite, non-negative synapse counts")
+    if init not in INIT_REGISTRY:
+        raise ValueError(f"unknown init {init!r}; expected one of {tuple(INIT_REGISTRY)}")
+    if hidden_init not in HIDDEN_INITS:
+        raise ValueError(f"unknown hidden_init {hidden_init!r}; expected one of {HIDDEN_INITS}")
+    if activation not in ACTIVATIONS:
+        raise ValueError(f"unknown activation {activation!r}; expected one of {ACTIVATIONS}")
+    if n_inputs < 0 or n_outputs < 0:
+        raise ValueError("n_inputs and n_outputs must be >= 0")
+    n = adjacency.shape[0]
+    if is_motor is not None:
+        is_motor = np.asarray(is_motor, dtype=bool).reshape(-1)
+        if is_motor.shape != (n,):
+            raise ValueError(f"is_motor must have {n} entries, got {is_motor.shape[0]}")
+    if transmitters is not None:
+        # pandas gives NaN for a missing transmitter: keep it as None ("unknown")
+        transmitters = [None if t is None or (isinstance(t, float) and np.isnan(t)) else str(t)
+                        for t in transmitters]
+        if len(transmitters) != n:
+            raise ValueError(f"transmitters must have {n} entries, got {len(transmitters)}")
+    return adjacency, is_motor, transmitters

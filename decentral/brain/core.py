@@ -159,17 +159,35 @@ class LayeredCore(nn.Module):
         if backend not in BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; expected one of {BACKENDS}")
         layer_of = np.asarray(layer_of, dtype=np.int64)
+        if backend == "auto":
+            backend = "sparse" if layer_of.shape[0] >= _AUTO_SPARSE_MIN_NODES else "dense"
+        self.backend = backend
+        self.activation = activation
+        self.act_code = ACT_CODES[activation]
+        self._set_layer_structure(layer_of, n_inputs, n_outputs)
+        kind, a, b, delayed = layout.arrays()
+        self.n_values = int(kind.shape[0])
+        r_block, blocks, fwd_block = self._split_edges(layer_of, kind, a, b, delayed)
+        n, position = self.n_nodes, self.position.numpy()
+        if np.bincount(a[kind == _BIAS], minlength=n).max(initial=0) > 1:
+            raise ValueError("a node has two biases")
+        self._build_dense_layout(kind, a, b, position, r_block, blocks)
+        if backend == "sparse":
+            self._build_csr([(*r_block, (n, n))] + blocks, kind, a, b, position)
+        self._build_gradient_maps(kind, a, b, position, r_block, fwd_block)
+        _silence_csr_beta_warning()
+        # Inference runs a traced tick on the dense backend (see `fast_tick`); tests may switch it off.
+        self.jit_inference = True
+        self._traced: dict = {}
+
+    def _set_layer_structure(self, layer_of: np.ndarray, n_inputs: int, n_outputs: int) -> None:
+        """Layer sizes and offsets, and the permutations between state order and internal (by layer) order."""
         n = int(layer_of.shape[0])
         if n == 0:
             raise ValueError("a network needs at least one node")
         sizes = np.bincount(layer_of)
         if (sizes == 0).any():
             raise ValueError("every layer index in [0, L) must hold a node")
-        if backend == "auto":
-            backend = "sparse" if n >= _AUTO_SPARSE_MIN_NODES else "dense"
-        self.backend = backend
-        self.activation = activation
-        self.act_code = ACT_CODES[activation]
         self.n_nodes, self.n_inputs, self.n_outputs = n, int(n_inputs), int(n_outputs)
         self.n_layers = L = len(sizes)
         self.sizes = [int(v) for v in sizes]
@@ -182,8 +200,14 @@ class LayeredCore(nn.Module):
         self.register_buffer("order", _index(order), persistent=False)
         self.register_buffer("position", _index(position), persistent=False)
 
-        kind, a, b, delayed = layout.arrays()
-        self.n_values = int(kind.shape[0])
+    def _split_edges(self, layer_of, kind, a, b, delayed):
+        """The edges as the recurrent block R and one forward block F_j per layer with forward edges leaving it.
+
+        Returns (R's rows, cols, value ids), [(F_j's rows, cols, value ids, shape)], and the merged pattern of
+        all forward edges (rows and columns in internal order, value ids) for the gradient maps.
+        """
+        n, L, off = self.n_nodes, self.n_layers, np.asarray(self.offsets)
+        position = self.position.numpy()
         is_edge = kind == _EDGE
         edge_ids = np.flatnonzero(is_edge)
         src, dst = a[is_edge], b[is_edge]
@@ -215,19 +239,7 @@ class LayeredCore(nn.Module):
             flat = rows * n + cols
             if np.unique(flat).size != flat.size:
                 raise ValueError("two edges share the same (source, destination) pair")
-
-        if np.bincount(a[kind == _BIAS], minlength=n).max(initial=0) > 1:
-            raise ValueError("a node has two biases")
-        self._build_dense_layout(kind, a, b, position, (r_rows, r_cols, r_ids), blocks)
-        if backend == "sparse":
-            self._build_csr([(r_rows, r_cols, r_ids, (n, n))] + blocks, kind, a, b, position)
-        # The merged pattern of all forward edges, rows and columns in internal order.
-        self._build_gradient_maps(kind, a, b, position, (r_rows, r_cols, r_ids),
-                                  (position[dst[fwd]], position[src[fwd]], f_ids_all))
-        _silence_csr_beta_warning()
-        # Inference runs a traced tick on the dense backend (see `fast_tick`); tests may switch it off.
-        self.jit_inference = True
-        self._traced: dict = {}
+        return (r_rows, r_cols, r_ids), blocks, (position[dst[fwd]], position[src[fwd]], f_ids_all)
 
     def _place_small_values(self, kind, a, b, position, base, junk: int) -> np.ndarray:
         """Destinations of the non-edge values in a buffer laid out [..., WinT, bias, ..., Wout, bout, ...].

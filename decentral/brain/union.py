@@ -71,7 +71,16 @@ class BrainRNNUnion(nn.Module):
         offsets = np.asarray(self.node_offsets)
         g_src, g_dst = offsets[src_net] + src_node, offsets[dst_net] + dst_node
 
-        # Delayed-edge weights, initialised per source network's scheme (or `init`).
+        self._init_delayed_weights(src_net, src_node, g_dst, counts)
+        self._build_core(g_src, g_dst, backend)
+        self._cache_key: tuple | None = None
+        self._cache: tuple | None = None
+        self.manual_backward = True
+
+    def _init_delayed_weights(self, src_net, src_node, g_dst, counts) -> None:
+        """Delayed-edge weights, initialised per source network's scheme (or the union's `init`), scheme by scheme
+        in registry order from one generator (so a seed gives the same weights)."""
+        nets, init = list(self.nets), self.init
         n_max = max([counts.max(initial=0.0)] + [net._adjacency.max(initial=0.0) for net in nets] + [1.0])
         in_degree = np.concatenate([(net._adjacency > 0).sum(0) for net in nets])
         in_degree = in_degree + np.bincount(g_dst, minlength=self.hidden_size)
@@ -100,6 +109,9 @@ class BrainRNNUnion(nn.Module):
         self.register_buffer("delayed_sign", sign.to(like), persistent=False)
         self._any_dale = bool((sign != 0).any())
 
+    def _build_core(self, g_src, g_dst, backend: str) -> None:
+        """One layered core over all members (union layer k = every member's layer k) plus the delayed edges."""
+        nets = list(self.nets)
         layout = ValueLayout()
         for k, net in enumerate(nets):
             net.append_layout(layout, self.node_offsets[k], self.input_offsets[k], self.output_offsets[k])
@@ -107,9 +119,6 @@ class BrainRNNUnion(nn.Module):
         layer_of = np.concatenate([net.layer_of for net in nets])
         self.core = LayeredCore(layer_of, layout, self.input_offsets[-1], self.output_offsets[-1],
                                 nets[0].activation, backend)
-        self._cache_key: tuple | None = None
-        self._cache: tuple | None = None
-        self.manual_backward = True
 
     def _check_delayed(self, src_net, src_node, dst_net, dst_node, counts) -> None:
         K = len(self.nets)
