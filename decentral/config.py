@@ -225,7 +225,7 @@ class RunConfig:
     torch_threads: int = 1
     """torch intra-op threads (1 is fastest for these small networks)."""
     export: bool = True
-    """Export the trained policy (TorchScript) at the end."""
+    """Export the trained policy (TorchScript and ONNX) at the end."""
     progress: bool = True
     """Show a progress bar."""
 
