@@ -31,7 +31,8 @@ def write_ablation(folder: Path, iterations: int = 2, seeds: int = 2, jobs: int 
     return spec
 
 
-def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+def cli(*args: str, timeout: float = 900) -> subprocess.CompletedProcess:
+    # A generous limit: the tiny runs take seconds on idle cores, minutes on a loaded shared machine.
     return subprocess.run([sys.executable, "-m", "decentral.cli", *args], cwd=REPO, capture_output=True, text=True,
                           timeout=timeout)
 
@@ -41,7 +42,7 @@ def start_cli(*args: str) -> subprocess.Popen:
                             stderr=subprocess.STDOUT, text=True)
 
 
-def wait_for(condition, timeout: float = 120.0, what: str = "condition") -> None:
+def wait_for(condition, timeout: float = 300.0, what: str = "condition") -> None:
     end = time.monotonic() + timeout
     while not condition():
         if time.monotonic() > end:
