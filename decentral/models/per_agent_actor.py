@@ -32,8 +32,6 @@ class PerAgentActor(nn.Module):
             # The per-agent ratio factorises the log-probability over action dimensions (`per_agent_log_prob`).
             raise ValueError(f"per-agent actors need rsl_rl's GaussianDistribution, got {dist_class.__name__}")
         self.distribution: GaussianDistribution = dist_class(output_dim, **dist_cfg)
-        self.action_agent = torch.arange(output_dim) if output_dim == len(self.agents) else None
-        """The agent of each action dimension (one action per agent)."""
 
     def normalised(self, obs: TensorDict) -> list[torch.Tensor]:
         return [norm(obs[agent]) for agent, norm in zip(self.agents, self.normalizers)]
