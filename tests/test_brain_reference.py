@@ -269,3 +269,43 @@ def test_frozen_member_gets_no_gradient_and_the_others_do():
     assert all(p.grad is None for p in union.nets[1].parameters())
     assert union.nets[0].edge_weight.grad.abs().sum() > 0
     assert union.delayed_weight.grad.abs().sum() > 0
+
+
+def test_the_training_pass_holds_large_sparse_blocks_as_csr_with_the_same_values_and_gradients():
+    # 80 nodes at 4% density: R (80 x 80) is large and sparse enough for CSR, the small forward blocks are not.
+    rng = np.random.default_rng(11)
+    adjacency = (rng.random((80, 80)) < 0.04) * rng.integers(5, 200, size=(80, 80))
+    net = BrainRNN(adjacency.astype(float), n_inputs=3, n_outputs=2, is_motor=rng.random(80) < 0.2,
+                   seed=11, backend="dense").double()
+    choice = net.core.sequence_csr
+    assert choice[0] and not all(choice), choice  # R as CSR, at least one forward block dense
+    gen = torch.Generator().manual_seed(5)
+    B, T = 4, 6
+    xs = torch.randn(T, B, 3, generator=gen, dtype=torch.float64, requires_grad=True)
+    h0 = net.initial_state(B, gen).requires_grad_()
+
+    def run(blocks_as_csr):
+        net.core.sequence_csr = blocks_as_csr
+        net.zero_grad()
+        xs.grad = h0.grad = None
+        ys, h_T = net.forward_sequence(xs, h0)
+        (ys.sin().sum() + h_T.square().sum()).backward()
+        return [ys.detach(), h_T.detach()] + [p.grad.clone() for p in net.parameters()] + [xs.grad, h0.grad]
+
+    ref_h, ref_ys = h0.detach(), []
+    with torch.no_grad():
+        for t in range(T):
+            y, ref_h = reference_tick(net, xs[t].detach(), ref_h)
+            ref_ys.append(y)
+    got = {name: run(csr) for name, csr in
+           (("chosen", list(choice)), ("all dense", [False] * len(choice)), ("all csr", [True] * len(choice)))}
+    torch.testing.assert_close(got["chosen"][0], torch.stack(ref_ys), rtol=1e-10, atol=1e-10)
+    torch.testing.assert_close(got["chosen"][1], ref_h, rtol=1e-10, atol=1e-10)
+    for other in ("all dense", "all csr"):
+        for a, b in zip(got["chosen"], got[other], strict=True):
+            torch.testing.assert_close(a, b, rtol=1e-10, atol=1e-12)
+
+
+def test_sparse_backend_holds_every_block_as_csr_in_the_training_pass():
+    net = random_net(2, "sparse", n=12)
+    assert all(net.core.sequence_csr)

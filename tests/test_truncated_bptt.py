@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import pytest
 import torch
+from rsl_rl.utils import unpad_trajectories
 
 from decentral.config import load_config
 from decentral.runners.train_runner import DecentralRunner
@@ -65,6 +66,22 @@ def test_a_chunk_of_the_whole_rollout_is_rsl_rls_recurrent_mini_batch():
         mean.sum().backward()
         grads.append([p.grad.clone() for p in actor.parameters() if p.grad is not None])
     assert all(torch.equal(g, h) for g, h in zip(*grads)) and grads[0]
+
+
+@pytest.mark.parametrize("chunk", [4, 8])
+def test_chunk_batches_carry_their_observations_unpadded_for_the_critic(chunk):
+    runner = collect()
+    storage = runner.alg.storage
+    batches = list(storage.chunked_mini_batch_generator(chunk, 2, 2))
+    assert len(batches) == 4 and batches[2] is batches[0]  # sliced once, the same in every epoch
+    critic = runner.alg.critic
+    for batch in batches[:2]:
+        unpadded = unpad_trajectories(batch.observations, batch.masks)
+        for key in unpadded.keys():
+            assert torch.equal(batch.step_observations[key], unpadded[key]), key
+        with torch.no_grad():  # what VectorPPO's update gives the critic, against rsl_rl's padded path
+            torch.testing.assert_close(critic(batch.step_observations),
+                                       critic(batch.observations, masks=batch.masks), rtol=0, atol=1e-6)
 
 
 @pytest.mark.parametrize("chunk", [4, 8])

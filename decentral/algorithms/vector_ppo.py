@@ -30,7 +30,7 @@ from tensordict import TensorDict
 from decentral.algorithms.frozen import FrozenAgents
 from decentral.algorithms.time_outs import bootstrap_time_outs
 from decentral.models.per_agent_actor import PerAgentActor
-from decentral.storage import VectorRolloutStorage
+from decentral.storage import ChunkBatch, VectorRolloutStorage
 
 
 class MultiAgentVecEnv(Protocol):
@@ -53,6 +53,7 @@ class VectorPPO(PPO):
         super().__init__(actor, critic, storage, **kwargs)
         self.agent_of_action = torch.as_tensor(agent_of_action, dtype=torch.long, device=self.device)
         self.num_agents = int(self.agent_of_action.max()) + 1
+        self._one_action_per_agent = torch.equal(self.agent_of_action, torch.arange(self.num_agents, device=self.device))
         self.learning = torch.ones(self.num_agents, dtype=torch.bool, device=self.device)
         """Which agents learn in the current schedule phase."""
         # One multi-tensor step instead of a Python loop over ~60 parameters (torch picks the loop on CPU);
@@ -67,6 +68,8 @@ class VectorPPO(PPO):
         # Normal(mean, std).log_prob written out (the same expression), without building a distribution per call.
         mean, std = self.actor.output_mean, self.actor.output_std
         per_dim = -((actions - mean) ** 2) / (2 * std**2) - std.log() - math.log(math.sqrt(2 * math.pi))
+        if self._one_action_per_agent:  # action i is agent i's: the sum below would be a copy
+            return per_dim
         out = per_dim.new_zeros(*per_dim.shape[:-1], self.num_agents)
         return out.index_add_(-1, self.agent_of_action, per_dim)
 
@@ -118,7 +121,10 @@ class VectorPPO(PPO):
             self.actor(batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[0],
                        stochastic_output=True)
             log_prob = self.per_agent_log_prob(batch.actions)
-            values = self.critic(batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[1])
+            if isinstance(batch, ChunkBatch) and not self.critic.is_recurrent:
+                values = self.critic(batch.step_observations)  # = unpadding batch.observations, without the copy
+            else:
+                values = self.critic(batch.observations, masks=batch.masks, hidden_state=batch.hidden_states[1])
             entropy = self.actor.output_entropy
 
             if self.desired_kl is not None and self.schedule == "adaptive":

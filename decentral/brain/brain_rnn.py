@@ -227,8 +227,13 @@ class BrainRNN(nn.Module):
         return torch.cat([self.edge_weights(), self.input_weight.reshape(-1), self.bias,
                           self.readout_weight.reshape(-1), self.readout_bias])
 
+    _VALUE_PARAMETERS = ("edge_weight", "input_weight", "bias", "readout_weight", "readout_bias")
+
     def value_parameters(self) -> list[torch.Tensor]:
-        return [self.edge_weight, self.input_weight, self.bias, self.readout_weight, self.readout_bias]
+        # read from `_parameters` directly: called every rollout tick (the cache key), and Module.__getattr__
+        # costs ~1 us per name
+        params = self._parameters
+        return [params[name] for name in self._VALUE_PARAMETERS]
 
     def wiring(self) -> dict[str, Any]:
         """Everything needed to rebuild the same wiring (JSON-serialisable); parameters live in the state_dict."""

@@ -22,7 +22,9 @@ Paths. The tick itself is in `decentral.brain.kernels`.
 - Autograd on (training): `_LayeredSequence`, a custom autograd Function. Its forward runs the in-place,
   TorchScript-compiled kernel; its backward is a hand-written backward through time (two small ops per
   layer and tick, instead of about a dozen autograd nodes) and then computes the weight gradients of the
-  whole sequence at once, the edge gradients as two sampled products (only on the edges).
+  whole sequence at once, the edge gradients as two sampled products (only on the edges). On either backend
+  it holds each edge block (R, F_j) as CSR where that is cheaper at the update's batch sizes (`sequence_csr`:
+  large and sparse blocks; a union's R is ~3% full) and dense elsewhere; the sparse backend uses CSR for all.
 - Autograd off (rollouts): the same in-place kernel; on the dense backend a `torch.jit.trace` of it, which
   unrolls the layer loop and is the cheapest to call.
 - While tracing (`torch.jit.trace` of a policy), or with `manual_backward=False`: the plain,
@@ -48,6 +50,13 @@ BACKENDS = ("auto", "dense", "sparse")
 # sparse on the 1,101-node graph and on a 632-node union of four joint nets (block-diagonal, so mostly zeros);
 # between 200 and 450 nodes the two are within noise of each other.
 _AUTO_SPARSE_MIN_NODES = 256
+
+# Edge blocks of at least this many entries (rows x cols) and at most this density are held as CSR in the
+# training sequence pass (`LayeredCore.sequence_csr`). Measured on one CPU thread at 64 sequences per tick
+# (benchmarks/sequence_blocks.py, default union): the 234 x 234 block R at 3% density is ~8x cheaper as CSR,
+# 176 x 58 ~3x, 105 x 30 ~1.5x, while below ~2,000 entries the dense product is as fast or faster.
+_SEQUENCE_CSR_MIN_ENTRIES = 2048
+_SEQUENCE_CSR_MAX_DENSITY = 0.1
 
 _EDGE, _INPUT, _BIAS, _OUT, _OUTBIAS = range(5)
 
@@ -172,8 +181,8 @@ class LayeredCore(nn.Module):
         if np.bincount(a[kind == _BIAS], minlength=n).max(initial=0) > 1:
             raise ValueError("a node has two biases")
         self._build_dense_layout(kind, a, b, position, r_block, blocks)
-        if backend == "sparse":
-            self._build_csr([(*r_block, (n, n))] + blocks, kind, a, b, position)
+        self._build_csr([(*r_block, (n, n))] + blocks, kind, a, b, position)
+        self.sequence_csr = self._choose_sequence_csr()
         self._build_gradient_maps(kind, a, b, position, r_block, fwd_block)
         _silence_csr_beta_warning()
         # Inference runs a traced tick on the dense backend (see `fast_tick`); tests may switch it off.
@@ -276,8 +285,9 @@ class LayeredCore(nn.Module):
         self._dense_segments, self._dense_total = [int(v) for v in seg], int(base[-1])
 
     def _build_csr(self, blocks, kind, a, b, position) -> None:
-        """Sparse backend: a small dense buffer [WinT, bias, Wout, bout], and CSR structures of R and of every
-        F_j and of their transposes (int32 indices, as MKL wants them; torch would convert on every call)."""
+        """A small dense buffer [WinT, bias, Wout, bout], and CSR structures of R and of every F_j and of their
+        transposes (int32 indices, as MKL wants them; torch would convert on every call). Used by the sparse
+        backend, and by the training sequence pass for the blocks in `sequence_csr`."""
         n = self.n_nodes
         seg = [n * self.n_inputs, n, n * self.n_outputs, self.n_outputs, 1]  # the last slot swallows edges
         base = np.concatenate([[0], np.cumsum(seg)])
@@ -295,6 +305,14 @@ class LayeredCore(nn.Module):
             self.register_buffer(f"_torder{j}", _index(t_order), persistent=False)
         self.register_buffer("csr_ids", _index(np.concatenate(csr_ids)), persistent=False)
         self.nnz = nnz
+
+    def _choose_sequence_csr(self) -> list[bool]:
+        """Which edge blocks [R, F_0, ...] the training sequence pass holds as CSR (all of them on "sparse")."""
+        shapes = [(self.n_nodes, self.n_nodes)] + list(self.block_shapes)
+        if self.backend == "sparse":
+            return [True] * len(shapes)
+        return [rows * cols >= _SEQUENCE_CSR_MIN_ENTRIES and nnz <= _SEQUENCE_CSR_MAX_DENSITY * rows * cols
+                for (rows, cols), nnz in zip(shapes, self.nnz)]
 
     def _build_gradient_maps(self, kind, a, b, position, r_block, f_block) -> None:
         """Patterns and index maps with which the backward pass returns d loss / d values directly.
@@ -337,6 +355,23 @@ class LayeredCore(nn.Module):
         win, bias, wout, bout, _ = small.split(self._small_segments)
         edge_values = values.index_select(0, self.csr_ids).split(self.nnz)
         return [win.view(n, n_in), bias, *edge_values, wout.view(n, n_out), bout]
+
+    def materialise_sequence(self, values: torch.Tensor) -> list[torch.Tensor]:
+        """Blocks for the training sequence pass: edge block j as CSR values where `sequence_csr[j]`, else dense."""
+        if all(self.sequence_csr):
+            return self.materialise(values, dense=False)
+        dense = self.materialise(values, dense=True)
+        if not any(self.sequence_csr):
+            return dense
+        csr_values = values.index_select(0, self.csr_ids).split(self.nnz)
+        mid = [v if csr else d for d, v, csr in zip(dense[2:-2], csr_values, self.sequence_csr)]
+        return [dense[0], dense[1], *mid, dense[-2], dense[-1]]
+
+    def sequence_matrices(self, blocks: list[torch.Tensor], transposed: bool = False) -> list[torch.Tensor]:
+        """The edge blocks [R, F_0, ...] of `materialise_sequence` as operands (CSR or dense), or their transposes."""
+        mid = blocks[2:-2]
+        return [self._csr(j, v, transposed) if csr else (v.t() if transposed else v)
+                for j, (v, csr) in enumerate(zip(mid, self.sequence_csr))]
 
     def _csr(self, j: int, vals: torch.Tensor, transposed: bool = False) -> torch.Tensor:
         shape = (self.n_nodes, self.n_nodes) if j == 0 else self.block_shapes[j - 1]
@@ -485,8 +520,9 @@ class _LayeredSequence(torch.autograd.Function):
 
     @staticmethod
     def forward(ctx, core: LayeredCore, xs, h0, drives, values):
-        blocks = core.materialise(values)
-        win, bias, r, fs, wout, bout = core.matrices(blocks)
+        blocks = core.materialise_sequence(values)
+        win, bias, *_, wout, bout = blocks
+        r, *fs = core.sequence_matrices(blocks)
         ys, h_T, S = kernels.scripted("seq_forward")(xs, h0, drives, win, bias, r, fs, wout, bout,
                                                       *core._structure())
         ctx.core = core
@@ -500,12 +536,8 @@ class _LayeredSequence(torch.autograd.Function):
         core: LayeredCore = ctx.core
         xs, h0, S, *blocks = ctx.saved_tensors
         T, B, n = xs.shape[0], xs.shape[1], core.n_nodes
-        win, bias, r_blk, *f_blks, wout, bout = blocks
-        if core.backend == "sparse":
-            r_t = core._csr(0, r_blk, transposed=True)
-            f_t = [core._csr(j + 1, v, transposed=True) for j, v in enumerate(f_blks)]
-        else:
-            r_t, f_t = r_blk.t(), [f.t() for f in f_blks]
+        win, *_, wout, bout = blocks
+        r_t, *f_t = core.sequence_matrices(blocks, transposed=True)
         gys = S.new_zeros(T, B, core.n_outputs) if gys is None else gys.contiguous()
         gh = S.new_zeros(B, n) if gh is None else gh
         G_all, g_state = kernels.scripted("seq_backward")(gys, gh, S, wout, r_t, f_t, core.order, core.sizes,

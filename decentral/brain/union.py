@@ -149,7 +149,8 @@ class BrainRNNUnion(nn.Module):
         return torch.cat([net.values() for net in self.nets] + [self.delayed_weights()])
 
     def value_parameters(self) -> list[torch.Tensor]:
-        return [p for net in self.nets for p in net.value_parameters()] + [self.delayed_weight]
+        nets = self.nets._modules.values()  # (not the ModuleList's iterator: this runs every rollout tick)
+        return [p for net in nets for p in net.value_parameters()] + [self._parameters["delayed_weight"]]
 
     def materialised(self) -> tuple[list[torch.Tensor], tuple]:
         """Weight blocks and their matrix form; cached while autograd is off and the parameters are unchanged.

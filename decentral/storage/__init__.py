@@ -1,5 +1,5 @@
 """Rollout storage for per-agent (vector) rewards."""
 
-from decentral.storage.vector_rollout_storage import VectorRolloutStorage
+from decentral.storage.vector_rollout_storage import ChunkBatch, VectorRolloutStorage
 
-__all__ = ["VectorRolloutStorage"]
+__all__ = ["ChunkBatch", "VectorRolloutStorage"]

@@ -23,6 +23,16 @@ from rsl_rl.utils import split_and_pad_trajectories
 from tensordict import TensorDict
 
 
+class ChunkBatch(RolloutStorage.Batch):
+    """A chunked recurrent mini-batch that also carries its observations unpadded, step by step.
+
+    `step_observations` (L, sequences) is what `unpad_trajectories(observations, masks)` returns, taken
+    straight from the storage: a feed-forward critic reads it without unpadding the whole TensorDict.
+    """
+
+    step_observations: TensorDict
+
+
 class VectorRolloutStorage(RolloutStorage):
     """Rollout storage whose rewards, values, returns, advantages and log-probs have one column per agent."""
 
@@ -125,20 +135,24 @@ class VectorRolloutStorage(RolloutStorage):
             states = [h[lo:hi][starts[lo:hi]].transpose(1, 0).contiguous() for h in saved]
             return states[0] if len(states) == 1 else tuple(states)
 
+        # The mini-batches are the same in every epoch: slice them once (TensorDict slicing is not free).
+        batches, first_traj = [], 0
+        for i in range(num_mini_batches):
+            lo, hi = i * columns // num_mini_batches, (i + 1) * columns // num_mini_batches
+            last_traj = first_traj + int(starts[lo:hi].sum())
+            batch = ChunkBatch(
+                observations=padded_obs[:, first_traj:last_traj],
+                actions=fields["actions"][:, lo:hi],
+                values=fields["values"][:, lo:hi],
+                advantages=fields["advantages"][:, lo:hi],
+                returns=fields["returns"][:, lo:hi],
+                old_actions_log_prob=fields["actions_log_prob"][:, lo:hi],
+                old_distribution_params=tuple(p[:, lo:hi] for p in dist_params),
+                hidden_states=(start_states(hidden_a, lo, hi), start_states(hidden_c, lo, hi)),
+                masks=masks[:, first_traj:last_traj],
+            )
+            batch.step_observations = observations[:, lo:hi]
+            batches.append(batch)
+            first_traj = last_traj
         for _ in range(num_epochs):
-            first_traj = 0
-            for i in range(num_mini_batches):
-                lo, hi = i * columns // num_mini_batches, (i + 1) * columns // num_mini_batches
-                last_traj = first_traj + int(starts[lo:hi].sum())
-                yield RolloutStorage.Batch(
-                    observations=padded_obs[:, first_traj:last_traj],
-                    actions=fields["actions"][:, lo:hi],
-                    values=fields["values"][:, lo:hi],
-                    advantages=fields["advantages"][:, lo:hi],
-                    returns=fields["returns"][:, lo:hi],
-                    old_actions_log_prob=fields["actions_log_prob"][:, lo:hi],
-                    old_distribution_params=tuple(p[:, lo:hi] for p in dist_params),
-                    hidden_states=(start_states(hidden_a, lo, hi), start_states(hidden_c, lo, hi)),
-                    masks=masks[:, first_traj:last_traj],
-                )
-                first_traj = last_traj
+            yield from batches
