@@ -26,6 +26,7 @@ sys.path.insert(0, str(REPO))
 
 from decentral.config import load_config  # noqa: E402
 from decentral.runners.train_runner import DecentralRunner  # noqa: E402
+from decentral.storage import ChunkBatch  # noqa: E402
 
 
 def collected(config: Path, chunk: int) -> DecentralRunner:
@@ -62,7 +63,10 @@ def phases(runner: DecentralRunner, repeats: int) -> dict[str, float]:
                         else alg.actor.get_output_log_prob(b.actions))
             timed("actor forward", start)
             start = time.perf_counter()
-            values = alg.critic(b.observations, masks=b.masks, hidden_state=b.hidden_states[1])
+            if isinstance(b, ChunkBatch) and not alg.critic.is_recurrent:  # as VectorPPO.update does
+                values = alg.critic(b.step_observations)
+            else:
+                values = alg.critic(b.observations, masks=b.masks, hidden_state=b.hidden_states[1])
             timed("critic forward", start)
             start = time.perf_counter()
             loss = (log_prob.exp() * (-(-b.advantages))).mean() + (values - b.returns).pow(2).mean()
