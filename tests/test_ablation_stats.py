@@ -109,3 +109,13 @@ def test_progress_counts_runs_and_estimates_the_time_left():
     progress.record(RunResult("rewired", 0, "failed", 3, wall_s=5.0, message="exit 1: boom"), 10)
     assert "FAILED" in lines[2] and "boom" in lines[2] and lines[2].startswith("[2/4]")
     assert duration(3 * 3600 + 5 * 60) == "3h05m" and duration(float("nan")) == "?"
+
+
+def test_phase_changes_are_the_env_steps_done_when_a_new_phase_starts():
+    from decentral.ablation.aggregate import phase_changes
+
+    # rows hold the steps at the end of their iteration: phase 1 starts after iteration 1 (2 x 2,048 steps)
+    curve = pd.DataFrame({"env_steps": [2048, 4096, 6144, 8192, 10240], "phase": [0, 0, 1, 1, 2]})
+    assert phase_changes(curve) == [4096.0, 8192.0]
+    assert phase_changes(curve.drop(columns="phase")) == []
+    assert phase_changes(curve.assign(phase=0)) == []

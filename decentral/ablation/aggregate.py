@@ -190,6 +190,19 @@ def to_markdown(variants: pd.DataFrame, comparisons: pd.DataFrame, threshold: fl
 # Learning curves
 
 
+def phase_changes(curve: pd.DataFrame) -> list[float]:
+    """Env steps done when a new schedule phase starts (none without a `phase` column).
+
+    A metrics row holds the env steps at the end of its iteration, so a phase that starts at iteration i starts
+    at row i - 1's count.
+    """
+    if "phase" not in curve:
+        return []
+    phase = curve["phase"].to_numpy()
+    changed = np.flatnonzero(phase[1:] != phase[:-1]) + 1
+    return [float(curve["env_steps"].iloc[i - 1]) for i in changed]
+
+
 def learning_curves(runs: dict[str, list[RunRef]], out: Path, threshold: float | None = None,
                     title: str = "ablation: mean over seeds and 95% t-interval") -> Path:
     fig, ax = plt.subplots(figsize=(8, 4.5))
@@ -203,12 +216,15 @@ def learning_curves(runs: dict[str, list[RunRef]], out: Path, threshold: float |
         defined = ~np.isnan(values).any(0)
         mean = values.mean(0)
         line, = ax.plot(grid, mean, label=f"{variant} ({len(refs)} seed{'s' if len(refs) > 1 else ''})")
+        for step in phase_changes(curves[0]):  # the schedule's phases start at the same step in every seed
+            ax.axvline(step, color=line.get_color(), linestyle="--", linewidth=1, alpha=0.6)
         if len(refs) > 1:
             bands = [mean_ci(col) if ok else None for col, ok in zip(values.T, defined)]
             low = np.array([b.low if b else np.nan for b in bands])
             high = np.array([b.high if b else np.nan for b in bands])
             ax.fill_between(grid, low, high, color=line.get_color(), alpha=0.2)
-    ax.set(xlabel="env steps", ylabel="mean return (last 100 episodes)", title=title)
+    ax.set(xlabel="env steps", ylabel="mean return (last 100 episodes)",
+           title=title + "\n(dashed: a schedule phase starts, in the variant's colour)")
     ax.legend(fontsize=8)
     with atomic_path(out) as tmp:
         fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
