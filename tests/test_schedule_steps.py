@@ -135,3 +135,14 @@ def test_schedule_ablation_file_validates_with_the_reports_reward():
     assert speed.learning(0).all()
     later = speed.reward_weights(len(speed.starts) - 1)
     assert all((w.native, w.goal, w.imitation) == (0.0, 0.2, 0.8) for w in later.values())
+
+
+def test_ablation_variants_selects_those_variants_in_the_order_given():
+    from decentral.ablation.spec import load_ablation
+    from decentral.errors import UserError
+
+    path = REPO / "configs" / "ablation_schedule.yaml"
+    spec = load_ablation(path, variants=["knees_first", "all_at_once"], seeds=1)
+    assert list(spec.variants) == ["knees_first", "all_at_once"] and spec.seeds == 1
+    with pytest.raises(UserError, match="unknown variant.*hips_last"):
+        load_ablation(path, variants=["hips_last"])

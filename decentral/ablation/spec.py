@@ -75,12 +75,12 @@ def load_ablation(path: Path, seeds: int | None = None, budget: int | None = Non
     base = Path(str(data.get("base", "configs/default.yaml")))
     if not base.is_file() and (Path(path).parent / base).is_file():
         base = Path(path).parent / base
-    variants = data.get("variants")
-    if not isinstance(variants, dict) or not variants:
+    file_variants = data.get("variants")
+    if not isinstance(file_variants, dict) or not file_variants:
         raise UserError(f"`variants` in {path} must be a non-empty mapping of name -> overlay")
-    for name, overlay in variants.items():
+    for name, overlay in file_variants.items():
         if overlay is None:
-            variants[name] = {}
+            file_variants[name] = {}
         elif not isinstance(overlay, dict):
             raise UserError(f"`variants.{name}` in {path} must be a mapping of section.key -> value")
 
@@ -94,7 +94,7 @@ def load_ablation(path: Path, seeds: int | None = None, budget: int | None = Non
                         budget=budget if budget is not None else number("budget", 300_000, int),
                         seeds=seeds if seeds is not None else number("seeds", 3, int),
                         threshold=number("threshold", 100.0, float), jobs=number("jobs", 1, int),
-                        variants={str(k): dict(v or {}) for k, v in variants.items()})
+                        variants={str(k): dict(v or {}) for k, v in file_variants.items()})
     if jobs is not None:
         spec.jobs = jobs
     if spec.seeds < 1 or spec.budget < 1 or spec.jobs < 1:

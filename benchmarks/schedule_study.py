@@ -1,0 +1,173 @@
+"""The per-joint reward-schedule study: learning curves and the evaluation of every run of an ablation.
+
+    python benchmarks/schedule_study.py [--config configs/ablation_schedule.yaml] [--runs runs/ablation_schedule]
+                                        [--episodes 5] [--out benchmarks/results/ablation_schedule]
+                                        [--seeds N] [--budget STEPS] [--variants NAME ...]
+
+For the finished runs of the ablation (`decentral ablate --config CONFIG`, run folders RUNS/<variant>/seed_<s>):
+
+1. the ablation's own tables and learning-curve figure (`decentral.ablation.aggregate`, the first variant as the
+   reference, dashed lines where a schedule phase starts): ablation.md / .csv / .png, on the native return that
+   the training logs (mean of the last 100 training episodes);
+2. the final checkpoint of every run evaluated over `--episodes` deterministic episodes (seeds 12345 + i, as
+   `decentral evaluate`): native BipedalWalker return, distance walked, falls, and the per-joint imitation score
+   (mean r_P and r_V of report eq. 1 per joint over each episode); per variant the mean over seeds with its 95%
+   Student-t interval, and each variant minus the reference with Welch's interval and p-value.
+   Writes evaluation.md, evaluation.csv (per variant), evaluation_vs_reference.csv, evaluation_runs.csv (per run)
+   and imitation.png (per-joint r_P and r_V, mean over seeds and 95% interval).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from decentral.ablation.aggregate import RunRef, aggregate  # noqa: E402
+from decentral.ablation.spec import load_ablation  # noqa: E402
+from decentral.ablation.stats import compare, mean_ci  # noqa: E402
+from decentral.evaluation.policy import load_trained_policy  # noqa: E402
+from decentral.evaluation.rollout import run_episode, summarise  # noqa: E402
+from decentral.io import atomic_path, atomic_write_text  # noqa: E402
+from envs.joint_walker.spec import AGENTS  # noqa: E402
+
+FIGURES = {  # column -> label
+    "eval_return": "native return (evaluation)",
+    "distance": "distance walked",
+    "fall_rate": "falls per episode",
+    **{f"{term}.{agent}": f"imitation r_{term[0].upper()} {agent}" for agent in AGENTS for term in ("pose", "velocity")},
+}
+
+
+def evaluate_run(ref: RunRef, episodes: int) -> dict:
+    policy = load_trained_policy(ref.run_dir, None)
+    summary = summarise([run_episode(policy, seed=12345 + i) for i in range(episodes)])
+    row = {"variant": ref.variant, "seed": ref.seed, "iteration": policy.iteration,
+           "eval_return": summary["mean_return"], "distance": summary["mean_distance"],
+           "fall_rate": summary["falls"] / summary["episodes"], "episodes": summary["episodes"]}
+    for agent, terms in summary["imitation"].items():
+        row.update({f"{term}.{agent}": value for term, value in terms.items()})
+    return row
+
+
+def per_variant(runs: pd.DataFrame) -> pd.DataFrame:
+    rows = []
+    for variant, group in runs.groupby("variant", sort=False):
+        row = {"variant": variant, "seeds": len(group)}
+        for column in FIGURES:
+            ci = mean_ci(group[column])
+            row.update({f"{column}_mean": ci.mean, f"{column}_ci95_low": ci.low, f"{column}_ci95_high": ci.high})
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def against(runs: pd.DataFrame, reference: str) -> pd.DataFrame:
+    base = runs[runs["variant"] == reference]
+    rows = []
+    for variant, group in runs.groupby("variant", sort=False):
+        if variant != reference:
+            for column in FIGURES:
+                c = compare(group[column], base[column], test="welch")
+                rows.append({"variant": variant, "figure": column, "difference": c.difference, "ci95_low": c.low,
+                             "ci95_high": c.high, "p_value": c.p_value, "test": c.test})
+    return pd.DataFrame(rows)
+
+
+def _cell(mean: float, low: float, high: float, digits: int) -> str:
+    if np.isnan(low):
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+
+
+def to_markdown(variants: pd.DataFrame, comparisons: pd.DataFrame, reference: str, header: str) -> str:
+    lines = [header, "", "| variant | seeds | native return | distance | falls per episode | imitation r_P "
+             "(hip_0, knee_0, hip_1, knee_1) |", "|---|---|---|---|---|---|"]
+    for _, v in variants.iterrows():
+        pose = ", ".join(f"{v[f'pose.{a}_mean']:.2f}" for a in AGENTS)
+        lines.append(f"| {v['variant']} | {v['seeds']} | "
+                     + " | ".join(_cell(v[f"{c}_mean"], v[f"{c}_ci95_low"], v[f"{c}_ci95_high"], d)
+                                  for c, d in (("eval_return", 1), ("distance", 1), ("fall_rate", 2)))
+                     + f" | {pose} |")
+    lines += ["", "Mean over seeds [95% Student-t interval]; each seed's value is the mean over its evaluation "
+              "episodes.", "", f"Each variant minus `{reference}` (Welch's t interval and two-sided p):", "",
+              "| variant | figure | difference [95% CI] | p |", "|---|---|---|---|"]
+    for _, c in comparisons.iterrows():
+        lines.append(f"| {c['variant']} | {FIGURES[c['figure']]} | "
+                     f"{_cell(c['difference'], c['ci95_low'], c['ci95_high'], 3 if '.' in c['figure'] else 1)} | "
+                     f"{c['p_value']:.3f} |")
+    return "\n".join(lines) + "\n"
+
+
+def imitation_figure(variants: pd.DataFrame, out: Path) -> Path:
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    width = 0.8 / len(variants)
+    x = np.arange(len(AGENTS))
+    for ax, term in zip(axes, ("pose", "velocity")):
+        for k, (_, v) in enumerate(variants.iterrows()):
+            mean = np.array([v[f"{term}.{a}_mean"] for a in AGENTS])
+            low = np.array([v[f"{term}.{a}_ci95_low"] for a in AGENTS])
+            high = np.array([v[f"{term}.{a}_ci95_high"] for a in AGENTS])
+            err = None if np.isnan(low).any() else np.vstack([mean - low, high - mean])
+            ax.bar(x + (k - (len(variants) - 1) / 2) * width, mean, width, yerr=err, capsize=2, label=v["variant"])
+        ax.set(xticks=x, xticklabels=AGENTS, title=f"imitation r_{term[0].upper()} ({term}), evaluation",
+               ylim=(0, 1))
+    axes[0].set_ylabel("mean over steps (95% interval over seeds)")
+    axes[1].legend(fontsize=8)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--config", type=Path, default=REPO / "configs" / "ablation_schedule.yaml")
+    parser.add_argument("--runs", type=Path, default=REPO / "runs" / "ablation_schedule")
+    parser.add_argument("--episodes", type=int, default=5)
+    parser.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "ablation_schedule")
+    parser.add_argument("--seeds", type=int, default=None, help="as `decentral ablate --seeds`")
+    parser.add_argument("--budget", type=int, default=None, help="as `decentral ablate --budget`")
+    parser.add_argument("--variants", nargs="+", default=None, help="as `decentral ablate --variants`")
+    args = parser.parse_args()
+    spec = load_ablation(args.config, seeds=args.seeds, budget=args.budget, variants=args.variants)
+    iterations = spec.iterations(spec.config(next(iter(spec.variants)), 0))
+    runs = {v: [RunRef(v, s, args.runs / v / f"seed_{s}", iterations) for s in range(spec.seeds)]
+            for v in spec.variants}
+    reference = next(iter(runs))
+    header = (f"`decentral ablate --config {args.config.relative_to(REPO) if args.config.is_relative_to(REPO) else args.config}`: "
+              f"{spec.seeds} seeds per variant (run.seed = brain.seed = s, the same for every variant), "
+              f"{spec.budget:,} env steps ({iterations} iterations) per run, threshold {spec.threshold:g} on the "
+              "native return.")
+    aggregate(runs, spec.threshold, args.out, reference=reference, header=header)
+    rows = []
+    for refs in runs.values():
+        for ref in refs:
+            rows.append(evaluate_run(ref, args.episodes))
+            print(f"evaluated {ref.variant} seed {ref.seed}: native return {rows[-1]['eval_return']:.1f}, "
+                  f"distance {rows[-1]['distance']:.1f}, falls {rows[-1]['fall_rate']:.2f}", flush=True)
+    per_run = pd.DataFrame(rows)
+    variants = per_variant(per_run)
+    comparisons = against(per_run, reference)
+    atomic_write_text(args.out / "evaluation_runs.csv", per_run.to_csv(index=False))
+    atomic_write_text(args.out / "evaluation.csv", variants.to_csv(index=False))
+    atomic_write_text(args.out / "evaluation_vs_reference.csv", comparisons.to_csv(index=False))
+    eval_header = (f"Final checkpoints, {args.episodes} deterministic episodes each (seeds 12345-{12345 + args.episodes - 1}); "
+                   f"made by `python benchmarks/schedule_study.py --episodes {args.episodes}`.")
+    atomic_write_text(args.out / "evaluation.md", to_markdown(variants, comparisons, reference, eval_header))
+    imitation_figure(variants, args.out / "imitation.png")
+    print((args.out / "ablation.md").read_text())
+    print((args.out / "evaluation.md").read_text())
+
+
+if __name__ == "__main__":
+    main()
