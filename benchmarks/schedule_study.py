@@ -104,7 +104,7 @@ def to_markdown(variants: pd.DataFrame, comparisons: pd.DataFrame, reference: st
     for _, c in comparisons.iterrows():
         lines.append(f"| {c['variant']} | {FIGURES[c['figure']]} | "
                      f"{_cell(c['difference'], c['ci95_low'], c['ci95_high'], 3 if '.' in c['figure'] else 1)} | "
-                     f"{c['p_value']:.3f} |")
+                     f"{'n/a' if np.isnan(c['p_value']) else format(c['p_value'], '.3f')} |")
     return "\n".join(lines) + "\n"
 
 
