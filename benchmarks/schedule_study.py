@@ -14,7 +14,9 @@ For the finished runs of the ablation (`decentral ablate --config CONFIG`, run f
    (mean r_P and r_V of report eq. 1 per joint over each episode); per variant the mean over seeds with its 95%
    Student-t interval, and each variant minus the reference with Welch's interval and p-value.
    Writes evaluation.md, evaluation.csv (per variant), evaluation_vs_reference.csv, evaluation_runs.csv (per run)
-   and imitation.png (per-joint r_P and r_V, mean over seeds and 95% interval).
+   and imitation.png (per-joint r_P and r_V, mean over seeds and 95% interval);
+3. shaped_returns.png: each joint's training reward (its shaped return per episode, mean over the iterations'
+   finished episodes, smoothed over 10 iterations) over training, per variant.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ import pandas as pd  # noqa: E402
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from decentral.ablation.aggregate import RunRef, aggregate  # noqa: E402
+from decentral.ablation.aggregate import RunRef, aggregate, load_curve, phase_changes  # noqa: E402
 from decentral.ablation.spec import load_ablation  # noqa: E402
 from decentral.ablation.stats import compare, mean_ci  # noqa: E402
 from decentral.evaluation.policy import load_trained_policy  # noqa: E402
@@ -129,6 +131,38 @@ def imitation_figure(variants: pd.DataFrame, out: Path) -> Path:
     return out
 
 
+def _smoothed(curve: pd.DataFrame, column: str, grid: np.ndarray) -> np.ndarray:
+    """The column's mean over the episodes of the last 10 iterations that finished one, on the env-step grid."""
+    rows = curve[curve[column].notna()]
+    smooth = rows[column].rolling(10, min_periods=1).mean()
+    return np.interp(grid, rows["env_steps"], smooth, left=np.nan)
+
+
+def shaped_return_figure(runs: dict[str, list[RunRef]], out: Path) -> Path:
+    """Each joint's training reward (its shaped return: what that agent maximises) over training, per variant."""
+    fig, axes = plt.subplots(1, len(AGENTS), figsize=(16, 3.8), sharey=True)
+    for variant, refs in runs.items():
+        curves = [load_curve(r) for r in refs]
+        grid = np.linspace(0, min(c["env_steps"].iloc[-1] for c in curves), 200)
+        for ax, agent in zip(axes, AGENTS):
+            values = np.array([_smoothed(c, f"shaped_return.{agent}", grid) for c in curves])
+            mean = values.mean(0)
+            line, = ax.plot(grid, mean, label=variant)
+            if len(refs) > 1:
+                bands = [mean_ci(col) for col in values.T]
+                ax.fill_between(grid, [b.low for b in bands], [b.high for b in bands], color=line.get_color(),
+                                alpha=0.15)
+            for step in phase_changes(curves[0]):
+                ax.axvline(step, color=line.get_color(), linestyle="--", linewidth=1, alpha=0.6)
+            ax.set(title=f"{agent}: training reward per episode", xlabel="env steps")
+    axes[0].set_ylabel("shaped return (mean over seeds, 95% band)")
+    axes[-1].legend(fontsize=8)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, format="png", dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--config", type=Path, default=REPO / "configs" / "ablation_schedule.yaml")
@@ -165,6 +199,7 @@ def main() -> None:
                    f"made by `python benchmarks/schedule_study.py --episodes {args.episodes}`.")
     atomic_write_text(args.out / "evaluation.md", to_markdown(variants, comparisons, reference, eval_header))
     imitation_figure(variants, args.out / "imitation.png")
+    shaped_return_figure(runs, args.out / "shaped_returns.png")
     print((args.out / "ablation.md").read_text())
     print((args.out / "evaluation.md").read_text())
 
