@@ -16,6 +16,8 @@ BENCHMARKS = {
     "learning": "return vs env steps per seed of labelled settings (default: default config vs MLP baseline)",
     "update_profile": "seconds per phase of one PPO update, decentral (chunked or not) vs MLP baseline",
     "init_gradients": "first-update gradient norm and chaos growth of each BrainRNN initialisation",
+    "sequence_blocks": "dense vs CSR edge blocks in the training sequence pass, per block and for the union",
+    "schedule_study": "tables, learning curves and per-run evaluation (imitation per joint) of an ablation",
 }
 
 
