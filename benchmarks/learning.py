@@ -91,7 +91,7 @@ def plot_runs(runs: dict[str, list[Path]], out: Path, threshold: float) -> Path:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from decentral.ablation.stats import mean_ci
+    from decentral.ablation.stats import mean_ci_band
     from decentral.io import atomic_path
 
     fig, ax = plt.subplots(figsize=(8, 4.5))
@@ -106,9 +106,7 @@ def plot_runs(runs: dict[str, list[Path]], out: Path, threshold: float) -> Path:
             ax.plot(grid, row, color=color, linewidth=0.7, alpha=0.5)
         ax.plot(grid, values.mean(0), color=color, linewidth=2, label=f"{label}: mean of {len(curves)} seed(s)")
         if len(curves) >= 3:
-            bands = [mean_ci(col) if not np.isnan(col).any() else None for col in values.T]
-            ax.fill_between(grid, [b.low if b else np.nan for b in bands], [b.high if b else np.nan for b in bands],
-                            color=color, alpha=0.15)
+            ax.fill_between(grid, *mean_ci_band(values), color=color, alpha=0.15)
     ax.set(xlabel="env steps", ylabel="mean return (last 100 training episodes)",
            title="learning: return vs env steps (thin: each seed)")
     ax.legend(fontsize=8)

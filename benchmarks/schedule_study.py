@@ -35,19 +35,21 @@ import pandas as pd  # noqa: E402
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from decentral.ablation.aggregate import RunRef, aggregate, load_curve, phase_changes  # noqa: E402
+from decentral.ablation.aggregate import (  # noqa: E402
+    RunRef, aggregate, comparison_table, load_curve, phase_changes, variant_table)
 from decentral.ablation.spec import load_ablation  # noqa: E402
-from decentral.ablation.stats import compare, mean_ci  # noqa: E402
+from decentral.ablation.stats import mean_ci_band  # noqa: E402
 from decentral.evaluation.policy import load_trained_policy  # noqa: E402
 from decentral.evaluation.rollout import run_episode, summarise  # noqa: E402
 from decentral.io import atomic_path, atomic_write_text  # noqa: E402
 from envs.joint_walker.spec import AGENTS  # noqa: E402
 
-FIGURES = {  # column -> label
-    "eval_return": "native return (evaluation)",
-    "distance": "distance walked",
-    "fall_rate": "falls per episode",
-    **{f"{term}.{agent}": f"imitation r_{term[0].upper()} {agent}" for agent in AGENTS for term in ("pose", "velocity")},
+FIGURES = {  # column -> (label, test of its p-value), as decentral.ablation.aggregate.FIGURES
+    "eval_return": ("native return (evaluation)", "welch"),
+    "distance": ("distance walked", "welch"),
+    "fall_rate": ("falls per episode", "welch"),
+    **{f"{term}.{agent}": (f"imitation r_{term[0].upper()} {agent}", "welch")
+       for agent in AGENTS for term in ("pose", "velocity")},
 }
 
 
@@ -60,29 +62,6 @@ def evaluate_run(ref: RunRef, episodes: int) -> dict:
     for agent, terms in summary["imitation"].items():
         row.update({f"{term}.{agent}": value for term, value in terms.items()})
     return row
-
-
-def per_variant(runs: pd.DataFrame) -> pd.DataFrame:
-    rows = []
-    for variant, group in runs.groupby("variant", sort=False):
-        row = {"variant": variant, "seeds": len(group)}
-        for column in FIGURES:
-            ci = mean_ci(group[column])
-            row.update({f"{column}_mean": ci.mean, f"{column}_ci95_low": ci.low, f"{column}_ci95_high": ci.high})
-        rows.append(row)
-    return pd.DataFrame(rows)
-
-
-def against(runs: pd.DataFrame, reference: str) -> pd.DataFrame:
-    base = runs[runs["variant"] == reference]
-    rows = []
-    for variant, group in runs.groupby("variant", sort=False):
-        if variant != reference:
-            for column in FIGURES:
-                c = compare(group[column], base[column], test="welch")
-                rows.append({"variant": variant, "figure": column, "difference": c.difference, "ci95_low": c.low,
-                             "ci95_high": c.high, "p_value": c.p_value, "test": c.test})
-    return pd.DataFrame(rows)
 
 
 def _cell(mean: float, low: float, high: float, digits: int) -> str:
@@ -104,7 +83,7 @@ def to_markdown(variants: pd.DataFrame, comparisons: pd.DataFrame, reference: st
               "episodes.", "", f"Each variant minus `{reference}` (Welch's t interval and two-sided p):", "",
               "| variant | figure | difference [95% CI] | p |", "|---|---|---|---|"]
     for _, c in comparisons.iterrows():
-        lines.append(f"| {c['variant']} | {FIGURES[c['figure']]} | "
+        lines.append(f"| {c['variant']} | {FIGURES[c['figure']][0]} | "
                      f"{_cell(c['difference'], c['ci95_low'], c['ci95_high'], 3 if '.' in c['figure'] else 1)} | "
                      f"{'n/a' if np.isnan(c['p_value']) else format(c['p_value'], '.3f')} |")
     return "\n".join(lines) + "\n"
@@ -149,9 +128,7 @@ def shaped_return_figure(runs: dict[str, list[RunRef]], out: Path) -> Path:
             mean = values.mean(0)
             line, = ax.plot(grid, mean, label=variant)
             if len(refs) > 1:
-                bands = [mean_ci(col) for col in values.T]
-                ax.fill_between(grid, [b.low for b in bands], [b.high for b in bands], color=line.get_color(),
-                                alpha=0.15)
+                ax.fill_between(grid, *mean_ci_band(values), color=line.get_color(), alpha=0.15)
             for step in phase_changes(curves[0]):
                 ax.axvline(step, color=line.get_color(), linestyle="--", linewidth=1, alpha=0.6)
             ax.set(title=f"{agent}: training reward per episode", xlabel="env steps")
@@ -190,8 +167,8 @@ def main() -> None:
             print(f"evaluated {ref.variant} seed {ref.seed}: native return {rows[-1]['eval_return']:.1f}, "
                   f"distance {rows[-1]['distance']:.1f}, falls {rows[-1]['fall_rate']:.2f}", flush=True)
     per_run = pd.DataFrame(rows)
-    variants = per_variant(per_run)
-    comparisons = against(per_run, reference)
+    variants = variant_table(per_run, FIGURES)
+    comparisons = comparison_table(per_run, reference, FIGURES)
     atomic_write_text(args.out / "evaluation_runs.csv", per_run.to_csv(index=False))
     atomic_write_text(args.out / "evaluation.csv", variants.to_csv(index=False))
     atomic_write_text(args.out / "evaluation_vs_reference.csv", comparisons.to_csv(index=False))

@@ -24,7 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from decentral.ablation.stats import compare, mean_ci  # noqa: E402
+from decentral.ablation.stats import compare, mean_ci, mean_ci_band  # noqa: E402
 from decentral.errors import UserError  # noqa: E402
 from decentral.io import atomic_path, atomic_write_text  # noqa: E402
 
@@ -80,11 +80,14 @@ def per_run_table(runs: dict[str, list[RunRef]], threshold: float) -> pd.DataFra
     return pd.DataFrame(rows)
 
 
-def variant_table(per_run: pd.DataFrame) -> pd.DataFrame:
+def variant_table(per_run: pd.DataFrame, figures: dict[str, tuple[str, str]] = FIGURES) -> pd.DataFrame:
+    """Per variant: seeds, (runs that reached the threshold,) and each figure's mean and 95% t-interval."""
     rows = []
     for variant, group in per_run.groupby("variant", sort=False):
-        row: dict = {"variant": variant, "seeds": len(group), "reached": int(group["reached"].sum())}
-        for figure in FIGURES:
+        row: dict = {"variant": variant, "seeds": len(group)}
+        if "reached" in group:
+            row["reached"] = int(group["reached"].sum())
+        for figure in figures:
             interval = mean_ci(group[figure])
             row.update({f"{figure}_mean": interval.mean, f"{figure}_ci95_low": interval.low,
                         f"{figure}_ci95_high": interval.high})
@@ -92,13 +95,15 @@ def variant_table(per_run: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def comparison_table(per_run: pd.DataFrame, reference: str) -> pd.DataFrame:
+def comparison_table(per_run: pd.DataFrame, reference: str,
+                     figures: dict[str, tuple[str, str]] = FIGURES) -> pd.DataFrame:
+    """Each variant minus `reference`, per figure: difference, its interval, p-value (the figure's test), seeds."""
     base = per_run[per_run["variant"] == reference]
     rows = []
     for variant, group in per_run.groupby("variant", sort=False):
         if variant == reference:
             continue
-        for figure, (_, test) in FIGURES.items():
+        for figure, (_, test) in figures.items():
             result = compare(group[figure], base[figure], test=test)
             rows.append({"variant": variant, "figure": figure, "difference": result.difference,
                          "ci95_low": result.low, "ci95_high": result.high, "p_value": result.p_value,
@@ -213,16 +218,12 @@ def learning_curves(runs: dict[str, list[RunRef]], out: Path, threshold: float |
         grid = np.linspace(0, min(c["env_steps"].iloc[-1] for c in curves), 200)
         # A run has no mean return before its first finished episode: NaN there, not a made-up value.
         values = np.array([np.interp(grid, c["env_steps"], c["mean_return"], left=np.nan) for c in curves])
-        defined = ~np.isnan(values).any(0)
         mean = values.mean(0)
         line, = ax.plot(grid, mean, label=f"{variant} ({len(refs)} seed{'s' if len(refs) > 1 else ''})")
         for step in phase_changes(curves[0]):  # the schedule's phases start at the same step in every seed
             ax.axvline(step, color=line.get_color(), linestyle="--", linewidth=1, alpha=0.6)
         if len(refs) > 1:
-            bands = [mean_ci(col) if ok else None for col, ok in zip(values.T, defined)]
-            low = np.array([b.low if b else np.nan for b in bands])
-            high = np.array([b.high if b else np.nan for b in bands])
-            ax.fill_between(grid, low, high, color=line.get_color(), alpha=0.2)
+            ax.fill_between(grid, *mean_ci_band(values), color=line.get_color(), alpha=0.2)
     ax.set(xlabel="env steps", ylabel="mean return (last 100 episodes)",
            title=title + "\n(dashed: a schedule phase starts, in the variant's colour)")
     ax.legend(fontsize=8)

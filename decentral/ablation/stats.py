@@ -44,6 +44,17 @@ def mean_ci(values, confidence: float = CONFIDENCE) -> Interval:
     return Interval(mean, float(low), float(high), len(x))
 
 
+def mean_ci_band(values) -> tuple[np.ndarray, np.ndarray]:
+    """Per column of `values` (seeds x points): the 95% t-interval's low and high, NaN where a seed has no value."""
+    values = np.asarray(values, dtype=float)
+    low, high = np.full(values.shape[1], np.nan), np.full(values.shape[1], np.nan)
+    for j, column in enumerate(values.T):
+        if not np.isnan(column).any():
+            interval = mean_ci(column)
+            low[j], high[j] = interval.low, interval.high
+    return low, high
+
+
 @dataclass(frozen=True)
 class Comparison:
     """`variant - reference`: difference in mean, its interval, a p-value and the test that gave it."""
