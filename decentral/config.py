@@ -222,6 +222,14 @@ class RunConfig:
     """Seed for torch, numpy and the environments."""
     save_interval: int = 25
     """Write a checkpoint every this many iterations (and at the end, and on Ctrl-C)."""
+    eval_interval: int = 50
+    """Evaluate the deterministic policy every this many iterations and at the end (0: never); the best
+    evaluation so far is kept as `checkpoints/best.pt` (`decentral.runners.evaluation`)."""
+    eval_episodes: int = 3
+    """Deterministic episodes per evaluation during training."""
+    eval_seed: int = 1_000_000
+    """Episode i of every evaluation during training uses seed eval_seed + i (training never seeds an episode
+    there; `decentral evaluate` defaults to other seeds, 12345 + i, for a fresh estimate)."""
     torch_threads: int = 1
     """torch intra-op threads (1 is fastest for these small networks)."""
     export: bool = True
@@ -433,6 +441,9 @@ _SEED_MAX = 2**32 - 1  # numpy's legacy seeding (np.random.seed) accepts [0, 2**
 RANGES: dict[str, tuple[typing.Callable[[float], bool], str]] = {
     "run.iterations": (lambda v: v >= 1, ">= 1"),
     "run.seed": (lambda v: 0 <= v <= _SEED_MAX, "in [0, 2**32 - 1]"),
+    "run.eval_interval": (lambda v: v >= 0, ">= 0 (0: no evaluation during training)"),
+    "run.eval_episodes": (lambda v: 1 <= v <= 1000, "in [1, 1000]"),
+    "run.eval_seed": (lambda v: 0 <= v <= _SEED_MAX - 1000, "in [0, 2**32 - 1001]"),
     "brain.seed": (lambda v: 0 <= v <= _SEED_MAX, "in [0, 2**32 - 1]"),
     "connectome.synthetic_seed": (lambda v: 0 <= v <= _SEED_MAX, "in [0, 2**32 - 1]"),
     "connectome.min_weight": (lambda v: v >= 1, "a synapse count >= 1"),

@@ -20,3 +20,11 @@ def add_config_options(parser: argparse.ArgumentParser, default: str | None = DE
 
 def config_from_args(args: argparse.Namespace) -> Config:
     return load_config(args.config, args.overrides)
+
+
+def add_checkpoint_option(parser: argparse.ArgumentParser) -> None:
+    """`--checkpoint best|latest|ITERATION|PATH`, resolved by `decentral.evaluation.checkpoint_choice`."""
+    parser.add_argument("--checkpoint", default=None, metavar="best|latest|N|PATH",
+                        help="which checkpoint: best (checkpoints/best.pt, the best evaluation during training), "
+                             "latest (the newest checkpoints/model_N.pt), an iteration N (model_N.pt) or a "
+                             "checkpoint file (default: best where the run has one, else latest)")

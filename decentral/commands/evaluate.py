@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from decentral.commands.common import add_checkpoint_option
 from decentral.errors import UserError
 
 
@@ -14,7 +15,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "evaluate", help="evaluate a trained run (statistics, figures, video)",
         description=(
-            "Run the deterministic policy of RUN_DIR's latest readable checkpoint for N episodes and report the "
+            "Run the deterministic policy of a checkpoint of RUN_DIR (--checkpoint; default: checkpoints/best.pt, "
+            "the best evaluation during training, where the run has one, else the latest readable "
+            "checkpoints/model_N.pt) for N episodes and report the "
             "mean return and its sample standard deviation over episodes, distance walked, falls, episode "
             "length and the per-joint imitation score (mean r_P and r_V of report eq. 1 per joint over each "
             "episode, against the run's reference gait). Writes into RUN_DIR/eval/ (or --out): summary.json, "
@@ -30,7 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "trained default config; figures go to runs/pretrained-NAME/eval unless --out)")
     parser.add_argument("--episodes", type=int, default=5, help="evaluation episodes (default 5)")
     parser.add_argument("--seed", type=int, default=12345, help="seed of the first episode; episode i uses seed+i")
-    parser.add_argument("--checkpoint", type=Path, default=None, help="a specific checkpoint (default: latest)")
+    add_checkpoint_option(parser)
     parser.add_argument("--out", type=Path, default=None, metavar="DIR",
                         help="folder for the summary and figures (default: RUN_DIR/eval)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -82,7 +85,8 @@ def run(args: argparse.Namespace) -> int:
                 for i in range(args.episodes)]
     summary = summarise(episodes)
     summary.update({"run_dir": str(args.run_dir), "checkpoint": str(policy.checkpoint),
-                    "iteration": policy.iteration, "seed": args.seed, "checkpoint_notes": policy.notes})
+                    "iteration": policy.iteration, "checkpoint_choice": policy.choice, "seed": args.seed,
+                    "checkpoint_notes": policy.notes})
     out.mkdir(parents=True, exist_ok=True)
     reference = load_reference(policy.config)
     first = episodes[0]
@@ -101,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
+        print(f"checkpoint {policy.choice}")
         print(f"{args.run_dir} (iteration {policy.iteration}): return {format_return(summary)}, mean distance "
               f"{summary['mean_distance']:.1f}, falls {summary['falls']} of {summary['episodes']}, mean length "
               f"{summary['mean_length']:.0f} steps")

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from decentral.commands.common import add_checkpoint_option
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
@@ -23,7 +25,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--episodes", type=int, default=3, help="evaluation episodes per condition (default 3)")
     parser.add_argument("--k", type=int, default=5, help="interneurons silenced per network (default 5)")
     parser.add_argument("--seed", type=int, default=12345, help="seed of the first episode; episode i uses seed+i")
-    parser.add_argument("--checkpoint", type=Path, default=None, help="a specific checkpoint (default: latest)")
+    add_checkpoint_option(parser)
     parser.set_defaults(func=run)
 
 
@@ -32,6 +34,7 @@ def run(args: argparse.Namespace) -> int:
 
     report = inspect_run(args.run_dir, episodes=args.episodes, k=args.k, seed=args.seed, checkpoint=args.checkpoint)
     silencing = report["silencing"]
+    print(f"checkpoint {report['checkpoint_choice']}")
     print(f"{args.run_dir} (iteration {report['iteration']}): unsilenced return {silencing['unsilenced_return']:.1f} "
           f"over {report['episodes']} episodes")
     for name, entry in silencing["networks"].items():

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from decentral.commands.common import add_checkpoint_option
 from decentral.errors import UserError
 
 
@@ -20,7 +21,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      "period by autocorrelation and write one cycle (angles, speeds, hull velocity, actions)."))
     record.add_argument("run_dir", type=Path, metavar="RUN_DIR")
     record.add_argument("--out", type=Path, required=True, metavar="FILE.npz")
-    record.add_argument("--checkpoint", type=Path, default=None, help="a specific checkpoint (default: latest)")
+    add_checkpoint_option(record)
     record.add_argument("--seed", type=int, default=0, help="environment seed (default 0)")
     record.add_argument("--steps", type=int, default=800, help="steps to run (default 800)")
     record.add_argument("--skip", type=int, default=200, help="start-up steps left out (default 200)")

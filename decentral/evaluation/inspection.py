@@ -98,7 +98,7 @@ def readout_summary(first: NetworkTrace, readout: np.ndarray) -> dict:
 
 
 def inspect_run(run_dir: Path, episodes: int = 3, k: int = 5, seed: int = 12345,
-                checkpoint: Path | None = None) -> dict:
+                checkpoint: Path | str | None = None) -> dict:
     if episodes < 1:
         raise UserError(f"--episodes must be >= 1, got {episodes}")
     if k < 0:
@@ -129,7 +129,7 @@ def inspect_run(run_dir: Path, episodes: int = 3, k: int = 5, seed: int = 12345,
     touch_downs = [figures.touch_downs(first.contacts[:, leg]).tolist() for leg in range(2)]
     report = {
         "run_dir": str(run_dir), "checkpoint": str(policy.checkpoint), "iteration": policy.iteration,
-        "episodes": episodes, "seeds": seeds, "k": k,
+        "checkpoint_choice": policy.choice, "episodes": episodes, "seeds": seeds, "k": k,
         "networks": network_summary(union, first),
         "activity": {"episode_seed": seeds[0], "steps": first.length, "plotted_steps": min(first.length,
                      figures.PLOT_STEPS), "return": first.native_return, "activation": activation,

@@ -13,8 +13,6 @@ from tensordict import TensorDict
 from decentral.algorithms.frozen import hold_frozen_actions
 from decentral.config import Config, config_from_dict
 from decentral.controller.spec import controller_spec_from_dict
-from decentral.errors import UserError
-from decentral.runners.checkpoint import checkpoints_newest_first, load_checkpoint
 from decentral.runners.schedule import RewardSchedule
 from decentral.runners.setup import rsl_train_cfg, walker_options
 from envs.joint_walker import AGENTS
@@ -29,9 +27,11 @@ class TrainedPolicy:
     multi_agent: bool
     learning: np.ndarray
     iteration: int
-    checkpoint: Path
+    checkpoint: Path | None
     notes: list[str] = field(default_factory=list)
     """Why another checkpoint than the newest was used (unreadable newer ones), for the user to see."""
+    choice: str = ""
+    """Which checkpoint this is and why it was chosen (`best.pt: the run's best evaluation, ...`)."""
 
     def reset(self) -> None:
         self.actor.reset(hidden_state=None)
@@ -48,39 +48,8 @@ class TrainedPolicy:
         return np.clip(actions, -1.0, 1.0)
 
 
-def readable_checkpoint(run_dir: Path, checkpoint: Path | None = None) -> tuple[Path, dict, list[str]]:
-    """(path, payload, notes): `checkpoint` if given, else the run's newest checkpoint that can be read.
-
-    An unreadable newest checkpoint (truncated by a full disk, copied in half) is named in `notes` and the
-    previous one is used; if none can be read, the error names the newest.
-    """
-    if checkpoint is not None:
-        return Path(checkpoint), load_checkpoint(checkpoint), []
-    run_dir = Path(run_dir)
-    if not run_dir.is_dir():
-        raise UserError(f"run folder {run_dir} not found")
-    found = checkpoints_newest_first(run_dir)
-    if not found:
-        raise UserError(f"run folder {run_dir} has no checkpoint in {run_dir / 'checkpoints'} (train it first)")
-    notes: list[str] = []
-    for path in found:
-        try:
-            payload = load_checkpoint(path)
-        except UserError as error:
-            notes.append(str(error))
-            continue
-        if notes:
-            skipped = ", ".join(p.name for p in found[: len(notes)])
-            notes.append(f"using {path.name} instead of the unreadable {skipped}")
-        return path, payload, notes
-    more = f" (nor can the {len(found) - 1} older one(s))" if len(found) > 1 else ""
-    raise UserError(f"{notes[0]}{more}")
-
-
-def load_trained_policy(run_dir: Path, checkpoint: Path | None = None) -> TrainedPolicy:
-    path, payload, notes = readable_checkpoint(run_dir, checkpoint)
-    config = config_from_dict(payload["config"], source=f"{path} (stored config)")
-    spec = controller_spec_from_dict(payload["controller_spec"])
+def build_actor(config: Config, spec) -> torch.nn.Module:
+    """A fresh actor for `config` and controller spec (None: the single-agent MLP), as training builds it."""
     cfg = rsl_train_cfg(config, spec)
     env_spec = walker_options(config).spec()
     # The models only need the observation shapes to be built.
@@ -88,11 +57,24 @@ def load_trained_policy(run_dir: Path, checkpoint: Path | None = None) -> Traine
     shapes["state"] = torch.zeros(1, env_spec.state_dim)
     obs = TensorDict(shapes, batch_size=[1])
     actor_class, actor_cfg = resolve_class(cfg["actor"])
-    actor = actor_class(obs, cfg["obs_groups"], "actor", len(AGENTS), **actor_cfg)
+    return actor_class(obs, cfg["obs_groups"], "actor", len(AGENTS), **actor_cfg)
+
+
+def load_trained_policy(run_dir: Path | None, checkpoint: Path | str | None = None) -> TrainedPolicy:
+    """The deterministic policy of a run's checkpoint: `checkpoint` is a `--checkpoint` choice (best, latest,
+    an iteration number or a file; `decentral.evaluation.checkpoint_choice`), None for the run's default."""
+    from decentral.evaluation.checkpoint_choice import choose_checkpoint
+
+    chosen = choose_checkpoint(run_dir, checkpoint)
+    payload = chosen.payload
+    config = config_from_dict(payload["config"], source=f"{chosen.path} (stored config)")
+    spec = controller_spec_from_dict(payload["controller_spec"])
+    actor = build_actor(config, spec)
     actor.load_state_dict(payload["algorithm"]["actor_state_dict"])
     actor.eval()
     schedule = RewardSchedule.for_config(config)
     phase = payload.get("phase")
     learning = schedule.learning(phase if phase is not None else 0)
     return TrainedPolicy(config=config, actor=actor, multi_agent=spec is not None, learning=learning,
-                         iteration=int(payload["iteration"]), checkpoint=path, notes=notes)
+                         iteration=int(payload["iteration"]), checkpoint=chosen.path, notes=chosen.notes,
+                         choice=chosen.reason)

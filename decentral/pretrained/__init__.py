@@ -18,7 +18,7 @@ from decentral.errors import UserError
 from decentral.io import atomic_path
 
 PRETRAINED_DIR = Path(__file__).resolve().parent
-KEPT_KEYS = ("iteration", "phase", "env_steps", "controller_kind", "controller_spec", "config")
+KEPT_KEYS = ("iteration", "phase", "env_steps", "controller_kind", "controller_spec", "config", "evaluation")
 
 
 def available() -> list[str]:

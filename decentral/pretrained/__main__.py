@@ -18,7 +18,8 @@ from decentral.pretrained import PRETRAINED_DIR, ship_run
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m decentral.pretrained", description=__doc__)
     parser.add_argument("run_dir", type=Path)
-    parser.add_argument("--checkpoint", type=Path, default=None, help="default: the run's latest")
+    parser.add_argument("--checkpoint", default=None, metavar="best|latest|N|PATH",
+                        help="default: the run's best.pt where it has one, else its latest checkpoint")
     parser.add_argument("--name", default="default")
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--command", default="", help="the command that trained the run, for the provenance")
@@ -41,7 +42,7 @@ Shipped with the package; evaluate it with `decentral evaluate --pretrained {arg
 
 - Trained by the project: `{args.command or '(command not recorded)'}`
 - Run folder it came from: `{args.run_dir}`, checkpoint `{policy.checkpoint.name}` (iteration {policy.iteration},
-  {steps:,} env steps), seed run.seed = {config.run.seed}, brain.seed = {config.brain.seed}
+  {steps:,} env steps; chosen as {policy.choice}), seed run.seed = {config.run.seed}, brain.seed = {config.brain.seed}
 - Wiring: connectome.source = `{config.connectome.source}`{' (synthetic MANC-like, not real fly wiring)'
   if config.connectome.source == 'synthetic' else ''}, coordination `{config.brain.coordination}`,
   init `{config.brain.init}`, hip-knee edges `{config.connectome.hip_knee_edges}`

@@ -59,7 +59,8 @@ def remove_stale_temp_files(run_dir: Path) -> list[Path]:
     `.<target>.<random>.tmp`): a checkpoint, the exported policy or config.yaml. The named files beside them
     are all complete, so nothing is lost."""
     run_dir = Path(run_dir)
-    patterns = [(run_dir / "checkpoints", ".model_*.tmp"), (run_dir / "exported", ".policy.*.tmp"),
+    patterns = [(run_dir / "checkpoints", ".model_*.tmp"), (run_dir / "checkpoints", ".best.*.tmp"),
+                (run_dir / "exported", ".policy.*.tmp"),
                 (run_dir, ".config.yaml.*.tmp")]
     removed = []
     for folder, pattern in patterns:
@@ -89,3 +90,37 @@ def load_checkpoint(path: Path) -> dict:
     if missing:
         raise UserError(f"checkpoint {path} is not a decentral checkpoint (missing {', '.join(sorted(missing))})")
     return payload
+
+
+# -- the best checkpoint ------------------------------------------------------------------------------
+# `checkpoints/best.pt` is a whole checkpoint (resumable like model_N.pt) plus an `evaluation` entry: the
+# figures of the evaluation during training that made it the best so far. `best.json` beside it repeats those
+# figures for people and scripts; best.pt is the record (written first, so a kill between the two leaves a
+# best.pt whose figures are its own).
+
+BEST_NAME = "best.pt"
+
+
+def best_checkpoint_path(run_dir: Path) -> Path:
+    return Path(run_dir) / "checkpoints" / BEST_NAME
+
+
+def save_best_checkpoint(run_dir: Path, payload: dict, evaluation: dict) -> Path:
+    """Write `best.pt` (payload + its evaluation) and then `best.json`, each atomically."""
+    import json
+
+    from decentral.io import atomic_write_text
+
+    path = best_checkpoint_path(run_dir)
+    save_checkpoint(path, {**payload, "evaluation": evaluation})
+    atomic_write_text(path.with_suffix(".json"), json.dumps(
+        {"iteration": payload["iteration"], "env_steps": payload.get("env_steps"), **evaluation}, indent=2) + "\n")
+    return path
+
+
+def best_evaluation(run_dir: Path) -> dict | None:
+    """The evaluation figures stored in the run's `best.pt`, or None when it has none."""
+    path = best_checkpoint_path(run_dir)
+    if not path.is_file():
+        return None
+    return load_checkpoint(path).get("evaluation")

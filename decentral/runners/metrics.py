@@ -41,6 +41,8 @@ class MetricsLogger:
         if self.columns is None:
             self.columns = list(row)
             atomic_write_text(self.path, ",".join(self.columns) + "\n")
+        elif any(column not in self.columns for column in row):
+            self._add_columns([column for column in row if column not in self.columns])
         with self.path.open("a") as f:
             f.write(",".join(_fmt(row.get(c, "")) for c in self.columns) + "\n")
         if self.writer is not None:
@@ -48,6 +50,15 @@ class MetricsLogger:
             for key, value in row.items():
                 if key != "iteration" and isinstance(value, (int, float)) and value == value:
                     self.writer.add_scalar(key.replace(".", "/"), value, step)
+
+    def _add_columns(self, new: list[str]) -> None:
+        """A resumed run logs columns its metrics.csv lacks (written by an older version): add them, empty in the
+        rows already there, so that no figure is dropped."""
+        with self.path.open() as f:
+            rows = list(csv.reader(f))
+        self.columns = self.columns + new
+        lines = [",".join(self.columns)] + [",".join(r + [""] * len(new)) for r in rows[1:] if r]
+        atomic_write_text(self.path, "\n".join(lines) + "\n")
 
     def text(self, tag: str, text: str, step: int) -> None:
         if self.writer is not None:

@@ -21,7 +21,7 @@ from decentral.errors import UserError
 #: Config keys a resume may change: the budget, how progress is shown and saved, and how many processes step
 #: the environments (same results for any count: tests/test_env_vector.py), nothing that changes what is learned.
 CHANGEABLE_ON_RESUME = ("run.iterations", "run.progress", "run.save_interval", "run.torch_threads", "run.export",
-                        "env.workers")
+                        "env.workers", "run.eval_interval", "run.eval_episodes")
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,9 @@ One iteration, top to bottom (`train`, then `rollout_and_update`):
 1. apply the schedule phase of this iteration (which agents learn, their reward weights);
 2. roll out `num_steps_per_env` steps in every environment (`alg.act` -> `env.step` -> `alg.process_env_step`);
 3. compute per-agent returns and advantages (`alg.compute_returns`) and update (`alg.update`);
-4. log a row to `metrics.csv` / TensorBoard, advance the progress bar, checkpoint every `save_interval`.
+4. every `eval_interval` iterations and at the end, evaluate the deterministic policy on seeds training never
+   uses (`decentral.runners.evaluation`) and keep the best so far as `checkpoints/best.pt`;
+5. log a row to `metrics.csv` / TensorBoard, advance the progress bar, checkpoint every `save_interval`.
 
 The algorithm, storage, models and observation normalisation come from rsl_rl (plus the vector-reward
 subclasses), built with rsl_rl's own construction function (`construct_algorithm`). The runner owns them
@@ -35,14 +37,17 @@ from decentral.config import Config, save_config
 from decentral.controller.spec import ControllerSpec, controller_spec_from_dict
 from decentral.errors import UserError
 from decentral.runners.checkpoint import (
+    best_evaluation,
     checkpoint_path,
     latest_checkpoint,
     load_checkpoint,
     remove_stale_temp_files,
     rng_state,
+    save_best_checkpoint,
     save_checkpoint,
     set_rng_state,
 )
+from decentral.runners.evaluation import EVAL_COLUMNS, TrainingEvaluation, TrainingEvaluator
 from decentral.runners.metrics import MetricsLogger
 from decentral.runners.schedule import RewardSchedule
 from decentral.runners.setup import controller_spec_for, make_vec_env, rsl_train_cfg
@@ -76,6 +81,9 @@ class DecentralRunner:
         self.phase: int | None = None
         self.env_steps = 0
         self.returns_window: deque[float] = deque(maxlen=100)
+        self.evaluator = TrainingEvaluator(config, self.controller_spec) if config.run.eval_interval else None
+        self.best: dict | None = None
+        """The evaluation figures of `checkpoints/best.pt` (the best evaluation so far), None before the first."""
 
     # -- schedule ---------------------------------------------------------------------------------
 
@@ -145,6 +153,7 @@ class DecentralRunner:
             self.load_checkpoint(resume_from)
             tqdm.write(f"resuming {self.run_dir} from {resume_from.name} "
                        f"(iteration {self.current_learning_iteration})")
+        self.best = best_evaluation(self.run_dir) if resume_from is not None else None  # resume keeps the best
         # Only now: a resume whose checkpoint fails to load must leave the run's config.yaml as it was.
         save_config(self.config, self.run_dir / "config.yaml")
         metrics = MetricsLogger(self.run_dir)
@@ -163,9 +172,16 @@ class DecentralRunner:
                 self._check_finite(iteration, losses)
                 batch = self.env.num_envs * self.cfg["num_steps_per_env"]
                 row = self._metrics_row(iteration, self.env_steps + batch, losses, collect_time, iteration_time)
+                evaluation = None
+                if self.evaluator is not None and self.evaluator.due(iteration + 1, total_iterations):
+                    evaluation = self.evaluate(iteration + 1, self.env_steps + batch)
+                    row.update(evaluation.columns())
+                    metrics.text("evaluation", evaluation.line(), iteration)
                 metrics.log(row)
                 # Counted as done only once logged: an interrupt before this line redoes the iteration.
                 self.env_steps, self.current_learning_iteration = self.env_steps + batch, iteration + 1
+                if evaluation is not None:
+                    self.keep_if_best(evaluation)
                 bar.update(1)
                 bar.set_postfix(steps=self.env_steps, sps=f"{row['steps_per_s']:.0f}",
                                 ret=f"{row['mean_return']:.1f}", phase=self.phase)
@@ -187,6 +203,24 @@ class DecentralRunner:
         if self.config.run.export:
             self.export_policy(self.run_dir / "exported")
         return last_saved
+
+    def evaluate(self, iterations_done: int, env_steps: int) -> TrainingEvaluation:
+        """Deterministic episodes of the policy after `iterations_done` iterations (training's RNG untouched)."""
+        learning = self.schedule.learning(self.phase) if self.env.multi_agent else np.ones(len(AGENTS), bool)
+        evaluation = self.evaluator.evaluate(self.alg.get_policy(), learning, iterations_done, env_steps)
+        return evaluation
+
+    def keep_if_best(self, evaluation: TrainingEvaluation) -> None:
+        """Write `best.pt` when `evaluation` beats the best so far (ties keep the earlier checkpoint)."""
+        best = self.best
+        improved = best is None or evaluation.mean_return > best["mean_return"]
+        if improved:
+            save_best_checkpoint(self.run_dir, self.checkpoint_payload(), evaluation.as_dict())
+            self.best = evaluation.as_dict()
+        best = self.best
+        tqdm.write(f"[after {evaluation.iteration} iterations] {evaluation.line()}; "
+                   + ("new best (checkpoints/best.pt)" if improved else
+                      f"best so far {best['mean_return']:.1f} at iteration {best['iteration']}"))
 
     def rollout_and_update(self, obs, between_steps=lambda: None):
         """One PPO iteration: roll out `num_steps_per_env` steps, compute returns, update.
@@ -228,6 +262,7 @@ class DecentralRunner:
         for k, agent in enumerate(AGENTS):
             row[f"shaped_return.{agent}"] = float(shaped[:, k].mean()) if shaped is not None else float("nan")
         row.update({f"loss.{key}": value for key, value in losses.items()})
+        row.update({column: "" for column in EVAL_COLUMNS})  # filled on the iterations that evaluate
         return row
 
     # -- export ---------------------------------------------------------------------------------------

@@ -1,0 +1,92 @@
+"""Evaluation during training: deterministic episodes of the current policy, and the best checkpoint so far.
+
+Every `run.eval_interval` iterations and once at the end, the runner copies the actor's weights into an
+evaluation actor of its own (so the training actor's recurrent state is untouched) and runs
+`run.eval_episodes` deterministic episodes with `decentral evaluate`'s code (`evaluation.rollout.run_episode`)
+on seeds `run.eval_seed + i`, which training never uses. The RNG states of torch, numpy and Python are saved
+before and restored after, so a run trains identically with evaluation on or off.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+
+from decentral.config import Config
+from decentral.runners.checkpoint import rng_state, set_rng_state
+
+#: metrics.csv columns of an evaluation (empty in the rows of iterations without one).
+EVAL_COLUMNS = ("eval_return", "eval_return_std", "eval_falls", "eval_distance", "eval_length", "eval_s")
+
+
+@dataclass(frozen=True)
+class TrainingEvaluation:
+    """The figures of one evaluation during training, of the policy after `iteration` iterations."""
+
+    iteration: int
+    env_steps: int
+    mean_return: float
+    std_return: float | None
+    falls: int
+    mean_distance: float
+    mean_length: float
+    episodes: int
+    seed: int
+    seconds: float
+    returns: list[float]
+
+    def columns(self) -> dict[str, float]:
+        return {"eval_return": self.mean_return,
+                "eval_return_std": float("nan") if self.std_return is None else self.std_return,
+                "eval_falls": self.falls, "eval_distance": self.mean_distance, "eval_length": self.mean_length,
+                "eval_s": self.seconds}
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+    def line(self) -> str:
+        spread = "" if self.std_return is None else f" ± {self.std_return:.1f}"
+        return (f"evaluation: return {self.mean_return:.1f}{spread} (mean ± sample std, {self.episodes} "
+                f"deterministic episodes, seeds {self.seed}-{self.seed + self.episodes - 1}), falls {self.falls}, "
+                f"distance {self.mean_distance:.1f} ({self.seconds:.1f} s)")
+
+
+class TrainingEvaluator:
+    """Evaluates the runner's actor in place; built once per run (the evaluation actor is reused)."""
+
+    def __init__(self, config: Config, controller_spec) -> None:
+        from decentral.evaluation.policy import build_actor
+
+        self.config = config
+        self.multi_agent = controller_spec is not None
+        self.actor = build_actor(config, controller_spec)
+        self.actor.eval()
+
+    def due(self, iterations_done: int, total_iterations: int) -> bool:
+        interval = self.config.run.eval_interval
+        return interval > 0 and (iterations_done % interval == 0 or iterations_done == total_iterations)
+
+    def evaluate(self, actor: torch.nn.Module, learning: np.ndarray, iteration: int,
+                 env_steps: int) -> TrainingEvaluation:
+        from decentral.evaluation.policy import TrainedPolicy
+        from decentral.evaluation.rollout import run_episode, summarise
+
+        start = time.perf_counter()
+        saved = rng_state()
+        try:
+            self.actor.load_state_dict(actor.state_dict())
+            policy = TrainedPolicy(config=self.config, actor=self.actor, multi_agent=self.multi_agent,
+                                   learning=np.array(learning, copy=True), iteration=iteration, checkpoint=None)
+            seed = self.config.run.eval_seed
+            episodes = [run_episode(policy, seed=seed + i) for i in range(self.config.run.eval_episodes)]
+        finally:
+            set_rng_state(saved)
+        summary = summarise(episodes)
+        return TrainingEvaluation(iteration=iteration, env_steps=env_steps, mean_return=summary["mean_return"],
+                                  std_return=summary["std_return"], falls=summary["falls"],
+                                  mean_distance=summary["mean_distance"], mean_length=summary["mean_length"],
+                                  episodes=summary["episodes"], seed=seed, seconds=time.perf_counter() - start,
+                                  returns=summary["returns"])
