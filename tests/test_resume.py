@@ -78,7 +78,7 @@ def test_resume_refuses_a_changed_hyperparameter_and_writes_nothing(run_copy):
     message = one_line_error(cli("train", "--run-dir", str(run_copy), "--resume", "--config", "configs/default.yaml"))
     assert "--config configs/default.yaml changes `env.num_envs` from 4 to 16" in message
     assert (run_copy / "config.yaml").read_bytes() == before
-    assert sorted(p.name for p in (run_copy / "checkpoints").iterdir()) == ["model_1.pt", "model_2.pt"]
+    assert sorted(p.name for p in (run_copy / "checkpoints").iterdir()) == ["best.json", "best.pt", "model_1.pt", "model_2.pt"]
 
 
 def test_resume_accepts_repeating_the_runs_settings(run_copy):

@@ -35,7 +35,7 @@ def test_train_writes_run_folder_and_resume_continues(tmp_path):
     result = train(run_dir, "--set", "run.iterations=3", "--set", "run.save_interval=2")
     assert result.returncode == 0, result.stderr
     assert (run_dir / "config.yaml").is_file()
-    assert sorted(p.name for p in (run_dir / "checkpoints").glob("*.pt")) == ["model_2.pt", "model_3.pt"]
+    assert sorted(p.name for p in (run_dir / "checkpoints").glob("*.pt")) == ["best.pt", "model_2.pt", "model_3.pt"]
     policy = torch.jit.load(str(run_dir / "exported" / "policy.pt"))
     spec = torch.load(run_dir / "checkpoints" / "model_3.pt", weights_only=False)["controller_spec"]
     obs_dim = sum(net["n_inputs"] for net in spec["networks"])
