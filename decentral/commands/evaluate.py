@@ -16,10 +16,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "Run the deterministic policy of RUN_DIR's latest readable checkpoint for N episodes and report the "
             "mean return and its sample standard deviation over episodes, distance walked, falls, episode "
-            "length and the per-joint imitation score (mean r_P and r_V of report eq. 1 per joint over each "
-            "episode, against the run's reference gait). Writes into RUN_DIR/eval/ (or --out): summary.json, "
+            "length, the per-joint imitation score (mean r_P and r_V of report eq. 1 per joint over each "
+            "episode, against the run's reference gait) and the gait measures (swing amplitudes, time at joint "
+            "limits, duty factors, stepping frequencies, hip-hip phase difference, symmetry, and whether the gait "
+            "alternates). Writes into RUN_DIR/eval/ (or --out): summary.json, "
             "training.png (return and losses over training), joint_angles.png, phase_portraits.png and "
-            "actions.png (trained agent vs reference gait), and with --video an episode.gif. --render shows the "
+            "actions.png (trained agent vs reference gait), gait_diagram.png (footfall "
+            "diagram) and hip_phase.png (hip-hip phase difference), and with --video an episode.gif. --render shows the "
             "episodes live in a window instead."
         ),
     )
@@ -52,6 +55,23 @@ def format_imitation(summary: dict) -> str:
     joints = ", ".join(f"{agent} {terms['pose']:.2f}/{terms['velocity']:.2f}"
                        for agent, terms in summary["imitation"].items())
     return f"imitation r_P/r_V per joint (mean over steps and episodes): {joints}"
+
+
+def format_gait(gait: dict) -> list[str]:
+    """Two lines for `decentral evaluate`'s text report."""
+    def phase(value, digits=2):
+        return "n/a" if value is None else f"{value:.{digits}f}"
+
+    swing = ", ".join(f"{a} {m['swing_amplitude']:.2f}" for a, m in gait["joints"].items())
+    limit = ", ".join(f"{a} {m['time_at_limit']:.2f}" for a, m in gait["joints"].items())
+    legs = ", ".join(f"{leg} duty {m['duty_factor']:.2f} {m['stepping_frequency_hz']:.2f} Hz "
+                     f"{m['touch_downs']:.0f} touch-downs" for leg, m in gait["legs"].items())
+    failed = [name for name, c in gait["alternating_criteria"].items() if not c["passed"]]
+    verdict = "yes" if gait["alternating"] else "no (fails " + ", ".join(failed) + ")"
+    return [f"gait (steady part, mean over episodes): swing rad {swing}; time at limit {limit}; {legs}",
+            f"hip-hip phase {phase(gait['hip_phase_difference'])} rad (pi = alternating), resultant "
+            f"{phase(gait['hip_phase_resultant'])}, symmetry index {gait['symmetry_index']['mean']:.2f} "
+            f"(0 = symmetric); alternating: {verdict}"]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -90,6 +110,8 @@ def run(args: argparse.Namespace) -> int:
         figures.joint_angles(first, reference, out / "joint_angles.png"),
         figures.phase_portraits(first, reference, out / "phase_portraits.png"),
         figures.actions(first, reference, out / "actions.png"),
+        figures.gait_diagram(first, out / "gait_diagram.png"),
+        figures.hip_phase(first, out / "hip_phase.png"),
     ]
     metrics = Path(args.run_dir) / "metrics.csv"
     if metrics.is_file():
@@ -105,5 +127,7 @@ def run(args: argparse.Namespace) -> int:
               f"{summary['mean_distance']:.1f}, falls {summary['falls']} of {summary['episodes']}, mean length "
               f"{summary['mean_length']:.0f} steps")
         print(format_imitation(summary))
+        for line in format_gait(summary["gait"]):
+            print(line)
         print(f"wrote {out}/: " + ", ".join(p.name for p in written) + ", summary.json")
     return 0

@@ -3,8 +3,11 @@
 - `training.png`: mean return and losses over training (from `metrics.csv`);
 - `joint_angles.png`: each joint's angle over time;
 - `phase_portraits.png`: hip 0 vs hip 1, knee 0 vs knee 1, and each joint's angle vs angular velocity;
-- `actions.png`: each joint's action (torque command) over time.
-Trained agent solid, reference gait dashed; the per-episode figures show the first `PLOT_STEPS` steps, so a
+- `actions.png`: each joint's action (torque command) over time;
+- `gait_diagram.png`: the footfall diagram, each leg's ground contact over the whole episode as horizontal bars;
+- `hip_phase.png`: both hip angles, and hip_0's minus hip_1's instantaneous phase over the steady part
+  (`decentral.evaluation.gait`) against the alternating band pi +- pi/4.
+Trained agent solid, reference gait dashed; the per-joint figures show the first `PLOT_STEPS` steps, so a
 1600-step episode stays readable. Every file is written atomically.
 """
 
@@ -19,6 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from decentral.evaluation import gait  # noqa: E402
 from decentral.evaluation.rollout import EpisodeTrace  # noqa: E402
 from decentral.io import atomic_path  # noqa: E402
 from envs.joint_walker import AGENTS  # noqa: E402
@@ -31,7 +35,7 @@ def _first_steps(trace: EpisodeTrace) -> EpisodeTrace:
     n = min(trace.length, PLOT_STEPS)
     return EpisodeTrace(joint_angles=trace.joint_angles[:n], joint_speeds=trace.joint_speeds[:n],
                         actions=trace.actions[:n], hull_velocity=trace.hull_velocity[:n], hull_x=trace.hull_x[:n + 1],
-                        native_return=trace.native_return, length=n, fell=trace.fell)
+                        native_return=trace.native_return, length=n, fell=trace.fell, contacts=trace.contacts[:n])
 
 
 def _save(fig, path: Path) -> Path:
@@ -107,6 +111,57 @@ def phase_portraits(trace: EpisodeTrace, reference, out: Path) -> Path:
 
 def actions(trace: EpisodeTrace, reference, out: Path) -> Path:
     return _per_joint_series(_first_steps(trace).actions, reference.actions, "action", out, ylim=(-1.1, 1.1))
+
+
+def _shade_transient(ax, steady_from: int, fps: float) -> None:
+    if steady_from > 0:
+        ax.axvspan(0, steady_from / fps, color="grey", alpha=0.12, lw=0)
+
+
+def gait_diagram(trace: EpisodeTrace, out: Path, fps: float = gait.FPS) -> Path:
+    """Footfall diagram: a bar wherever a leg touches the ground, over the whole episode (time in s); the
+    start-up transient that the gait measures leave out is shaded."""
+    fig, ax = plt.subplots(figsize=(10, 2.4))
+    on = np.asarray(trace.contacts) > 0.5
+    for row, leg in enumerate(gait.LEGS):
+        padded = np.concatenate([[False], on[:, row], [False]])
+        changes = np.flatnonzero(padded[1:] != padded[:-1])  # alternately stance starts and ends
+        bars = [(start / fps, (end - start) / fps) for start, end in zip(changes[::2], changes[1::2])]
+        ax.broken_barh(bars, (row - 0.35, 0.7), color=f"C{row}")
+    _shade_transient(ax, gait.steady_part(trace.length).start, fps)
+    ax.set(yticks=range(len(gait.LEGS)), yticklabels=gait.LEGS, ylim=(-0.6, len(gait.LEGS) - 0.4),
+           xlim=(0, max(trace.length, 1) / fps), xlabel="time (s)",
+           title="footfall diagram: bars = leg on the ground (shaded: start-up transient, not measured)")
+    ax.invert_yaxis()
+    return _save(fig, out)
+
+
+def hip_phase(trace: EpisodeTrace, out: Path, fps: float = gait.FPS) -> Path:
+    """Top: both hip angles over the episode. Bottom: hip_0's minus hip_1's instantaneous (Hilbert) phase over
+    the steady part, with its circular mean and resultant; the band is the alternating target pi +- pi/4."""
+    fig, (angles, phase) = plt.subplots(2, 1, figsize=(10, 5.5), sharex=True)
+    time = np.arange(trace.length) / fps
+    for k in gait.HIPS:
+        angles.plot(time, trace.joint_angles[:, k], lw=0.8, label=AGENTS[k])
+    angles.set(ylabel="hip angle (rad)")
+    angles.legend(fontsize=7, loc="upper right")
+    steady_from = gait.steady_part(trace.length).start
+    for ax in (angles, phase):
+        _shade_transient(ax, steady_from, fps)
+    phase.axhspan(gait.PHASE_TARGET - gait.PHASE_TOLERANCE, gait.PHASE_TARGET + gait.PHASE_TOLERANCE,
+                  color="green", alpha=0.12, lw=0, label="alternating: pi +- pi/4")
+    title = "hip_0 minus hip_1 phase"
+    if trace.length - steady_from >= gait.MIN_PHASE_STEPS:
+        steps, difference = gait.hip_phase_series(trace.joint_angles)
+        mean, resultant = gait.circular_mean(difference)
+        phase.plot(steps / fps, difference, ".", ms=1.5, color="C2", label="per step")
+        phase.axhline(mean, color="k", lw=1, ls="--", label=f"circular mean {mean:.2f} rad")
+        title += f" (steady part): circular mean {mean:.2f} rad, resultant {resultant:.2f}"
+    phase.set(xlim=(0, max(trace.length, 1) / fps), ylim=(0, 2 * np.pi), yticks=[0, np.pi / 2, np.pi, 3 * np.pi / 2, 2 * np.pi],
+              yticklabels=["0", "pi/2", "pi", "3pi/2", "2pi"], ylabel="phase difference (rad)", xlabel="time (s)",
+              title=title)
+    phase.legend(fontsize=7, loc="upper right")
+    return _save(fig, out)
 
 
 def write_gif(frames: list[np.ndarray], out: Path, every: int = 2, fps: int = 25) -> Path:

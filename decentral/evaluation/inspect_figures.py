@@ -13,6 +13,7 @@ import numpy as np  # noqa: E402
 from decentral.brain import BrainRNNUnion  # noqa: E402
 from decentral.evaluation.connectome_weights import EdgeWeights, spearman  # noqa: E402
 from decentral.evaluation.figures import PLOT_STEPS, _save  # noqa: E402
+from decentral.evaluation.gait import touch_downs  # noqa: E402
 from decentral.evaluation.network_trace import NetworkTrace  # noqa: E402
 from decentral.io import atomic_path  # noqa: E402
 from envs.joint_walker import AGENTS  # noqa: E402
@@ -36,12 +37,6 @@ def row_order(union: BrainRNNUnion) -> tuple[np.ndarray, list[tuple[str, int, in
 def _motor_mask(union: BrainRNNUnion) -> np.ndarray:
     return np.concatenate([net.is_motor if net.is_motor is not None else np.zeros(net.n_nodes, bool)
                            for net in union.nets])
-
-
-def touch_downs(contact: np.ndarray) -> np.ndarray:
-    """Steps at which a leg's contact goes from off to on (the start of its stance)."""
-    on = contact > 0.5
-    return np.flatnonzero(on[1:] & ~on[:-1]) + 1
 
 
 def activity_raster(trace: NetworkTrace, union: BrainRNNUnion, activation: str, seed: int, out: Path) -> Path:

@@ -6,15 +6,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from decentral.evaluation.gait import GAIT_KIND, episode_gait, summarise_gait
 from decentral.evaluation.policy import TrainedPolicy
 from decentral.runners.setup import load_reference, walker_options
 from envs.joint_walker import AGENTS, parallel_env
-from envs.joint_walker.spec import JOINT_ANGLE, JOINT_SPEED
+from envs.joint_walker.spec import JOINT_ANGLE, JOINT_SPEED, LEG_CONTACT
 
 
 @dataclass
 class EpisodeTrace:
-    """One episode: per-step joint angles, speeds and actions (agent order), hull x, and its summary."""
+    """One episode: per-step joint angles, speeds and actions (agent order), leg contacts, hull x, and its summary."""
 
     joint_angles: np.ndarray
     joint_speeds: np.ndarray
@@ -28,6 +29,8 @@ class EpisodeTrace:
     """Per step and joint (agent order): r_P of report eq. 1 against the run's reference gait."""
     velocity_rewards: np.ndarray = field(default_factory=lambda: np.zeros((0, len(AGENTS))), repr=False)
     """Per step and joint: r_V of report eq. 1."""
+    contacts: np.ndarray = field(default_factory=lambda: np.zeros((0, len(LEG_CONTACT))), repr=False)
+    """Per step: ground contact (1.0 / 0.0) of leg 0 and leg 1 after the step (observation indices 8, 13)."""
     frames: list[np.ndarray] = field(default_factory=list, repr=False)
 
     @property
@@ -44,7 +47,7 @@ def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, m
     policy.reset()
     walker = env.unwrapped_walker  # hull position and fall flag are not in the observation
     angles, speeds, actions, velocity, hull_x, frames = [], [], [], [], [walker.hull.position.x], []
-    pose, joint_velocity = [], []
+    pose, joint_velocity, contacts = [], [], []
     total, fell = 0.0, False
     state = env.state()
     try:
@@ -59,6 +62,7 @@ def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, m
             raw = state[:24]  # the gym observation the action led to (state may append the phase)
             angles.append(raw[JOINT_ANGLE])
             speeds.append(raw[JOINT_SPEED])
+            contacts.append(raw[list(LEG_CONTACT)])
             velocity.append(raw[2:4])
             actions.append(action)
             hull_x.append(walker.hull.position.x)
@@ -71,7 +75,7 @@ def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, m
     return EpisodeTrace(joint_angles=np.array(angles), joint_speeds=np.array(speeds), actions=np.array(actions),
                         hull_velocity=np.array(velocity), hull_x=np.array(hull_x), native_return=total,
                         length=len(actions), fell=fell, pose_rewards=np.array(pose),
-                        velocity_rewards=np.array(joint_velocity), frames=frames)
+                        velocity_rewards=np.array(joint_velocity), contacts=np.array(contacts), frames=frames)
 
 
 def imitation_score(episode: EpisodeTrace) -> dict[str, dict[str, float]]:
@@ -84,8 +88,10 @@ def summarise(episodes: list[EpisodeTrace]) -> dict:
     """Episode statistics; `std_return` is the sample standard deviation (ddof 1), None for one episode.
 
     `imitation` is the per-joint imitation score: each episode's mean r_P and r_V per joint, then their mean
-    over episodes (`imitation_per_episode` keeps each episode's)."""
+    over episodes (`imitation_per_episode` keeps each episode's). `gait` is the gait measures' summary over the
+    episodes (`decentral.evaluation.gait`, defined in `gait_kind`; `gait_per_episode` keeps each episode's)."""
     returns = np.array([e.native_return for e in episodes])
+    gaits = [episode_gait(e.joint_angles, e.contacts) for e in episodes]
     per_episode = [imitation_score(e) for e in episodes]
     imitation = {agent: {term: float(np.mean([score[agent][term] for score in per_episode]))
                          for term in ("pose", "velocity")} for agent in AGENTS}
@@ -103,4 +109,7 @@ def summarise(episodes: list[EpisodeTrace]) -> dict:
                           "1 = the reference gait's pose / joint speed), then the mean over episodes",
         "imitation_per_episode": [{agent: {term: round(v, 4) for term, v in terms.items()}
                                    for agent, terms in score.items()} for score in per_episode],
+        "gait": summarise_gait(gaits),
+        "gait_kind": GAIT_KIND,
+        "gait_per_episode": gaits,
     }
