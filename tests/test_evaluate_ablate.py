@@ -43,8 +43,10 @@ def test_evaluate_writes_json_figures_and_video(tiny_run):
     for key in ("mean_return", "std_return", "mean_distance", "falls", "mean_length"):
         assert np.isfinite(summary[key])
     assert 1 <= summary["mean_length"] <= 120
+    assert len(summary["gait_per_episode"]) == 2 and isinstance(summary["gait"]["alternating"], bool)
     assert summary["mean_return"] == pytest.approx(np.mean(summary["returns"]), abs=0.01)
-    names = {"joint_angles.png", "phase_portraits.png", "actions.png", "training.png", "episode.gif", "summary.json"}
+    names = {"joint_angles.png", "phase_portraits.png", "actions.png", "gait_diagram.png", "hip_phase.png",
+             "training.png", "episode.gif", "summary.json"}
     assert names <= {p.name for p in (tiny_run / "eval").iterdir()}
     for name in names - {"summary.json"}:
         assert (tiny_run / "eval" / name).stat().st_size > 1000
