@@ -11,8 +11,11 @@ For the finished runs of the ablation (`decentral ablate --config CONFIG`, run f
    the training logs (mean of the last 100 training episodes);
 2. the final checkpoint of every run evaluated over `--episodes` deterministic episodes (seeds 12345 + i, as
    `decentral evaluate`): native BipedalWalker return, distance walked, falls, and the per-joint imitation score
-   (mean r_P and r_V of report eq. 1 per joint over each episode); per variant the mean over seeds with its 95%
-   Student-t interval, and each variant minus the reference with Welch's interval and p-value.
+   (mean r_P and r_V of report eq. 1 per joint over each episode), and the gait measures
+   (`decentral.evaluation.gait`: per-joint swing amplitude, the largest time at a joint limit, the hip-hip phase
+   difference and its resultant, the symmetry index, alternating or not); per variant the mean over seeds with its
+   95% Student-t interval (the circular mean for the phase difference, the count of alternating runs), and each
+   variant minus the reference with Welch's interval and p-value (a permutation test for alternating).
    Writes evaluation.md, evaluation.csv (per variant), evaluation_vs_reference.csv, evaluation_runs.csv (per run)
    and imitation.png (per-joint r_P and r_V, mean over seeds and 95% interval);
 3. shaped_returns.png: each joint's training reward (its shaped return per episode, mean over the iterations'
@@ -39,17 +42,26 @@ from decentral.ablation.aggregate import (  # noqa: E402
     RunRef, aggregate, comparison_table, load_curve, phase_changes, variant_table)
 from decentral.ablation.spec import load_ablation  # noqa: E402
 from decentral.ablation.stats import mean_ci_band  # noqa: E402
+from decentral.evaluation.gait import circular_mean, flat_gait  # noqa: E402
 from decentral.evaluation.policy import load_trained_policy  # noqa: E402
 from decentral.evaluation.rollout import run_episode, summarise  # noqa: E402
 from decentral.io import atomic_path, atomic_write_text  # noqa: E402
 from envs.joint_walker.spec import AGENTS  # noqa: E402
 
+GAIT_FIGURES = {  # gait columns (decentral.evaluation.gait.flat_gait) with a linear mean; the phase is circular
+    **{f"swing.{agent}": (f"swing amplitude {agent} (rad)", "welch") for agent in AGENTS},
+    "at_limit.max": ("largest time at a joint limit", "welch"),
+    "hip_phase_R": ("hip phase resultant", "welch"),
+    "symmetry": ("symmetry index", "welch"),
+    "alternating": ("alternating (fraction of runs)", "permutation"),
+}
 FIGURES = {  # column -> (label, test of its p-value), as decentral.ablation.aggregate.FIGURES
     "eval_return": ("native return (evaluation)", "welch"),
     "distance": ("distance walked", "welch"),
     "fall_rate": ("falls per episode", "welch"),
     **{f"{term}.{agent}": (f"imitation r_{term[0].upper()} {agent}", "welch")
        for agent in AGENTS for term in ("pose", "velocity")},
+    **GAIT_FIGURES,
 }
 
 
@@ -61,6 +73,7 @@ def evaluate_run(ref: RunRef, episodes: int) -> dict:
            "fall_rate": summary["falls"] / summary["episodes"], "episodes": summary["episodes"]}
     for agent, terms in summary["imitation"].items():
         row.update({f"{term}.{agent}": value for term, value in terms.items()})
+    row.update(flat_gait(summary["gait"]))
     return row
 
 
@@ -70,7 +83,30 @@ def _cell(mean: float, low: float, high: float, digits: int) -> str:
     return f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
 
 
-def to_markdown(variants: pd.DataFrame, comparisons: pd.DataFrame, reference: str, header: str) -> str:
+def gait_markdown(variants: pd.DataFrame, per_run: pd.DataFrame) -> list[str]:
+    """The gait table: per variant the mean over seeds [95% interval] and the runs that alternate."""
+    lines = ["", "Gait (`decentral.evaluation.gait`, each run's mean over its evaluation episodes' steady part): "
+             "swing = 5th-95th percentile range of the angle; at limit = the largest fraction of steps a joint "
+             "spends within 0.05 rad of a limit; hip phase = circular mean over seeds of hip_0's minus hip_1's "
+             "Hilbert phase (pi = alternating), R = its mean resultant length; symmetry index 0 = symmetric; "
+             "alternating = runs meeting issue 21's goal (both hips swing >= 0.5 rad, phase within pi +- pi/4 "
+             "with R >= 0.6, no joint at a limit > 20% of the time).", "",
+             "| variant | swing hip_0 | swing hip_1 | swing knee_0 | swing knee_1 | at limit | hip phase (rad) | R | "
+             "symmetry | alternating |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for _, v in variants.iterrows():
+        phases = per_run.loc[per_run["variant"] == v["variant"], "hip_phase"].dropna()
+        phase = f"{circular_mean(phases.to_numpy())[0]:.2f}" if len(phases) else "n/a"
+        runs = per_run.loc[per_run["variant"] == v["variant"], "alternating"]
+        cells = [_cell(v[f"{c}_mean"], v[f"{c}_ci95_low"], v[f"{c}_ci95_high"], 2)
+                 for c in ("swing.hip_0", "swing.hip_1", "swing.knee_0", "swing.knee_1", "at_limit.max")]
+        cells += [phase] + [_cell(v[f"{c}_mean"], v[f"{c}_ci95_low"], v[f"{c}_ci95_high"], 2)
+                            for c in ("hip_phase_R", "symmetry")]
+        lines.append(f"| {v['variant']} | " + " | ".join(cells) + f" | {int(runs.sum())} of {len(runs)} |")
+    return lines
+
+
+def to_markdown(variants: pd.DataFrame, comparisons: pd.DataFrame, reference: str, header: str,
+                per_run: pd.DataFrame) -> str:
     lines = [header, "", "| variant | seeds | native return | distance | falls per episode | imitation r_P "
              "(hip_0, knee_0, hip_1, knee_1) |", "|---|---|---|---|---|---|"]
     for _, v in variants.iterrows():
@@ -80,11 +116,15 @@ def to_markdown(variants: pd.DataFrame, comparisons: pd.DataFrame, reference: st
                                   for c, d in (("eval_return", 1), ("distance", 1), ("fall_rate", 2)))
                      + f" | {pose} |")
     lines += ["", "Mean over seeds [95% Student-t interval]; each seed's value is the mean over its evaluation "
-              "episodes.", "", f"Each variant minus `{reference}` (Welch's t interval and two-sided p):", "",
+              "episodes."]
+    lines += gait_markdown(variants, per_run)
+    lines += ["", f"Each variant minus `{reference}` (Welch's t interval; two-sided p of Welch's test, of a "
+              "permutation test for alternating):", "",
               "| variant | figure | difference [95% CI] | p |", "|---|---|---|---|"]
     for _, c in comparisons.iterrows():
+        digits = 3 if "." in c["figure"] or c["figure"] in GAIT_FIGURES else 1
         lines.append(f"| {c['variant']} | {FIGURES[c['figure']][0]} | "
-                     f"{_cell(c['difference'], c['ci95_low'], c['ci95_high'], 3 if '.' in c['figure'] else 1)} | "
+                     f"{_cell(c['difference'], c['ci95_low'], c['ci95_high'], digits)} | "
                      f"{'n/a' if np.isnan(c['p_value']) else format(c['p_value'], '.3f')} |")
     return "\n".join(lines) + "\n"
 
@@ -165,7 +205,8 @@ def main() -> None:
         for ref in refs:
             rows.append(evaluate_run(ref, args.episodes))
             print(f"evaluated {ref.variant} seed {ref.seed}: native return {rows[-1]['eval_return']:.1f}, "
-                  f"distance {rows[-1]['distance']:.1f}, falls {rows[-1]['fall_rate']:.2f}", flush=True)
+                  f"distance {rows[-1]['distance']:.1f}, falls {rows[-1]['fall_rate']:.2f}, alternating "
+                  f"{bool(rows[-1]['alternating'])}", flush=True)
     per_run = pd.DataFrame(rows)
     variants = variant_table(per_run, FIGURES)
     comparisons = comparison_table(per_run, reference, FIGURES)
@@ -174,7 +215,7 @@ def main() -> None:
     atomic_write_text(args.out / "evaluation_vs_reference.csv", comparisons.to_csv(index=False))
     eval_header = (f"Final checkpoints, {args.episodes} deterministic episodes each (seeds 12345-{12345 + args.episodes - 1}); "
                    f"made by `python benchmarks/schedule_study.py --episodes {args.episodes}`.")
-    atomic_write_text(args.out / "evaluation.md", to_markdown(variants, comparisons, reference, eval_header))
+    atomic_write_text(args.out / "evaluation.md", to_markdown(variants, comparisons, reference, eval_header, per_run))
     imitation_figure(variants, args.out / "imitation.png")
     shaped_return_figure(runs, args.out / "shaped_returns.png")
     print((args.out / "ablation.md").read_text())

@@ -225,12 +225,14 @@ def is_alternating(gait: dict) -> dict:
 
 
 def flat_gait(gait: dict) -> dict[str, float]:
-    """The measures as one flat row (`swing.hip_0`, `at_limit.hip_0`, `duty.leg_0`, `hz.leg_0`, `hip_phase`,
-    `hip_phase_R`, `symmetry`, `alternating`), for tables; NaN for a missing phase."""
+    """The measures as one flat row (`swing.hip_0`, `at_limit.hip_0`, `at_limit.max`, `duty.leg_0`, `hz.leg_0`,
+    `touch_downs.leg_0`, `hip_phase`, `hip_phase_R`, `symmetry`, `alternating` as 1.0 / 0.0), for tables; NaN
+    for a missing phase."""
     row = {}
     for agent, measures in gait["joints"].items():
         row[f"swing.{agent}"] = measures["swing_amplitude"]
         row[f"at_limit.{agent}"] = measures["time_at_limit"]
+    row["at_limit.max"] = max(measures["time_at_limit"] for measures in gait["joints"].values())
     for leg, measures in gait["legs"].items():
         row[f"duty.{leg}"] = measures["duty_factor"]
         row[f"hz.{leg}"] = measures["stepping_frequency_hz"]
