@@ -58,14 +58,15 @@ def format_imitation(summary: dict) -> str:
 
 
 def format_gait(gait: dict) -> list[str]:
-    """Two lines for `decentral evaluate`'s text report."""
-    def phase(value, digits=2):
-        return "n/a" if value is None else f"{value:.{digits}f}"
+    """Two lines for the text report: `gait (steady part, mean over episodes): swing rad hip_0 0.63, ...` and
+    `hip-hip phase 0.13 rad (pi = alternating), resultant 0.09, ...; alternating: no (fails ...)`."""
+    def phase(value):
+        return "n/a" if value is None else f"{value:.2f}"
 
     swing = ", ".join(f"{a} {m['swing_amplitude']:.2f}" for a, m in gait["joints"].items())
     limit = ", ".join(f"{a} {m['time_at_limit']:.2f}" for a, m in gait["joints"].items())
-    legs = ", ".join(f"{leg} duty {m['duty_factor']:.2f} {m['stepping_frequency_hz']:.2f} Hz "
-                     f"{m['touch_downs']:.0f} touch-downs" for leg, m in gait["legs"].items())
+    legs = "; ".join(f"{leg} duty {m['duty_factor']:.2f}, {m['stepping_frequency_hz']:.2f} Hz, "
+                     f"touch-downs {m['touch_downs']:.0f}" for leg, m in gait["legs"].items())
     failed = [name for name, c in gait["alternating_criteria"].items() if not c["passed"]]
     verdict = "yes" if gait["alternating"] else "no (fails " + ", ".join(failed) + ")"
     return [f"gait (steady part, mean over episodes): swing rad {swing}; time at limit {limit}; {legs}",
