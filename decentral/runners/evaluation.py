@@ -18,8 +18,13 @@ import torch
 from decentral.config import Config
 from decentral.runners.checkpoint import rng_state, set_rng_state
 
+#: Gait measures of an evaluation kept in metrics.csv (`decentral.evaluation.gait.flat_gait` names), so that
+#: learning and ablation tables can show how the gait changed over training.
+EVAL_GAIT = ("swing.hip_0", "swing.hip_1", "at_limit.max", "hip_phase", "hip_phase_R", "symmetry", "alternating")
+
 #: metrics.csv columns of an evaluation (empty in the rows of iterations without one).
-EVAL_COLUMNS = ("eval_return", "eval_return_std", "eval_falls", "eval_distance", "eval_length", "eval_s")
+EVAL_COLUMNS = ("eval_return", "eval_return_std", "eval_falls", "eval_distance", "eval_length", "eval_s",
+                *(f"eval_gait.{name}" for name in EVAL_GAIT))
 
 
 @dataclass(frozen=True)
@@ -37,12 +42,14 @@ class TrainingEvaluation:
     seed: int
     seconds: float
     returns: list[float]
+    gait: dict[str, float]
+    """The episodes' gait summary as a flat row (`decentral.evaluation.gait.flat_gait`)."""
 
     def columns(self) -> dict[str, float]:
         return {"eval_return": self.mean_return,
                 "eval_return_std": float("nan") if self.std_return is None else self.std_return,
                 "eval_falls": self.falls, "eval_distance": self.mean_distance, "eval_length": self.mean_length,
-                "eval_s": self.seconds}
+                "eval_s": self.seconds, **{f"eval_gait.{name}": self.gait[name] for name in EVAL_GAIT}}
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -71,6 +78,7 @@ class TrainingEvaluator:
 
     def evaluate(self, actor: torch.nn.Module, learning: np.ndarray, iteration: int,
                  env_steps: int) -> TrainingEvaluation:
+        from decentral.evaluation.gait import flat_gait
         from decentral.evaluation.policy import TrainedPolicy
         from decentral.evaluation.rollout import run_episode, summarise
 
@@ -89,4 +97,4 @@ class TrainingEvaluator:
                                   std_return=summary["std_return"], falls=summary["falls"],
                                   mean_distance=summary["mean_distance"], mean_length=summary["mean_length"],
                                   episodes=summary["episodes"], seed=seed, seconds=time.perf_counter() - start,
-                                  returns=summary["returns"])
+                                  returns=summary["returns"], gait=flat_gait(summary["gait"]))
