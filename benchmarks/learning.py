@@ -5,6 +5,12 @@
     python benchmarks/learning.py --budget 1000000 --out benchmarks/results/bptt \
         --runs "chunk 8 (default)=runs/ablation_coordination/full/seed_*" --runs "chunk 0=runs/bench_bptt/chunk0/seed_*"
 
+Besides the training mean (stochastic policy, last 100 episodes) every run reports its evaluations during training
+(`run.eval_interval`: deterministic episodes on the same seeds for every run; the best of them is `best.pt`, an
+optimistic pick) and, with `--fresh-episodes N` (default 10), a fresh deterministic evaluation of `best.pt` and
+of the final checkpoint on other seeds (`--fresh-seed`, default 2,000,000 + i), with falls and the gait
+measures (`decentral.evaluation.gait`); those results are kept in each run folder's `fresh_eval/` and reused.
+
 `--setting LABEL=CONFIG[:key=value,key=value]` trains (variant LABEL, seed s) as an ordinary `decentral train`
 run under OUT/LABEL/seed_<s>/ with run.seed = brain.seed = s, the same seeds for every setting (finished runs
 are reused, interrupted ones resume: the ablation machinery). `--runs LABEL=GLOB` adds finished run folders as
@@ -23,6 +29,8 @@ import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import json
+
 import pandas as pd
 
 REPO = Path(__file__).resolve().parents[1]
@@ -30,6 +38,7 @@ sys.path.insert(0, str(REPO))
 
 from decentral.ablation.run import RunJob, run_dir_for, train_one  # noqa: E402
 from decentral.config import load_config  # noqa: E402
+from decentral.evaluation.training_evaluations import evaluation_figures  # noqa: E402
 from decentral.io import atomic_write_text  # noqa: E402
 
 
@@ -54,17 +63,55 @@ def train_settings(settings: list[str], seeds: int, budget: int, out: Path, jobs
                 for label, pairs in runs.items()}
 
 
-def per_run(label: str, run_dir: Path, at: list[int], threshold: float) -> dict:
+def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dict:
+    """`decentral evaluate`'s figures of `which` (best / latest) on seeds seed..seed+episodes-1, cached in
+    RUN/fresh_eval/ (keyed by the checkpoint's iteration and the seeds)."""
+    from decentral.evaluation.gait import flat_gait, is_alternating
+    from decentral.evaluation.policy import load_trained_policy
+    from decentral.evaluation.rollout import run_episode, summarise
+
+    policy = load_trained_policy(run_dir, which)
+    cache = run_dir / "fresh_eval" / f"{policy.checkpoint.stem}_{policy.iteration}_{seed}_{episodes}.json"
+    if cache.is_file():
+        return json.loads(cache.read_text())
+    summary = summarise([run_episode(policy, seed=seed + i) for i in range(episodes)])
+    result = {"checkpoint": policy.checkpoint.name, "iteration": policy.iteration, "seed": seed,
+              "episodes": episodes, "mean_return": summary["mean_return"], "std_return": summary["std_return"],
+              "falls": summary["falls"], "mean_distance": summary["mean_distance"],
+              "alternating_episodes": summary["gait"]["alternating_episodes"],
+              "alternating": is_alternating(summary["gait"])["alternating"], **flat_gait(summary["gait"])}
+    cache.parent.mkdir(exist_ok=True)
+    atomic_write_text(cache, json.dumps(result, indent=2) + "\n")
+    return result
+
+
+def per_run(label: str, run_dir: Path, at: list[int], threshold: float, fresh_episodes: int = 0,
+            fresh_seed: int = 2_000_000) -> dict:
     data = pd.read_csv(run_dir / "metrics.csv")
-    seed = int(load_config(run_dir / "config.yaml").run.seed)
-    row = {"setting": label, "seed": seed, "run": str(run_dir), "env_steps": int(data["env_steps"].iloc[-1])}
+    config = load_config(run_dir / "config.yaml")
+    row = {"setting": label, "seed": int(config.run.seed), "run": str(run_dir),
+           "env_steps": int(data["env_steps"].iloc[-1])}
     for steps in at:
         reached = data[data["env_steps"] >= steps]
         row[f"return_at_{steps}"] = float(reached["mean_return"].iloc[0]) if len(reached) else math.nan
     hit = data[data["mean_return"] >= threshold]
     row[f"steps_to_{threshold:g}"] = int(hit["env_steps"].iloc[0]) if len(hit) else math.nan
     row["best_return"] = float(data["mean_return"].max())
+    row.update(evaluation_figures(data, threshold))
+    if fresh_episodes:
+        for which in ("best", "latest"):
+            if which == "best" and not (run_dir / "checkpoints" / "best.pt").is_file():
+                continue  # trained without evaluations: no best.pt to evaluate (evaluate would use the latest)
+            fresh = fresh_evaluation(run_dir, which, fresh_episodes, fresh_seed)
+            row.update({f"fresh_{which}.{key}": value for key, value in fresh.items()
+                        if key in ("iteration", "mean_return", "std_return", "falls", "mean_distance",
+                                   "alternating_episodes", "swing.hip_0", "swing.hip_1", "hip_phase",
+                                   "hip_phase_R", "at_limit.max", "episodes", "seed")})
     return row
+
+
+def _cell(value: float, digits: int = 1) -> str:
+    return "n/a" if value != value else f"{value:,.{digits}f}"
 
 
 def to_markdown(table: pd.DataFrame, at: list[int], threshold: float) -> str:
@@ -77,8 +124,79 @@ def to_markdown(table: pd.DataFrame, at: list[int], threshold: float) -> str:
                   f"{r['best_return']:.1f}"]
         lines.append("| " + " | ".join(cells) + " |")
     lines.append("")
-    lines.append("Return: mean return of the last 100 training episodes, logged at the first iteration whose env-step "
-                 "count reaches the column's figure.")
+    lines.append("Return: mean return of the last 100 training episodes (stochastic policy), logged at the first "
+                 "iteration whose env-step count reaches the column's figure.")
+    if "best_eval_return" in table and table["best_eval_return"].notna().any():
+        lines += ["", evaluation_markdown(table, threshold)]
+    return "\n".join(lines) + "\n"
+
+
+def evaluation_markdown(table: pd.DataFrame, threshold: float) -> str:
+    """Per run: the evaluations during training and (if run) the fresh evaluations of best.pt and the end."""
+    fresh = "fresh_best.mean_return" in table
+    head = ["setting", "seed", "best.pt: evaluation return (iteration)", "end: evaluation return",
+            f"env steps to an evaluation >= {threshold:g}"]
+    if fresh:
+        head += ["best.pt, fresh: return ± sd (falls)", "end, fresh: return ± sd (falls)",
+                 "best.pt, fresh: hip swings / phase (R) / at limit"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for _, r in table.iterrows():
+        if r["best_eval_return"] != r["best_eval_return"]:  # trained without evaluations (run.eval_interval 0)
+            lines.append("| " + " | ".join([r["setting"], str(r["seed"])] + ["n/a"] * (len(head) - 2)) + " |")
+            continue
+        reached = (f"{int(r['eval_steps_to_threshold']):,}" if r["eval_reached"] else
+                   f"not reached in {int(r['final_eval_steps']):,}")
+        cells = [r["setting"], str(r["seed"]), f"{_cell(r['best_eval_return'])} ({int(r['best_eval_steps']):,} steps)",
+                 _cell(r["final_eval_return"]), reached]
+        if fresh:
+            for which in ("best", "latest"):
+                cells.append(f"{_cell(r[f'fresh_{which}.mean_return'])} ± {_cell(r[f'fresh_{which}.std_return'])} "
+                             f"({int(r[f'fresh_{which}.falls'])}/{int(r[f'fresh_{which}.episodes'])})")
+            cells.append(f"{_cell(r['fresh_best.swing.hip_0'], 2)}, {_cell(r['fresh_best.swing.hip_1'], 2)} rad / "
+                         f"{_cell(r['fresh_best.hip_phase'], 2)} ({_cell(r['fresh_best.hip_phase_R'], 2)}) / "
+                         f"{_cell(r['fresh_best.at_limit.max'], 2)}")
+        lines.append("| " + " | ".join(cells) + " |")
+    lines.append("")
+    text = ("Evaluation during training: deterministic episodes every run.eval_interval iterations and at the end, "
+            "on the same seeds for every run (run.eval_seed + i); best.pt is the best of them, picked on those "
+            "seeds, so its figure there is optimistic.")
+    if fresh:
+        r = table.iloc[0]
+        text += (f" Fresh: {int(r['fresh_best.episodes'])} deterministic episodes on other seeds "
+                 f"({int(r['fresh_best.seed'])} + i), mean ± sample std, (falls/episodes); gait on those episodes: "
+                 "5-95% swing range of each hip, hip-hip phase difference (circular mean, rad; pi = alternating) "
+                 "and its resultant R, and the largest fraction of steps any joint spends within 0.05 rad of a limit.")
+    lines.append(text)
+    return "\n".join(lines)
+
+
+def summary_markdown(table: pd.DataFrame, threshold: float) -> str:
+    """Per setting: mean [95% t-interval] over seeds of the evaluation figures, and the runs reaching threshold."""
+    from decentral.ablation.stats import mean_ci
+
+    columns = [("best_eval_return", "best.pt, evaluation during training"),
+               ("fresh_best.mean_return", "best.pt, fresh evaluation"),
+               ("fresh_latest.mean_return", "end, fresh evaluation"),
+               ("final_return", "training mean at the end")]
+    columns = [(c, label) for c, label in columns if c in table]
+    head = ["setting", "seeds"] + [label for _, label in columns] + [f"runs with a best.pt evaluation >= {threshold:g}",
+                                                                    "falls (fresh, best.pt / end)"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for setting, group in table.groupby("setting", sort=False):
+        cells = [setting, str(len(group))]
+        for column, _ in columns:
+            ci = mean_ci(group[column])
+            cells.append(f"{_cell(ci.mean)} [{_cell(ci.low)}, {_cell(ci.high)}]" if ci.low == ci.low
+                         else _cell(ci.mean))
+        cells.append(f"{int((group['best_eval_return'] >= threshold).sum())}/{len(group)}")
+        if "fresh_best.falls" in group:
+            episodes = int(group["fresh_best.episodes"].sum())
+            cells.append(f"{int(group['fresh_best.falls'].sum())}/{episodes} / "
+                         f"{int(group['fresh_latest.falls'].sum())}/{episodes}")
+        else:
+            cells.append("n/a")
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "Mean over seeds [95% Student-t interval]."]
     return "\n".join(lines) + "\n"
 
 
@@ -94,10 +212,12 @@ def plot_runs(runs: dict[str, list[Path]], out: Path, threshold: float) -> Path:
     from decentral.ablation.stats import mean_ci_band
     from decentral.io import atomic_path
 
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    all_curves = {label: [pd.read_csv(d / "metrics.csv") for d in dirs] for label, dirs in runs.items()}
+    evaluated = any("eval_return" in c and c["eval_return"].notna().any() for cs in all_curves.values() for c in cs)
+    fig, axes = plt.subplots(1, 2 if evaluated else 1, figsize=(14 if evaluated else 8, 4.5), squeeze=False)
+    ax = axes[0, 0]
     ax.axhline(threshold, color="grey", linestyle=":", linewidth=1, label=f"return {threshold:g}")
-    for (label, dirs), color in zip(runs.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"]):
-        curves = [pd.read_csv(d / "metrics.csv") for d in dirs]
+    for (label, curves), color in zip(all_curves.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"]):
         if not curves:
             continue
         grid = np.linspace(0, min(c["env_steps"].iloc[-1] for c in curves), 200)
@@ -107,9 +227,24 @@ def plot_runs(runs: dict[str, list[Path]], out: Path, threshold: float) -> Path:
         ax.plot(grid, values.mean(0), color=color, linewidth=2, label=f"{label}: mean of {len(curves)} seed(s)")
         if len(curves) >= 3:
             ax.fill_between(grid, *mean_ci_band(values), color=color, alpha=0.15)
+        if evaluated:  # each run's evaluations during training: the fragile deterministic policy, seed by seed
+            right = axes[0, 1]
+            for i, c in enumerate(curves):
+                points = c[c["eval_return"].notna()] if "eval_return" in c else c.iloc[:0]
+                right.plot(points["env_steps"], points["eval_return"], color=color, marker="o", markersize=3,
+                           linewidth=0.8, alpha=0.8, label=f"{label}" if i == 0 else None)
+                if len(points):
+                    best = points.loc[points["eval_return"].idxmax()]
+                    right.plot(best["env_steps"], best["eval_return"], color=color, marker="*", markersize=11)
     ax.set(xlabel="env steps", ylabel="mean return (last 100 training episodes)",
-           title="learning: return vs env steps (thin: each seed)")
+           title="training return vs env steps (thin: each seed)")
     ax.legend(fontsize=8)
+    if evaluated:
+        right = axes[0, 1]
+        right.axhline(threshold, color="grey", linestyle=":", linewidth=1)
+        right.set(xlabel="env steps", ylabel="evaluation return (deterministic)",
+                  title="evaluations during training, each seed (star: best.pt)")
+        right.legend(fontsize=8)
     with atomic_path(out) as tmp:
         fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
     plt.close(fig)
@@ -126,6 +261,9 @@ def main() -> None:
     parser.add_argument("--runs", action="append", default=[], metavar="LABEL=GLOB")
     parser.add_argument("--at", type=int, nargs="+", default=[500_000, 1_000_000], help="env steps to report at")
     parser.add_argument("--threshold", type=float, default=250.0)
+    parser.add_argument("--fresh-episodes", type=int, default=10,
+                        help="fresh deterministic episodes of best.pt and the final checkpoint per run (0: none)")
+    parser.add_argument("--fresh-seed", type=int, default=2_000_000, help="seed of the first fresh episode")
     args = parser.parse_args()
     if not args.setting and not args.runs:
         args.setting = ["default=configs/default.yaml", "mlp_baseline=configs/mlp_baseline.yaml"]
@@ -134,15 +272,17 @@ def main() -> None:
     for text in args.runs:
         label, _, pattern = text.partition("=")
         runs[label] = [Path(p) for p in sorted(glob.glob(pattern)) if (Path(p) / "metrics.csv").is_file()]
-    table = pd.DataFrame([per_run(label, d, args.at, args.threshold) for label, dirs in runs.items() for d in dirs])
+    table = pd.DataFrame([per_run(label, d, args.at, args.threshold, args.fresh_episodes, args.fresh_seed)
+                          for label, dirs in runs.items() for d in dirs])
     curves = pd.concat([pd.read_csv(d / "metrics.csv")[["env_steps", "mean_return"]].assign(setting=label, run=str(d))
                         for label, dirs in runs.items() for d in dirs])
     args.out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.out / "learning.csv", curves.to_csv(index=False))
     atomic_write_text(args.out / "learning_runs.csv", table.to_csv(index=False))
-    atomic_write_text(args.out / "learning.md", to_markdown(table, args.at, args.threshold))
+    markdown = summary_markdown(table, args.threshold) + "\n" + to_markdown(table, args.at, args.threshold)
+    atomic_write_text(args.out / "learning.md", markdown)
     plot_runs(runs, args.out / "learning.png", args.threshold)
-    print(to_markdown(table, args.at, args.threshold))
+    print(markdown)
     print(f"wrote {args.out}/learning.csv, learning_runs.csv, learning.md and learning.png")
 
 

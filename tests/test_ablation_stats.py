@@ -119,3 +119,37 @@ def test_phase_changes_are_the_env_steps_done_when_a_new_phase_starts():
     assert phase_changes(curve) == [4096.0, 8192.0]
     assert phase_changes(curve.drop(columns="phase")) == []
     assert phase_changes(curve.assign(phase=0)) == []
+
+
+def test_aggregate_reports_evaluations_during_training_where_every_run_has_them(tmp_path):
+    from decentral.evaluation.training_evaluations import evaluation_figures
+
+    rng = np.random.default_rng(1)
+    runs = {"full": [], "fragile": []}
+    for seed in range(4):
+        for variant in runs:
+            returns = np.linspace(-100, 250, 10) + rng.normal(0, 5, 10)
+            folder = write_run(tmp_path / variant / str(seed), returns)
+            table = pd.read_csv(folder / "metrics.csv")
+            evaluations = np.full(10, np.nan)
+            evaluations[[4, 9]] = [300.0 + seed, 290.0 + seed] if variant == "full" else [300.0 + seed, -100.0]
+            table["eval_return"], table["eval_falls"] = evaluations, np.where(np.isnan(evaluations), np.nan, 0)
+            table.to_csv(folder / "metrics.csv", index=False)
+            runs[variant].append(RunRef(variant, seed, folder, 10))
+    figures = evaluation_figures(pd.read_csv(runs["fragile"][0].run_dir / "metrics.csv"), 250.0)
+    assert figures["best_eval_return"] == 300.0 and figures["best_eval_steps"] == 500
+    assert figures["final_eval_return"] == -100.0 and figures["eval_steps_to_threshold"] == 500
+    tables = aggregate(runs, threshold=250.0, out=tmp_path / "out")
+    variants = tables["variants"].set_index("variant")
+    assert variants.loc["fragile", "best_eval_return_mean"] == pytest.approx(301.5)
+    assert variants.loc["fragile", "final_eval_return_mean"] == pytest.approx(-100.0)
+    comparisons = tables["comparisons"].set_index("figure")
+    assert comparisons.loc["final_eval_return", "p_value"] < 1e-4
+    assert comparisons.loc["best_eval_return", "difference"] == pytest.approx(0.0)
+    md = (tmp_path / "out" / "ablation.md").read_text()
+    assert "evaluation return of best.pt" in md and "evaluation return at the end" in md and "(4/4)" in md
+    # A run without evaluations (older runs) leaves the evaluation figures out of every table.
+    without = {"full": runs["full"][:2], "plain": [RunRef("plain", s, write_run(tmp_path / "p" / str(s),
+                                                                                 np.linspace(0, 1, 10)), 10)
+                                                   for s in range(2)]}
+    assert "best_eval_return" not in aggregate(without, 250.0, tmp_path / "out2")["comparisons"]["figure"].tolist()

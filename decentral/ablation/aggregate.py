@@ -9,6 +9,11 @@ Three figures per run, read from its `metrics.csv` (cut at the asked budget's it
   never reaches it is censored at the budget (counted as the budget, a lower bound) and counted in
   `reached`; its p-value is from an exact permutation test on these censored values (ties at the budget are
   handled), the other two figures use Welch's t-test.
+
+Runs that evaluated during training (`run.eval_interval`, the default) add three figures from their
+evaluations (`decentral.evaluation.training_evaluations`), on the same evaluation seeds for every run:
+`best_eval_return` (the return of `checkpoints/best.pt`; selected on those seeds, so optimistic),
+`final_eval_return` (the last evaluation: the policy the run ended with) and `eval_steps_to_threshold`.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ import pandas as pd  # noqa: E402
 
 from decentral.ablation.stats import compare, mean_ci, mean_ci_band  # noqa: E402
 from decentral.errors import UserError  # noqa: E402
+from decentral.evaluation.training_evaluations import evaluation_figures  # noqa: E402
 from decentral.io import atomic_path, atomic_write_text  # noqa: E402
 
 FIGURES = {  # name -> (label, test of its p-value)
@@ -33,6 +39,13 @@ FIGURES = {  # name -> (label, test of its p-value)
     "final_return": ("final return", "welch"),
     "steps_to_threshold": ("env steps to threshold", "permutation"),
 }
+EVAL_FIGURES = {  # from the evaluations during training, where every run has them
+    "best_eval_return": ("evaluation return of best.pt", "welch"),
+    "final_eval_return": ("evaluation return at the end", "welch"),
+    "eval_steps_to_threshold": ("env steps to an evaluation at threshold", "permutation"),
+}
+DIGITS = {"mean_return": 1, "final_return": 1, "steps_to_threshold": 0, "best_eval_return": 1,
+          "final_eval_return": 1, "eval_steps_to_threshold": 0}
 
 
 @dataclass(frozen=True)
@@ -68,7 +81,14 @@ def run_figures(curve: pd.DataFrame, threshold: float) -> dict[str, float]:
         "steps_to_threshold": float(steps[reached[0]]) if len(reached) else float(steps[-1]),
         "reached": bool(len(reached)),
         "budget_steps": float(steps[-1]),
+        **evaluation_figures(curve, threshold),
     }
+
+
+def figures_of(per_run: pd.DataFrame) -> dict[str, tuple[str, str]]:
+    """FIGURES, plus EVAL_FIGURES when every run evaluated during training."""
+    evaluated = "best_eval_return" in per_run and per_run["best_eval_return"].notna().all()
+    return {**FIGURES, **EVAL_FIGURES} if evaluated and len(per_run) else dict(FIGURES)
 
 
 def per_run_table(runs: dict[str, list[RunRef]], threshold: float) -> pd.DataFrame:
@@ -87,6 +107,8 @@ def variant_table(per_run: pd.DataFrame, figures: dict[str, tuple[str, str]] = F
         row: dict = {"variant": variant, "seeds": len(group)}
         if "reached" in group:
             row["reached"] = int(group["reached"].sum())
+        if "eval_reached" in group and "eval_steps_to_threshold" in figures:
+            row["eval_reached"] = int(group["eval_reached"].sum())
         for figure in figures:
             interval = mean_ci(group[figure])
             row.update({f"{figure}_mean": interval.mean, f"{figure}_ci95_low": interval.low,
@@ -117,13 +139,14 @@ def aggregate(runs: dict[str, list[RunRef]], threshold: float, out: Path, refere
     """Write ablation.md, ablation.csv (per variant), ablation_vs_full.csv, ablation_runs.csv, ablation.png."""
     reference = reference if reference in runs else next(iter(runs))
     per_run = per_run_table(runs, threshold)
-    variants = variant_table(per_run)
-    comparisons = comparison_table(per_run, reference)
+    figures = figures_of(per_run)
+    variants = variant_table(per_run, figures)
+    comparisons = comparison_table(per_run, reference, figures)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "ablation_runs.csv", per_run.to_csv(index=False))
     atomic_write_text(out / "ablation.csv", variants.to_csv(index=False))
     atomic_write_text(out / "ablation_vs_full.csv", comparisons.to_csv(index=False))
-    atomic_write_text(out / "ablation.md", to_markdown(variants, comparisons, threshold, reference, header))
+    atomic_write_text(out / "ablation.md", to_markdown(variants, comparisons, threshold, reference, header, figures))
     learning_curves(runs, out / "ablation.png", threshold=threshold)
     return {"runs": per_run, "variants": variants, "comparisons": comparisons}
 
@@ -157,20 +180,28 @@ def _seeds(value: float) -> str:
 
 
 def to_markdown(variants: pd.DataFrame, comparisons: pd.DataFrame, threshold: float, reference: str,
-                header: str = "") -> str:
-    digits = {"mean_return": 1, "final_return": 1, "steps_to_threshold": 0}
+                header: str = "", figures: dict[str, tuple[str, str]] = FIGURES) -> str:
+    digits = DIGITS
+    evaluated = "best_eval_return" in figures
     lines = [header.rstrip(), ""] if header else []
-    lines += [
-        f"| variant | seeds | mean return over training | final return | env steps to return {threshold:g} "
-        "(runs reaching it) |",
-        "|---|---|---|---|---|",
-    ]
+    head = ["variant", "seeds", "mean return over training", "final return",
+            f"env steps to return {threshold:g} (runs reaching it)"]
+    if evaluated:
+        head += ["evaluation return of best.pt", "evaluation return at the end",
+                 f"env steps to an evaluation of {threshold:g} (runs reaching it)"]
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for _, r in variants.iterrows():
-        cells = [_interval(r[f"{f}_mean"], r[f"{f}_ci95_low"], r[f"{f}_ci95_high"], digits[f]) for f in FIGURES]
-        lines.append(f"| {r['variant']} | {r['seeds']} | {cells[0]} | {cells[1]} | {cells[2]} "
-                     f"({r['reached']}/{r['seeds']}) |")
+        cells = [_interval(r[f"{f}_mean"], r[f"{f}_ci95_low"], r[f"{f}_ci95_high"], digits[f]) for f in figures]
+        cells[2] += f" ({r['reached']}/{r['seeds']})"
+        if evaluated:
+            cells[5] += f" ({r['eval_reached']}/{r['seeds']})"
+        lines.append(f"| {r['variant']} | {r['seeds']} | " + " | ".join(cells) + " |")
     lines += ["", "Mean over seeds [95% Student-t confidence interval]. Env steps to the threshold: a run that "
-                  "never reaches it counts as the budget (censored, so such a mean is a lower bound).", ""]
+                  "never reaches it counts as the budget (censored, so such a mean is a lower bound). Return: the "
+                  "mean of the last 100 training episodes (stochastic policy)."
+              + (" Evaluation return: deterministic episodes during training on the same evaluation seeds for "
+                 "every run (run.eval_seed); best.pt's is selected on those seeds, so it is optimistic."
+                 if evaluated else ""), ""]
     if len(comparisons):
         lines += [
             f"Each variant against `{reference}` (variant minus {reference}):",
@@ -179,7 +210,7 @@ def to_markdown(variants: pd.DataFrame, comparisons: pd.DataFrame, threshold: fl
             "|---|---|---|---|---|",
         ]
         for _, r in comparisons.iterrows():
-            label = FIGURES[r["figure"]][0]
+            label = figures[r["figure"]][0]
             cell = _interval(r["difference"], r["ci95_low"], r["ci95_high"], digits[r["figure"]])
             lines.append(f"| {r['variant']} | {label} | {cell} | {_p(r['p_value'])} ({r['test']}) | "
                          f"{_seeds(r['seeds_for_80pct_power'])} |")

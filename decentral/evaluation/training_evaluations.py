@@ -1,0 +1,59 @@
+"""A run's evaluations during training, read back from its metrics.csv (`eval_*` columns).
+
+Tables of learning runs (`benchmarks/learning.py`, the ablation tables) report these next to the training
+mean: the best evaluation (the return of `checkpoints/best.pt`, selected on the evaluation seeds, so an
+optimistic estimate), the final one (the policy at the end of the run) and the env steps to the first
+evaluation at or above a threshold. Every run of a study is evaluated on the same seeds (`run.eval_seed`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+
+GAIT_COLUMNS = {"alternating": "eval_gait.alternating", "hip_phase": "eval_gait.hip_phase",
+                "hip_phase_R": "eval_gait.hip_phase_R", "at_limit_max": "eval_gait.at_limit.max",
+                "hip_swing_min": None}
+
+
+def has_evaluations(curve: pd.DataFrame) -> bool:
+    return "eval_return" in curve and curve["eval_return"].notna().any()
+
+
+def _gait(row: pd.Series, prefix: str) -> dict[str, float]:
+    figures = {}
+    for name, column in GAIT_COLUMNS.items():
+        if name == "hip_swing_min":
+            swings = [row.get("eval_gait.swing.hip_0", math.nan), row.get("eval_gait.swing.hip_1", math.nan)]
+            figures[f"{prefix}_{name}"] = float(min(swings))
+        else:
+            figures[f"{prefix}_{name}"] = float(row.get(column, math.nan))
+    return figures
+
+
+def evaluation_figures(curve: pd.DataFrame, threshold: float) -> dict[str, float]:
+    """`best_eval_return` (and its env steps, falls), `final_eval_return` (the last evaluation, falls),
+    `eval_steps_to_threshold` (censored at the last evaluated step when never reached, `eval_reached` False)
+    and the gait of the best and final evaluations; all NaN for a run without evaluations."""
+    if not has_evaluations(curve):
+        return {"best_eval_return": math.nan, "final_eval_return": math.nan, "eval_steps_to_threshold": math.nan,
+                "eval_reached": False}
+    evaluated = curve[curve["eval_return"].notna()].reset_index(drop=True)
+    best = evaluated.loc[evaluated["eval_return"].idxmax()]  # the first of equal maxima, as best.pt keeps
+    final = evaluated.iloc[-1]
+    reached = evaluated[evaluated["eval_return"] >= threshold]
+    figures = {
+        "best_eval_return": float(best["eval_return"]), "best_eval_steps": float(best["env_steps"]),
+        "best_eval_falls": float(best["eval_falls"]),
+        "final_eval_return": float(final["eval_return"]), "final_eval_steps": float(final["env_steps"]),
+        "final_eval_falls": float(final["eval_falls"]),
+        "eval_steps_to_threshold": float(reached["env_steps"].iloc[0]) if len(reached)
+        else float(final["env_steps"]),
+        "eval_reached": bool(len(reached)),
+        "evaluations": len(evaluated),
+    }
+    if "eval_gait.alternating" in curve:
+        figures.update(_gait(best, "best"))
+        figures.update(_gait(final, "final"))
+    return figures
