@@ -90,12 +90,19 @@ def _roi_table_counts(roi_edges: pd.DataFrame | None, key: str) -> dict[int, dic
     """{bodyId: {leg neuropil: synapses}} from per-ROI rows, grouped on `key` (pre or post side)."""
     if roi_edges is None or roi_edges.empty:
         return {}
-    legs = roi_edges["roi"].map(leg_neuropil)
-    rows = roi_edges.assign(leg=legs).dropna(subset=["leg"])
-    sums = rows.groupby([key, "leg"], sort=False)["weight"].sum()
+    # A full export has millions of per-ROI rows but a few hundred ROI names: parse each name once.
+    roi_codes, roi_names = pd.factorize(roi_edges["roi"])
+    leg_names = sorted({leg for leg in map(leg_neuropil, roi_names) if leg is not None}, key=leg_neuropil_sort_key)
+    leg_code = {leg: i for i, leg in enumerate(leg_names)}
+    leg_of_roi = np.array([leg_code.get(leg_neuropil(name), -1) for name in roi_names] + [-1], dtype=np.int64)
+    row_leg = leg_of_roi[roi_codes]  # factorize gives -1 for a missing ROI, which indexes the final -1
+    keep = row_leg >= 0
+    rows = pd.DataFrame({"body": roi_edges[key].to_numpy()[keep], "leg": row_leg[keep],
+                         "weight": roi_edges["weight"].to_numpy()[keep]})
+    sums = rows.groupby(["body", "leg"], sort=False)["weight"].sum()
     counts: dict[int, dict[str, float]] = {}
-    for (body, leg), weight in sums.items():
-        counts.setdefault(int(body), {})[leg] = float(weight)
+    for (body, leg), weight in zip(sums.index.tolist(), sums.to_numpy().tolist()):
+        counts.setdefault(int(body), {})[leg_names[leg]] = float(weight)
     return counts
 
 

@@ -96,6 +96,17 @@ def _edge_table(path: Path, aliases: dict, key: tuple[str, ...], known: np.ndarr
     return parsed
 
 
+def _pair_keys(frame: pd.DataFrame, neuron_index: pd.Index) -> np.ndarray:
+    """One int64 per (pre, post) row: pre's and post's positions in the neuron table, combined.
+
+    Every bodyId was checked to be in the neuron table (`check_known`), so the positions are >= 0 and
+    the key is unique per pair; one int64 hash lookup replaces a two-level `MultiIndex.isin` on millions
+    of rows."""
+    pre = neuron_index.get_indexer(frame["bodyId_pre"].to_numpy()).astype(np.int64)
+    post = neuron_index.get_indexer(frame["bodyId_post"].to_numpy()).astype(np.int64)
+    return pre * len(neuron_index) + post
+
+
 def _as_counts(weights: pd.Series) -> pd.Series:
     values = weights.to_numpy()
     if len(values) and np.all(values == np.round(values)):
@@ -155,15 +166,16 @@ def load_connectome(
     roi_frame = None
     if files.roi_edges is not None:
         rows = _edge_table(files.roi_edges, ROI_EDGE_ALIASES, ("bodyId_pre", "bodyId_post", "roi"), known, files.neurons)
-        pair_rows = pd.MultiIndex.from_frame(rows[["bodyId_pre", "bodyId_post"]])
-        in_table = pair_rows.isin(pd.MultiIndex.from_frame(edge_frame[["bodyId_pre", "bodyId_post"]]))
+        neuron_index = pd.Index(known)
+        pair_rows = _pair_keys(rows, neuron_index)
+        in_table = pd.Series(pair_rows).isin(_pair_keys(edge_frame, neuron_index)).to_numpy()
         if not in_table.all():
             i = int(np.flatnonzero(~in_table)[0])
             raise UserError(
                 f"{files.roi_edges}: {where(files.roi_edges, i)}: edge {rows['bodyId_pre'].iloc[i]} -> "
                 f"{rows['bodyId_post'].iloc[i]} is not in {files.edges.name}"
             )
-        kept_rows = pair_rows.isin(pd.MultiIndex.from_frame(kept[["bodyId_pre", "bodyId_post"]]))
+        kept_rows = pd.Series(pair_rows).isin(_pair_keys(kept, neuron_index)).to_numpy()
         dropped["roi_rows_of_dropped_edges"] = int((~kept_rows).sum())
         roi_frame = rows[kept_rows].reset_index(drop=True)
         roi_frame["weight"] = _as_counts(roi_frame["weight"])

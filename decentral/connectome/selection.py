@@ -136,7 +136,12 @@ def _hop_search(
     order = {j: i for i, j in enumerate(pools)}
     pre = edges["bodyId_pre"].to_numpy()
     post = edges["bodyId_post"].to_numpy()
-    weight = edges["weight"].to_numpy(dtype=np.float64)
+    # Only edges from an eligible neuron onto an eligible or pool neuron can ever count; keeping just those
+    # (in table order, so every sum below is the same) makes each hop cost the leg's edges, not the export's.
+    reachable = np.isin(pre, np.fromiter(eligible, dtype=np.int64, count=len(eligible)))
+    reachable &= np.isin(post, np.array(sorted(set(eligible) | {b for pool in pools.values() for b in pool}), dtype=np.int64))
+    pre, post = pre[reachable], post[reachable]
+    weight = edges["weight"].to_numpy(dtype=np.float64)[reachable]
     for hop in range(1, k_hops + 1):
         scores: dict[int, dict[str, float]] = {}
         candidate = np.isin(pre, list(unclaimed)) if unclaimed else np.zeros(len(pre), dtype=bool)
@@ -300,11 +305,11 @@ def select_walker_wiring(
             joints[name] = Subgraph(name, sub.body_ids, sub.adjacency, sub.types, sub.transmitters,
                                     sub.is_motor, sub.mn_pool, sub.hops)
 
-    owner = pd.Series(
-        np.concatenate([np.full(s.n_nodes, n, dtype=object) for n, s in joints.items()]),
-        index=np.concatenate([s.body_ids for s in joints.values()]),
-    )
-    local = pd.Series(np.concatenate([np.arange(s.n_nodes) for s in joints.values()]), index=owner.index)
+    # Joint membership as arrays (one position per joint neuron), looked up for all edges at once.
+    net_names = list(joints)
+    joint_ids = pd.Index(np.concatenate([s.body_ids for s in joints.values()]))
+    net_of = np.concatenate([np.full(s.n_nodes, k, dtype=np.int64) for k, s in enumerate(joints.values())])
+    local = np.concatenate([np.arange(s.n_nodes, dtype=np.int64) for s in joints.values()])
     edges = _selection_edges(connectome, min_weight)
     neurons = connectome.neurons
     mapped = set(mapping.values())
@@ -312,10 +317,11 @@ def select_walker_wiring(
     candidate_ids = candidates["bodyId"].to_numpy(dtype=np.int64)
     pre, post = edges["bodyId_pre"].to_numpy(), edges["bodyId_post"].to_numpy()
     weight = edges["weight"].to_numpy()
-    in_joint_pre, in_joint_post = np.isin(pre, owner.index), np.isin(post, owner.index)
+    joint_pre, joint_post = joint_ids.get_indexer(pre), joint_ids.get_indexer(post)
+    in_joint_pre, in_joint_post = joint_pre >= 0, joint_post >= 0
     touching = (np.isin(pre, candidate_ids) & in_joint_post) | (np.isin(post, candidate_ids) & in_joint_pre)
-    touched = set(pre[touching]) | set(post[touching])
-    coord_ids = [int(b) for b in sorted(candidate_ids) if b in touched]
+    touched = np.union1d(pre[touching], post[touching])
+    coord_ids = [int(b) for b in np.sort(candidate_ids)[np.isin(np.sort(candidate_ids), touched)]]
     if not coord_ids:
         raise UserError(
             f"{connectome.label}: no inter-leg neurons touch the selected joint subgraphs of "
@@ -323,20 +329,31 @@ def select_walker_wiring(
             "connections or outputRois/roiInfo/seed_rois columns)"
         )
     coordination = _subgraph(connectome, COORDINATION, {b: -1 for b in coord_ids}, {}, min_weight)
-    coord_index = pd.Series(np.arange(len(coord_ids)), index=coord_ids)
+    coord_index = pd.Index(np.asarray(coord_ids, dtype=np.int64))
+    coord_pre, coord_post = coord_index.get_indexer(pre), coord_index.get_indexer(post)
 
-    interface: list[InterfaceEdge] = []
-    up = np.isin(pre, coord_ids) & in_joint_post
-    down = in_joint_pre & np.isin(post, coord_ids)
-    for a, b, w in zip(pre[up], post[up], weight[up]):
-        interface.append(InterfaceEdge(COORDINATION, int(coord_index[a]), owner[b], int(local[b]), float(w)))
-    for a, b, w in zip(pre[down], post[down], weight[down]):
-        interface.append(InterfaceEdge(owner[a], int(local[a]), COORDINATION, int(coord_index[b]), float(w)))
+    def edge_list(mask, src_net, src_index, dst_net, dst_index) -> list[InterfaceEdge]:
+        """InterfaceEdges of the masked edges, in edge-table order (network ids -> names)."""
+        return [InterfaceEdge(*e) for e in zip(src_net(mask), src_index[mask].tolist(), dst_net(mask),
+                                               dst_index[mask].tolist(), weight[mask].astype(float).tolist())]
+
+    def coordination_net(mask) -> list[str]:
+        return [COORDINATION] * int(mask.sum())
+
+    def joint_net(positions):
+        return lambda mask: [net_names[k] for k in net_of[positions[mask]].tolist()]
+
+    local_pre = np.where(in_joint_pre, local[joint_pre], -1)
+    local_post = np.where(in_joint_post, local[joint_post], -1)
+    up = (coord_pre >= 0) & in_joint_post
+    down = in_joint_pre & (coord_post >= 0)
+    interface = (edge_list(up, coordination_net, coord_pre, joint_net(joint_post), local_post)
+                 + edge_list(down, joint_net(joint_pre), local_pre, coordination_net, coord_post))
 
     # Joint -> joint edges: inside one walker leg they are the hip-knee edges; across legs, always dropped.
     both = in_joint_pre & in_joint_post
-    joint_edges = [InterfaceEdge(owner[a], int(local[a]), owner[b], int(local[b]), float(w))
-                   for a, b, w in zip(pre[both], post[both], weight[both]) if owner[a] != owner[b]]
+    both &= np.where(both, net_of[joint_pre] != net_of[joint_post], False)
+    joint_edges = edge_list(both, joint_net(joint_pre), local_pre, joint_net(joint_post), local_post)
     hip_knee_edges = [e for e in joint_edges if leg_of(e.src_net) == leg_of(e.dst_net)]
     across_legs = [e for e in joint_edges if leg_of(e.src_net) != leg_of(e.dst_net)]
 
@@ -358,7 +375,7 @@ def select_walker_wiring(
         dropped[key] = dropped.get(key, 0) + 1
     dropped["inter_leg_neurons_without_interface"] = int(len(candidate_ids) - len(coord_ids))
     leg_local = set().union(*(_local_interneurons(connectome, n) for n in originals))
-    dropped["local_interneurons_beyond_k_hops"] = int(len(leg_local - set(owner.index)))
+    dropped["local_interneurons_beyond_k_hops"] = int(len(leg_local - set(joint_ids.tolist())))
     return WalkerWiring(
         joints=joints,
         coordination=coordination,

@@ -337,19 +337,36 @@ def check_unique(frame: pd.DataFrame, columns: list[str], path: Path, what: str)
 
     `frame` holds the parsed key columns in file order, so row numbers match the file.
     """
-    second = frame.duplicated(columns, keep="first").to_numpy()
+    key = row_keys(frame, columns)
+    second = pd.Series(key).duplicated(keep="first").to_numpy()
     if not second.any():
         return
     j = _first_bad(second)
-    same = np.ones(len(frame), dtype=bool)
-    for column in columns:
-        same &= frame[column].to_numpy() == frame[column].iloc[j]
-    i = _first_bad(same)
+    i = _first_bad(key == key[j])
     key = " -> ".join(str(frame[c].iloc[j]) for c in columns)
     raise UserError(
         f"{path}: {where(path, i)} and {where(path, j)} both give {what} {key} "
         f"({int(second.sum())} duplicate row(s); merge them before loading)"
     )
+
+
+def row_keys(frame: pd.DataFrame, columns: list[str]) -> np.ndarray:
+    """One int64 per row, equal exactly when the rows agree on every column of `columns`.
+
+    A hash table over one int64 column is several times faster than pandas' multi-column `duplicated` /
+    `MultiIndex.isin` on millions of rows. Each column is factorised (a missing value is code -1, shifted
+    to 0) and mixed into the running key; the key is re-factorised first whenever mixing could overflow.
+    """
+    key, bound = np.zeros(len(frame), dtype=np.int64), 1  # 0 <= key < bound
+    for column in columns:
+        codes, uniques = pd.factorize(frame[column])
+        base = len(uniques) + 1
+        if bound * base >= 2**62:
+            key = pd.factorize(key)[0].astype(np.int64)
+            bound = int(key.max()) + 1 if len(key) else 1
+        key = key * base + (codes.astype(np.int64) + 1)
+        bound *= base
+    return key
 
 
 def check_known(ids: np.ndarray, known: np.ndarray, column: str, path: Path, neuron_file: Path) -> None:
