@@ -18,6 +18,7 @@ BENCHMARKS = {
     "init_gradients": "first-update gradient norm and chaos growth of each BrainRNN initialisation",
     "sequence_blocks": "dense vs CSR edge blocks in the training sequence pass, per block and for the union",
     "schedule_study": "tables, learning curves and per-run evaluation (imitation per joint) of an ablation",
+    "connectome_scale": "time and peak memory of load, summary, selection and controller build at 1/8 to full MANC size",
 }
 
 

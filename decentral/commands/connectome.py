@@ -1,7 +1,7 @@
 """`decentral connectome`: inspect a connectome and the walker wiring selected from it.
 
     decentral connectome summary [--source PATH | --synthetic] [--json] [--stats] [--mirror] [--hip-knee drop|delayed]
-    decentral connectome synth --out DIR [--seed N] [--legs 2|6]
+    decentral connectome synth --out DIR [--seed N] [--legs 2|6 | --scale F]
     decentral connectome plot [--source PATH | --synthetic] [--view adjacency|graph] --out FILE.png
 
 Without --source the synthetic default is used (and labelled SYNTHETIC). `summary` always prints the
@@ -63,7 +63,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     synth = actions.add_parser("synth", help="write the synthetic MANC-like connectome (neuPrint table layout)")
     synth.add_argument("--out", required=True, metavar="DIR", help="directory to write neurons.csv, connections.csv, ...")
     synth.add_argument("--seed", type=int, default=0, help="random seed (default 0); same seed, same files")
-    synth.add_argument("--legs", type=int, default=2, choices=(2, 6), help="2 = T1 left/right (default), 6 = T1-T3")
+    synth.add_argument("--legs", type=int, default=None, choices=(2, 6), help="2 = T1 left/right (default), 6 = T1-T3")
+    synth.add_argument("--scale", type=float, default=None, metavar="F",
+                       help="instead, the MANC-sized model (six legs plus non-leg neuropils) at F of the full size "
+                            "(1 = 23,460 neurons, ~3.2M connections; 0.02-1); for scale tests and large selections")
     synth.set_defaults(func=run_synth)
 
     plot = actions.add_parser("plot", help="draw the selected subgraphs")
@@ -226,6 +229,9 @@ def run_summary(args: argparse.Namespace) -> int:
 def run_synth(args: argparse.Namespace) -> int:
     from decentral.connectome import generate_synthetic_tables, write_synthetic_connectome
 
+    if args.scale is not None:
+        return _run_scaled_synth(args)
+    args.legs = 2 if args.legs is None else args.legs
     out = write_synthetic_connectome(args.out, seed=args.seed, legs=args.legs)
     tables = generate_synthetic_tables(args.seed, args.legs)
     strong = int((tables.connections["weight"] >= 5).sum())
@@ -242,4 +248,17 @@ def run_plot(args: argparse.Namespace) -> int:
     out = plot_wiring(wiring, args.out, view=args.view)
     print(f"wrote {args.view} view of {len(wiring.networks())} networks "
           f"({sum(s.n_nodes for s in wiring.networks().values())} neurons) to {out}")
+    return 0
+
+
+def _run_scaled_synth(args: argparse.Namespace) -> int:
+    from decentral.connectome.synthetic_scaled import LEGS, check_scale, write_scaled_connectome
+
+    if args.legs is not None and args.legs != LEGS:
+        raise UserError(f"--legs {args.legs} with --scale: the scaled model always has {LEGS} legs (T1-T3)")
+    tables = write_scaled_connectome(args.out, scale=check_scale(args.scale), seed=args.seed)
+    strong = int((tables.connections["weight"] >= 5).sum())
+    print(f"wrote SYNTHETIC connectome to {args.out}: {len(tables.neurons):,} neurons, {len(tables.connections):,} "
+          f"connections ({strong:,} with >= 5 synapses), {len(tables.roi_connections):,} per-ROI rows "
+          f"(scale {tables.scale:g}, seed {args.seed}, {LEGS} legs)")
     return 0
