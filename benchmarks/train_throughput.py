@@ -1,10 +1,11 @@
 """Training-loop throughput: env-steps/s of rollout + update, decentral default vs the MLP baseline.
 
-    python benchmarks/train_throughput.py [--iterations 8] [--threads 1] [--chunks 0,16]
+    python benchmarks/train_throughput.py [--iterations 8] [--threads 1] [--chunks 0,16] [--config YAML ...]
 
 All runners are built first, then their iterations are interleaved (A, B, C, A, B, C, ...) so that machine
 noise hits all alike; the first iteration of each is a warm-up. The decentral controller runs once per
-`--chunks` entry (`ppo.bptt_chunk_length`; 0 = whole trajectories, the pre-chunking update). Prints, per
+`--chunks` entry (`ppo.bptt_chunk_length`; 0 = whole trajectories, the pre-chunking update), and each
+`--config` file once (at the first `--chunks` value). Prints, per
 runner, the median env-steps/s and the median seconds per iteration of collection and of the update, and
 each decentral setting's ratio to the MLP baseline (target >= 0.8x, aim 0.9x).
 """
@@ -36,12 +37,17 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=8)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--chunks", default="0,16", help="comma-separated ppo.bptt_chunk_length values to time")
+    parser.add_argument("--config", dest="configs", action="append", default=[], metavar="YAML",
+                        help="also time this config (at the first --chunks value), e.g. configs/large_selection.yaml")
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         help="override applied to every config (e.g. ppo.num_steps_per_env=64)")
     args = parser.parse_args()
     overrides = [f"run.torch_threads={args.threads}", "run.progress=false", *args.overrides]
     setups = {f"decentral chunk={c}": (REPO / "configs" / "default.yaml", [f"ppo.bptt_chunk_length={c}"])
               for c in (int(x) for x in args.chunks.split(","))}
+    first_chunk = int(args.chunks.split(",")[0])
+    for path in map(Path, args.configs):
+        setups[f"{path.stem} chunk={first_chunk}"] = (path, [f"ppo.bptt_chunk_length={first_chunk}"])
     setups["mlp_baseline"] = (REPO / "configs" / "mlp_baseline.yaml", [])
     runners, obs, samples = {}, {}, {name: [] for name in setups}
     with tempfile.TemporaryDirectory() as tmp:
