@@ -82,11 +82,13 @@ def _edge_table(path: Path, aliases: dict, key: tuple[str, ...], known: np.ndarr
     })
     if "roi" in key:
         roi = frame["roi"]
-        empty = roi.isna().to_numpy() | (roi.astype(str).str.strip() == "").to_numpy()
+        stripped = roi.astype(str).str.strip()
+        empty = roi.isna().to_numpy() | (stripped == "").to_numpy()
         if empty.any():
             i = int(np.flatnonzero(empty)[0])
             raise UserError(f"{path}: column 'roi', {where(path, i)}: ROI name is empty")
-        parsed["roi"] = roi.astype(str).str.strip().to_numpy()
+        # `.array`, not `.to_numpy()`: millions of ROI names stay one string array instead of becoming Python objects
+        parsed["roi"] = stripped.array
     parsed["weight"] = synapse_counts(frame, "weight", path)
     for column in ("bodyId_pre", "bodyId_post"):
         check_known(parsed[column].to_numpy(), known, column, path, neuron_file)
