@@ -21,7 +21,8 @@ reach 23,000 neurons. This generator keeps its statistics and its file layout (n
   through the tracts), so that the annotation rules keep non-leg neurons out of the legs' local
   interneurons; leg -> module synapses sit in the leg's ROI.
 
-At `scale=1`: 23,460 neurons, about 3.2 million connections (about 1.5 million with >= 5 synapses).
+At `scale=1`: 23,460 neurons, 3.18 million connections (1.59 million with >= 5 synapses), 3.87 million per-ROI
+rows; generating and writing them takes ~15-25 s and ~0.8 GB on 2 cores (about 200 MB of CSV).
 Deterministic in (scale, seed). Nothing in it is real: bodyIds start at `BODY_ID_BASE`, every instance ends
 in "(synthetic)", the dataset column and `SYNTHETIC.md` say so.
 """
