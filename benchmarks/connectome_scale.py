@@ -121,6 +121,7 @@ def main() -> None:
         return
     if not Path(args.config).is_file():
         sys.exit(f"--config {args.config}: no such file")
+    sizes = _sizes(args.sizes)
 
     names = ("load", "summary", "selection", "build")
     print(f"config {Path(args.config).name} (selection and build settings), seed {args.seed}; SYNTHETIC scaled tables; "
@@ -130,7 +131,7 @@ def main() -> None:
               + f"{'imports MB':>11}" + "".join(f"{n + ' MB':>13}" for n in names))
     print(header, flush=True)
     rows = []
-    for size in _sizes(args.sizes):
+    for size in sizes:
         with tempfile.TemporaryDirectory(prefix="decentral-scale-") as tmp:
             gen = _child("generate", tmp, str(size), str(args.seed))
             run = _child("chain", tmp, args.config)
