@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -104,3 +109,16 @@ def test_synth_cli_writes_the_scaled_files(tmp_path, capsys):
     loaded = load_connectome(tmp_path, min_weight=1)
     assert loaded.n_edges == len(again.connections)
     np.testing.assert_array_equal(loaded.edges["weight"].to_numpy(), again.connections["weight"].to_numpy())
+
+
+def test_scale_benchmark_prints_each_stage_and_leaves_no_tables_behind(tmp_path):
+    repo = Path(__file__).resolve().parents[1]
+    result = subprocess.run([sys.executable, str(repo / "benchmarks" / "connectome_scale.py"), "--sizes", "0.03"],
+                            capture_output=True, text=True, cwd=repo, env={**os.environ, "TMPDIR": str(tmp_path)},
+                            timeout=300)
+    assert result.returncode == 0, result.stderr
+    row = next(line for line in result.stdout.splitlines() if line.strip().startswith("0.03"))
+    neurons = LEGS * (50 + round(FULL_LEG_INTERNEURONS * 0.03)) + OTHER_MODULE_SIZE
+    assert f"{neurons:,}" in row and len(row.split()) == 16  # size, counts, gen, 4 stages, chain, s/M, 5 RSS figures
+    assert "meets the goal" in result.stdout
+    assert list(tmp_path.iterdir()) == []  # the generated tables lived in a temporary folder, now removed
