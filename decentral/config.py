@@ -131,6 +131,12 @@ class RewardConfig:
     """w_P: pose term inside the imitation reward."""
     velocity: float = 0.3
     """w_V: velocity term inside the imitation reward."""
+    limit: float = 0.0
+    """Gait term: penalty per step on each joint's agent while its joint is within 0.05 rad of a joint limit
+    (`envs.joint_walker.gait_terms`; the limp pins one hip there)."""
+    alternation: float = 0.0
+    """Gait term: shared bonus each time the hips pass each other (hip_0 - hip_1 changes side by more than
+    0.25 rad), which a limping walker never does."""
 
 
 @dataclass
@@ -460,6 +466,8 @@ RANGES: dict[str, tuple[typing.Callable[[float], bool], str]] = {
     "ppo.entropy_coef": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
     "ppo.max_grad_norm": (lambda v: 0 < v < math.inf, "a finite number > 0"),
     "ppo.init_noise_std": (lambda v: 0 < v < math.inf, "a finite number > 0"),
+    "reward.limit": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a penalty weight)"),
+    "reward.alternation": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a bonus weight)"),
 }
 
 

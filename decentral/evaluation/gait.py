@@ -23,17 +23,16 @@ summary against issue 21's goal of an alternating gait.
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
-from gymnasium.envs.box2d.bipedal_walker import FPS, BipedalWalker
+from gymnasium.envs.box2d.bipedal_walker import FPS
 from scipy.signal import hilbert
 
+from envs.joint_walker.gait_terms import LIMIT_MARGIN, joint_limits  # noqa: F401 (re-exported)
 from envs.joint_walker.spec import AGENTS, JOINT_ANGLE
 
 TRANSIENT_FRACTION = 0.2
-LIMIT_MARGIN = 0.05  # rad
 MIN_PHASE_STEPS = 16  # fewer steady steps than this give no phase (the Hilbert transform needs a few cycles' worth)
 LEGS = ("leg_0", "leg_1")
 HIPS = (AGENTS.index("hip_0"), AGENTS.index("hip_1"))
@@ -59,24 +58,6 @@ GAIT_KIND = (
 )
 
 
-@functools.lru_cache(maxsize=1)
-def joint_limits() -> tuple[np.ndarray, np.ndarray]:
-    """Each joint's (lower, upper) angle limit as the observation reports the angle, in `AGENTS` order (rad).
-
-    Read from gymnasium's BipedalWalker: its Box2D revolute joints' `lowerLimit` / `upperLimit` (the walker
-    creates the joints hip_0, knee_0, hip_1, knee_1, see `envs.joint_walker.spec`), shifted by the offset the
-    observation adds to each joint angle (the knees' +1), measured as observation minus joint angle after a reset.
-    """
-    walker = BipedalWalker()
-    try:
-        obs, _ = walker.reset(seed=0)
-        joints = walker.joints
-        offset = np.round(obs[JOINT_ANGLE].astype(np.float64) - [j.angle for j in joints], 5)
-        lower = np.round(np.array([j.lowerLimit for j in joints]), 6) + offset
-        upper = np.round(np.array([j.upperLimit for j in joints]), 6) + offset
-    finally:
-        walker.close()
-    return lower, upper
 
 
 def steady_part(length: int, transient_fraction: float = TRANSIENT_FRACTION) -> slice:

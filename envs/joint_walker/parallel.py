@@ -13,9 +13,10 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils import wrappers
 from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 
+from . import gait_terms
 from . import rewards as R
 from .reference import ReferenceGait, default_reference_gait, load_reference_gait
-from .spec import AGENTS, JointWalkerSpec, WalkerOptions
+from .spec import AGENTS, JOINT_ANGLE, JointWalkerSpec, WalkerOptions
 
 metadata = {
     "render_modes": ["human", "rgb_array"],
@@ -98,6 +99,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         self._action_items = tuple(self.spec.action_index.items())
         self._obs = np.zeros(24, dtype=np.float32)
         self._steps = 0
+        self._alternation = gait_terms.HipCrossingTracker(1)
         self.state_space = self.spec.state_space
         self._display_checked = False
 
@@ -139,6 +141,7 @@ class JointWalkerParallelEnv(ParallelEnv):
             self._display_checked = True
             _warn_if_no_display()
         self._steps = 0
+        self._alternation.reset(self._obs[None])
         self.agents = list(self.possible_agents)
         infos = {a: {"phase": 0.0} for a in self.agents}
         return self._observe(), infos
@@ -180,6 +183,14 @@ class JointWalkerParallelEnv(ParallelEnv):
             }
             for i, a in enumerate(AGENTS)
         }
+        if self._table.gait:  # off by default: the rewards above are then exactly the native / eq. 1-2 terms
+            limit = gait_terms.at_limit(obs[JOINT_ANGLE])
+            alternation = self._alternation.step(obs[None])
+            gait = R.gait_rewards(self._table, limit, alternation[0])
+            for i, a in enumerate(AGENTS):
+                rewards[a] += float(gait[i])
+                infos[a]["reward_at_limit"] = float(limit[i])
+                infos[a]["reward_alternation"] = float(alternation[0])
         if terminated or truncated:
             self.agents = []
         return observations, rewards, terminations, truncations, infos

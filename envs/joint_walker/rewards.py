@@ -5,12 +5,16 @@ For agent ``i`` (its own joint ``j(i)``), at every step::
     r_i = w_native * r_native
         + w_goal * r_G
         + w_imitation * (w_pose * r_P,i + w_velocity * r_V,i)
+        - w_limit * L_i + w_alternation * A          (gait terms, off by default)
 
     r_native = BipedalWalker's own reward (shared, undivided: with w_native = 1
                every agent's return equals the single-agent gym return)
     r_G      = exp(-4 * max(v_ref - v_x, 0))                               (eq. 2)
     r_P,i    = exp(-[(cos th - cos th_ref)^2 + (sin th - sin th_ref)^2])   (eq. 1, joint j(i))
     r_V,i    = exp(-1.5 * (dth - dth_ref)^2)                               (eq. 1, joint j(i))
+    L_i      = 1 if joint j(i) is within 0.05 rad of a joint limit, else 0
+    A        = 1 at the step the hips pass each other (hip_0 - hip_1 changes side), else 0
+               (:mod:`envs.joint_walker.gait_terms`)
 
 All quantities are in gym observation units: ``v_x`` is observation entry 2,
 ``th``/``dth`` the joint's angle/speed entries (knee angles carry gym's +1
@@ -49,6 +53,8 @@ class RewardWeights:
     imitation: float = 0.0
     pose: float = 0.7
     velocity: float = 0.3
+    limit: float = 0.0
+    alternation: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -112,7 +118,7 @@ def resolve_weights(
 class WeightTable:
     """Per-agent weights as arrays in AGENTS order, pre-multiplied for the hot path."""
 
-    __slots__ = ("native", "goal", "pose", "velocity", "weights", "rows")
+    __slots__ = ("native", "goal", "pose", "velocity", "limit", "alternation", "gait", "weights", "rows")
 
     def __init__(self, weights: Mapping[str, RewardWeights]):
         self.weights = dict(weights)
@@ -122,6 +128,10 @@ class WeightTable:
         # w_I * w_P and w_I * w_V: the imitation weight folds into the two terms.
         self.pose = np.array([x.imitation * x.pose for x in w])
         self.velocity = np.array([x.imitation * x.velocity for x in w])
+        self.limit = np.array([x.limit for x in w])
+        self.alternation = np.array([x.alternation for x in w])
+        self.gait = bool(self.limit.any() or self.alternation.any())
+        """Whether any gait term is on (off: the rewards are computed exactly as without them)."""
         # The same numbers as Python floats, one (native, goal, pose, velocity) row per agent,
         # for the single-environment path.
         self.rows = tuple(zip(*(v.tolist() for v in (self.native, self.goal, self.pose, self.velocity))))
@@ -158,6 +168,12 @@ def combine(
     native = np.asarray(native, dtype=np.float64)[..., None]
     goal = np.asarray(goal, dtype=np.float64)[..., None]
     return table.native * native + table.goal * goal + table.pose * pose + table.velocity * velocity
+
+
+def gait_rewards(table: WeightTable, limit: np.ndarray, alternation: np.ndarray) -> np.ndarray:
+    """The gait terms ``(..., 4)``: ``-w_limit * L_i + w_alternation * A`` from per-joint ``limit`` ``(..., 4)`` and
+    shared ``alternation`` ``(...)`` (:mod:`envs.joint_walker.gait_terms`)."""
+    return -table.limit * limit + table.alternation * np.asarray(alternation, dtype=np.float64)[..., None]
 
 
 _JOINT_ANGLE = tuple(JOINT_ANGLE.tolist())

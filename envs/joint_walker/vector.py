@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from . import gait_terms
 from . import rewards as R
 from .parallel import DEFAULT_MAX_CYCLES, resolve_reference
 from .reference import ReferenceGait
@@ -220,6 +221,7 @@ class JointWalkerVecEnv:
         self._weights = R.resolve_weights(reward_weights)
         self._table = R.WeightTable(self._weights)
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
+        self._alternation = gait_terms.HipCrossingTracker(self.num_envs)
         self._needs_reset = True
         self._seeded = False
 
@@ -272,6 +274,7 @@ class JointWalkerVecEnv:
             obs = np.concatenate(self._on_workers("reset", seeds))
         self._steps[:] = 0
         self._obs = obs
+        self._alternation.reset(obs)
         self._needs_reset = False
         return self.spec.split_observation(obs), self.spec.build_state(obs, self.reference.phase(self._steps))
 
@@ -293,7 +296,17 @@ class JointWalkerVecEnv:
         goal = R.goal_reward(stepped[:, HULL_VX], self.reference.mean_forward_speed)
         pose = R.pose_reward(stepped[:, JOINT_ANGLE], self._ref_angles[p])
         vel = R.velocity_reward(stepped[:, JOINT_SPEED], self._ref_speeds[p])
-        rewards = R.combine(self._table, native, goal, pose, vel).astype(np.float32)
+        rewards = R.combine(self._table, native, goal, pose, vel)
+        gait_infos = {}
+        if self._table.gait:  # off by default: the rewards are then exactly the native / eq. 1-2 terms
+            limit = gait_terms.at_limit(stepped[:, JOINT_ANGLE])
+            alternation = self._alternation.step(stepped)
+            rewards = rewards + R.gait_rewards(self._table, limit, alternation)
+            gait_infos = {"reward_at_limit": limit, "reward_alternation": alternation}
+        finished = terminated | truncated
+        if finished.any():
+            self._alternation.reset(next_obs, finished)
+        rewards = rewards.astype(np.float32)
 
         self._steps = next_steps
         self._obs = next_obs
@@ -318,6 +331,7 @@ class JointWalkerVecEnv:
             "_episode": terminated | truncated,
             "episode_return": ep_return,
             "episode_length": ep_length,
+            **gait_infos,
         }
         return obs, state, rewards, terminated, truncated, infos
 

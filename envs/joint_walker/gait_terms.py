@@ -1,0 +1,85 @@
+"""Gait terms of the reward, off by default: a per-joint penalty for leaning on a joint limit and a shared bonus
+each time the legs pass each other.
+
+Every walker this project trained on the native reward limps: one hip sits at its joint limit for the whole
+episode and the other leg does the stepping, so the legs never pass each other (the limping leg may still tap
+the ground, so alternating touch-downs would not tell the limp from a walk). These two terms price exactly
+that (`RewardWeights.limit`, `RewardWeights.alternation`)::
+
+    r_i += - w_limit * 1[joint j(i) within LIMIT_MARGIN of a limit]       (per agent: its own joint)
+         + w_alternation * 1[the hips passed each other at this step]    (shared)
+
+The hips pass each other when hip_0 - hip_1 goes from below -CROSSING_BAND to above +CROSSING_BAND or back (the
+band keeps a jitter around equal angles from earning anything); `HipCrossingTracker` remembers each
+environment's last side and starts each episode from its first observation.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from .spec import JOINT_ANGLE, LEG_CONTACT
+
+LIMIT_MARGIN = 0.05  # rad
+
+
+@functools.lru_cache(maxsize=1)
+def joint_limits() -> tuple[np.ndarray, np.ndarray]:
+    """Each joint's (lower, upper) angle limit as the observation reports the angle, in `AGENTS` order (rad).
+
+    Read from gymnasium's BipedalWalker: its Box2D revolute joints' `lowerLimit` / `upperLimit` (the walker
+    creates the joints hip_0, knee_0, hip_1, knee_1, see `envs.joint_walker.spec`), shifted by the offset the
+    observation adds to each joint angle (the knees' +1), measured as observation minus joint angle after a reset.
+    """
+    from gymnasium.envs.box2d.bipedal_walker import BipedalWalker
+
+    walker = BipedalWalker()
+    try:
+        obs, _ = walker.reset(seed=0)
+        joints = walker.joints
+        offset = np.round(obs[JOINT_ANGLE].astype(np.float64) - [j.angle for j in joints], 5)
+        lower = np.round(np.array([j.lowerLimit for j in joints]), 6) + offset
+        upper = np.round(np.array([j.upperLimit for j in joints]), 6) + offset
+    finally:
+        walker.close()
+    return lower, upper
+
+
+def at_limit(angles: np.ndarray, margin: float = LIMIT_MARGIN) -> np.ndarray:
+    """1.0 where a joint angle (..., 4 in AGENTS order) is within `margin` of one of its limits, else 0.0."""
+    lower, upper = joint_limits()
+    angles = np.asarray(angles, dtype=np.float64)
+    return ((angles <= lower + margin) | (angles >= upper - margin)).astype(np.float64)
+
+
+CROSSING_BAND = 0.25  # rad
+
+
+class HipCrossingTracker:
+    """Per environment: which side of the other hip hip_0 was on last (+1 in front, -1 behind, 0 not yet)."""
+
+    def __init__(self, num_envs: int) -> None:
+        self.side = np.zeros(num_envs, dtype=np.int64)
+
+    @staticmethod
+    def _side(obs: np.ndarray) -> np.ndarray:
+        obs = np.asarray(obs, dtype=np.float64)
+        difference = obs[:, JOINT_ANGLE[0]] - obs[:, JOINT_ANGLE[2]]  # hip_0 - hip_1
+        return np.where(difference > CROSSING_BAND, 1, np.where(difference < -CROSSING_BAND, -1, 0))
+
+    def reset(self, obs: np.ndarray, envs: np.ndarray | None = None) -> None:
+        """Start new episodes from their first observations (all envs, or those where `envs` is True)."""
+        side = self._side(obs)
+        if envs is None:
+            self.side[:] = side
+        else:
+            self.side[envs] = side[envs]
+
+    def step(self, obs: np.ndarray) -> np.ndarray:
+        """1.0 per environment whose step (observation `obs`, one row per env) completes a crossing of the hips."""
+        side = self._side(obs)
+        crossed = (side != 0) & (self.side != 0) & (side != self.side)
+        self.side = np.where(side != 0, side, self.side)
+        return crossed.astype(np.float64)

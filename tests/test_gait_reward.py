@@ -1,0 +1,85 @@
+"""The gait terms of the reward (`envs.joint_walker.gait_terms`): known answers, both env paths alike, off = unchanged."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from envs.joint_walker import AGENTS, JointWalkerVecEnv, RewardWeights, parallel_env
+from envs.joint_walker.gait_terms import HipCrossingTracker, at_limit, joint_limits
+from envs.joint_walker.spec import JOINT_ANGLE
+
+GAIT = RewardWeights(native=1.0, limit=0.3, alternation=2.0)
+
+
+def hip_rows(differences):
+    obs = np.zeros((len(differences), 24), dtype=np.float32)
+    obs[:, JOINT_ANGLE[0]] = np.asarray(differences) / 2
+    obs[:, JOINT_ANGLE[2]] = -np.asarray(differences) / 2
+    return obs
+
+
+def test_a_crossing_is_counted_once_each_time_the_hips_pass_each_other():
+    # hip_0 - hip_1: starts behind, jitters inside the band (nothing), passes to the front (1), stays, passes
+    # back (1), enters the band and returns to the same side (nothing).
+    differences = [-0.5, -0.1, 0.1, -0.1, 0.4, 0.6, 0.3, -0.3, -0.1, -0.4]
+    tracker = HipCrossingTracker(1)
+    tracker.reset(hip_rows(differences[:1]))
+    bonuses = [tracker.step(hip_rows([d]))[0] for d in differences[1:]]
+    assert bonuses == [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0]
+
+
+def test_crossings_restart_with_each_episode():
+    tracker = HipCrossingTracker(2)
+    tracker.reset(hip_rows([-0.5, -0.5]))
+    tracker.reset(hip_rows([0.0, 0.0]), envs=np.array([True, False]))  # env 0 starts a new episode in the band
+    assert tracker.step(hip_rows([0.5, 0.5])).tolist() == [0.0, 1.0]  # env 0 had no side yet
+
+
+def test_at_limit_uses_the_walkers_limits():
+    lower, upper = joint_limits()
+    assert lower.tolist() == pytest.approx([-0.8, -0.6, -0.8, -0.6]) and upper.tolist() == pytest.approx([1.1, 0.9, 1.1, 0.9])
+    angles = np.array([[upper[0] - 0.01, 0.0, lower[2] + 0.049, lower[3] + 0.06]])
+    assert at_limit(angles).tolist() == [[1.0, 0.0, 1.0, 0.0]]
+
+
+def _run(weights, steps=250, num_envs=3, seed=5):
+    actions = np.random.default_rng(seed).uniform(-1, 1, (steps, num_envs, 4)).astype(np.float32)
+    vec = JointWalkerVecEnv(num_envs, seed=seed, max_cycles=120, reward_weights=weights)
+    pars = [parallel_env(max_cycles=120, reward_weights=weights) for _ in range(num_envs)]
+    vec.reset()
+    for j, p in enumerate(pars):
+        p.reset(seed=seed + j)
+    vec_rewards, par_rewards, par_infos = [], [], []
+    for action in actions:
+        _, _, rewards, _, _, infos = vec.step(action)
+        vec_rewards.append(rewards)
+        step_rewards, step_infos = [], []
+        for j, p in enumerate(pars):
+            _, rew, term, trunc, info = p.step({a: action[j, i : i + 1] for i, a in enumerate(AGENTS)})
+            step_rewards.append([rew[a] for a in AGENTS])
+            step_infos.append(info)
+            if term["hip_0"] or trunc["hip_0"]:
+                p.reset()
+        par_rewards.append(step_rewards)
+        par_infos.append(step_infos)
+    vec.close()
+    return np.array(vec_rewards), np.array(par_rewards), par_infos
+
+
+def test_both_env_paths_give_the_same_gait_rewards():
+    vec, par, infos = _run(GAIT)
+    np.testing.assert_allclose(vec, par, rtol=1e-6, atol=1e-5)
+    native = np.array([[[info[a]["reward_native"] for a in AGENTS] for info in step] for step in infos])
+    limit = np.array([[[info[a]["reward_at_limit"] for a in AGENTS] for info in step] for step in infos])
+    alternation = np.array([[info["hip_0"]["reward_alternation"] for info in step] for step in infos])
+    np.testing.assert_allclose(par, native - 0.3 * limit + 2.0 * alternation[..., None], rtol=1e-9, atol=1e-9)
+    assert limit.sum() > 0 and alternation.sum() > 0  # random torques hit the limits and alternate sometimes
+
+
+def test_gait_terms_off_leave_the_rewards_as_they_were():
+    vec_off, par_off, infos = _run(RewardWeights(native=1.0))
+    native = np.array([[[info[a]["reward_native"] for a in AGENTS] for info in step] for step in infos])
+    np.testing.assert_array_equal(par_off, native)
+    assert "reward_at_limit" not in infos[0][0]["hip_0"]
+    np.testing.assert_array_equal(vec_off, native.astype(np.float32))
