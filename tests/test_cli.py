@@ -38,3 +38,13 @@ def test_config_error_is_one_line_and_exit_2(tmp_path):
     assert "did you mean `ppo.learning_rate`?" in result.stderr
     assert "Traceback" not in result.stderr
     assert not (tmp_path / "run").exists()
+
+
+def test_bench_finds_every_benchmark_script_itself(tmp_path):
+    from decentral.commands.bench import benchmarks_dir, discover
+
+    scripts = sorted(p.stem for p in benchmarks_dir().glob("*.py"))
+    assert sorted(discover()) == scripts and "learning" in scripts
+    (tmp_path / "new_bench.py").write_text('"""A new benchmark: what it measures."""\n')
+    (tmp_path / "_helper.py").write_text("")
+    assert discover(tmp_path) == {"new_bench": "A new benchmark: what it measures"}
