@@ -137,3 +137,17 @@ def test_a_ray_address_with_no_head_node_is_a_one_line_error(tmp_path):
                  "--address", "127.0.0.1:1")
     assert result.returncode == 2 and result.stderr.strip().count("\n") == 0
     assert "--address 127.0.0.1:1: no Ray head node answers there" in result.stderr
+
+
+def test_backends_come_from_one_registry_and_follow_the_protocol(tmp_path):
+    from decentral.ablation.backend import BACKENDS, Backend, BackendOptions, make_backend
+    from decentral.errors import UserError
+
+    assert list(BACKENDS) == ["local", "ray"]
+    local = make_backend("local", BackendOptions(jobs=2, out=tmp_path))
+    try:
+        assert isinstance(local, Backend) and local.capacity == 2
+    finally:
+        local.close()
+    with pytest.raises(UserError, match="unknown backend 'slurm'; expected one of local, ray"):
+        make_backend("slurm", BackendOptions(jobs=1, out=tmp_path))

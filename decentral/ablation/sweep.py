@@ -14,6 +14,7 @@ from collections import deque
 from collections.abc import Callable
 from pathlib import Path
 
+from decentral.ablation.backend import Backend, BackendOptions, make_backend
 from decentral.ablation.aggregate import RunRef
 from decentral.ablation.progress import Progress
 from decentral.ablation.run import (RunJob, RunResult, check_not_training, check_same_config, plan, run_dir_for,
@@ -52,7 +53,7 @@ def _sigterm_as_interrupt():
         signal.signal(signal.SIGTERM, previous)
 
 
-def execute(backend, jobs: list[RunJob], progress: Progress, log: Callable[[str], None]
+def execute(backend: Backend, jobs: list[RunJob], progress: Progress, log: Callable[[str], None]
             ) -> tuple[list[RunResult], bool]:
     """Run `jobs` on `backend`, at most `backend.capacity` at once; returns (results, interrupted)."""
     pending, running = deque(jobs), {}
@@ -88,19 +89,6 @@ def execute(backend, jobs: list[RunJob], progress: Progress, log: Callable[[str]
     return results, interrupted
 
 
-def make_backend(name: str, spec: AblationSpec, out: Path, address: str | None, cpus_per_run: float,
-                 max_in_flight: int | None):
-    if name == "local":
-        from decentral.ablation.local_backend import LocalBackend
-
-        return LocalBackend(spec.jobs)
-    if name == "ray":
-        from decentral.ablation.ray_backend import RayBackend
-
-        return RayBackend(address, spec.jobs, out.resolve() / ".stop", cpus_per_run, max_in_flight)
-    raise UserError(f"unknown backend {name!r}; expected local or ray")
-
-
 def run_ablation(spec: AblationSpec, out: Path, backend: str = "local", address: str | None = None,
                  cpus_per_run: float = 1.0, max_in_flight: int | None = None,
                  log: Callable[[str], None] = print) -> dict[str, list[RunRef]]:
@@ -122,7 +110,8 @@ def run_ablation(spec: AblationSpec, out: Path, backend: str = "local", address:
     results: list[RunResult] = []
     if todo:
         log(f"training {len(todo)} of {len(jobs)} runs on the {backend} backend")
-        runner = make_backend(backend, spec, out, address, cpus_per_run, max_in_flight)
+        runner = make_backend(backend, BackendOptions(jobs=spec.jobs, out=out, address=address,
+                                                      cpus_per_run=cpus_per_run, max_in_flight=max_in_flight))
         progress.parallel = runner.parallel
         results, interrupted = execute(runner, todo, progress, log)
         if interrupted:

@@ -31,8 +31,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "all, scheduled by the cluster)")
     parser.add_argument("--variants", nargs="+", default=None, metavar="NAME", help="only these variants")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default: runs/<file stem>)")
-    parser.add_argument("--backend", choices=("local", "ray"), default="local",
-                        help="local: processes on this machine (default); ray: one Ray task per run")
+    from decentral.ablation.backend import BACKENDS
+
+    parser.add_argument("--backend", choices=tuple(BACKENDS), default="local",
+                        help="; ".join(f"{name}: {text}" for name, (text, _) in BACKENDS.items()))
     parser.add_argument("--address", default=None, metavar="ADDRESS",
                         help="with --backend ray: a running cluster (`auto` or the head node's host:port); "
                              "default: a local Ray started for this call")
