@@ -262,6 +262,20 @@ def _type_name(tp: Any) -> str:
     return getattr(tp, "__name__", str(tp))
 
 
+QUOTE_MAX_CHARS = 200  # an error message quotes at most this much of a value (a huge list, a long string)
+
+
+def quote(value: Any, limit: int = QUOTE_MAX_CHARS) -> str:
+    """`repr(value)`, cut to about `limit` characters; bounded work even for a huge or deeply shared value."""
+    import reprlib
+
+    short = reprlib.Repr()
+    short.maxlevel, short.maxstring, short.maxother, short.maxlong = 3, limit, limit, limit
+    short.maxlist = short.maxdict = short.maxtuple = short.maxset = 20
+    text = short.repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 _FLOAT_RE = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
 
 
@@ -276,7 +290,7 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
     origin = typing.get_origin(tp)
 
     def fail() -> typing.NoReturn:
-        raise _ConfigValueError(key, f"`{key}` expects {_type_name(tp)}, got {value!r}")
+        raise _ConfigValueError(key, f"`{key}` expects {_type_name(tp)}, got {quote(value)}")
 
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, dict):
@@ -377,10 +391,16 @@ def config_from_dict(data: dict, source: str = "<dict>") -> Config:
 
 def validate(config: Config, source: str) -> None:
     """Checks that span several fields (single values are checked by type above)."""
+    check_folder_name(config.run.name, f"`run.name` in {source}")
     phases = config.schedule.phases
+    if len(phases) > MAX_PHASES:
+        raise UserError(f"`schedule.phases` in {source} has {len(phases):,} phases, above the limit of {MAX_PHASES}")
     groups = {"hip", "knee", "all", "hip_0", "knee_0", "hip_1", "knee_1"}
     weight_keys = {f.name for f in dataclasses.fields(RewardConfig)}
     for i, phase in enumerate(phases):
+        if not phase.learn:
+            raise UserError(f"`schedule.phases[{i}].learn` in {source} is empty: no agent would learn in that phase; "
+                            f"name the agents or groups that learn (e.g. [hip])")
         for name in phase.learn:
             if name not in groups:
                 raise UserError(f"`schedule.phases[{i}].learn` in {source}: unknown agent or group {name!r}; "
@@ -421,6 +441,23 @@ def validate(config: Config, source: str) -> None:
 
     resolve_phase_starts(phases, config.env.num_envs * config.ppo.num_steps_per_env, config.run.iterations, source)
     check_registered_names(config, source)
+    check_schedule_fits_controller(config, source)
+
+
+def check_schedule_fits_controller(config: Config, source: str) -> None:
+    """A single-agent controller (`mlp`) has no joints to schedule: only the default schedule (ignored) or one
+    phase from 0 in which everything learns is accepted; anything else would be silently ignored."""
+    from decentral.controller.registry import SINGLE_AGENT_CONTROLLERS
+
+    if config.brain.controller not in SINGLE_AGENT_CONTROLLERS or config.schedule == ScheduleConfig():
+        return
+    phases = config.schedule.phases
+    whole = (len(phases) == 1 and not phases[0].weights and set(phases[0].learn) == {"all"}
+             and phases[0].start_iteration in (0, None) and not phases[0].start_step and not phases[0].start_fraction)
+    if not whole:
+        raise UserError(f"`schedule` in {source}: the `{config.brain.controller}` controller is one agent, so a "
+                        f"per-joint schedule cannot apply to it; remove `schedule` or give one phase "
+                        f"{{start_iteration: 0, learn: [all]}}")
 
 
 # --------------------------------------------------------------------------------------------------
@@ -452,6 +489,34 @@ RANGES: dict[str, tuple[typing.Callable[[float], bool], str]] = {
 }
 
 
+# Upper limits, checked before anything is allocated: a typo like `num_envs: 1e8` would otherwise end in a
+# std::bad_alloc or an hour of swapping. Far above any run of this project, far below what breaks a machine.
+UPPER_LIMITS: dict[str, int] = {
+    "env.num_envs": 4096,
+    "env.workers": 256,
+    "env.max_cycles": 1_000_000,
+    "env.neighbourhood_k": 16,
+    "ppo.num_steps_per_env": 100_000,
+    "ppo.num_learning_epochs": 1000,
+    "ppo.num_mini_batches": 4096,
+    "run.iterations": 100_000_000,
+    "run.save_interval": 100_000_000,
+    "run.torch_threads": 1024,
+    "connectome.k_hops": 100,
+}
+MAX_BATCH = 10_000_000  # transitions per iteration (num_envs x num_steps_per_env): the rollout storage's size
+MAX_LAYERS, MAX_LAYER_SIZE = 32, 16384  # per hidden-size list (brain.mlp_hidden_dims, brain.critic_hidden_dims)
+MAX_PHASES = 1000
+
+
+def check_folder_name(name: Any, what: str) -> None:
+    """A run or variant name becomes one folder: not empty, not `.`/`..`, no path separator."""
+    if (not isinstance(name, str) or name.strip() in ("", ".", "..") or "/" in name or "\\" in name
+            or "\0" in name or len(name) > 255):
+        raise UserError(f"{what} must be a plain folder name (not empty, not . or .., no / or \\, at most 255 "
+                        f"characters), got {quote(name)}")
+
+
 def _value_at(config: Config, key: str) -> Any:
     value: Any = config
     for part in key.split("."):
@@ -464,11 +529,22 @@ def check_ranges(config: Config, source: str) -> None:
     for key, (ok, expected) in RANGES.items():
         value = _value_at(config, key)
         if not ok(value):
-            raise UserError(f"`{key}` in {source} must be {expected}, got {value!r}")
+            raise UserError(f"`{key}` in {source} must be {expected}, got {quote(value)}")
+    for key, limit in UPPER_LIMITS.items():
+        value = _value_at(config, key)
+        if value > limit:
+            raise UserError(f"`{key}` in {source} is {value:,}, above the limit of {limit:,}")
+    batch = config.env.num_envs * config.ppo.num_steps_per_env
+    if batch > MAX_BATCH:
+        raise UserError(f"`env.num_envs` x `ppo.num_steps_per_env` in {source} is {batch:,} transitions per "
+                        f"iteration, above the limit of {MAX_BATCH:,}")
     for key in ("brain.mlp_hidden_dims", "brain.critic_hidden_dims"):
         dims = _value_at(config, key)
         if not dims or any(d < 1 for d in dims):
-            raise UserError(f"`{key}` in {source} must be a non-empty list of layer sizes >= 1, got {dims}")
+            raise UserError(f"`{key}` in {source} must be a non-empty list of layer sizes >= 1, got {quote(dims)}")
+        if len(dims) > MAX_LAYERS or max(dims) > MAX_LAYER_SIZE:
+            raise UserError(f"`{key}` in {source} is {quote(dims)}; the limit is {MAX_LAYERS} layers of at most "
+                            f"{MAX_LAYER_SIZE:,} units")
     weights = {f"reward.{name}": value for name, value in dataclasses.asdict(config.reward).items()}
     weights.update({f"brain.dale_signs.{name}": value for name, value in config.brain.dale_signs.items()})
     for i, phase in enumerate(config.schedule.phases):
@@ -476,7 +552,7 @@ def check_ranges(config: Config, source: str) -> None:
             weights.update({f"schedule.phases[{i}].weights.{group}.{name}": v for name, v in overrides.items()})
     for key, value in weights.items():
         if not math.isfinite(value):
-            raise UserError(f"`{key}` in {source} must be a finite number, got {value!r}")
+            raise UserError(f"`{key}` in {source} must be a finite number, got {quote(value)}")
 
 
 # key -> (module, tuple): the names the component itself accepts, so a new entry there is valid here too.
@@ -526,6 +602,54 @@ class UniqueKeyLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep)
 
 
+    # Bounded input: PyYAML's composer recurses once per nesting level (50,000 `[` end in a RecursionError),
+    # and aliases let a few lines stand for billions of nodes ("billion laughs") that every later walk over the
+    # data (validation, an error message's repr) would expand.
+    def compose_node(self, parent, index):
+        depth = getattr(self, "_depth", 0) + 1
+        if depth > MAX_YAML_DEPTH:
+            raise yaml.composer.ComposerError(None, None, f"nested deeper than {MAX_YAML_DEPTH} levels",
+                                              self.peek_event().start_mark)
+        self._depth = depth
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth = depth - 1
+
+    def compose_document(self):
+        node = super().compose_document()
+        if _expanded_nodes(node, {}) > MAX_YAML_NODES:
+            raise yaml.composer.ComposerError(None, None, f"its aliases expand to more than {MAX_YAML_NODES:,} "
+                                              f"values", node.start_mark)
+        return node
+
+
+MAX_YAML_DEPTH = 64
+MAX_YAML_NODES = 100_000
+
+
+def _expanded_nodes(node, sizes: dict) -> float:
+    """Values in `node` with every alias expanded, counted without expanding (shared nodes counted once each
+    time they are used; a recursive alias counts as infinite)."""
+    key = id(node)
+    if key in sizes:
+        return sizes[key]
+    sizes[key] = math.inf  # while counting its children: a node reached from itself is recursive
+    total = 1.0
+    if isinstance(node, yaml.SequenceNode):
+        for child in node.value:
+            total += _expanded_nodes(child, sizes)
+            if total > MAX_YAML_NODES:
+                break
+    elif isinstance(node, yaml.MappingNode):
+        for key_node, value_node in node.value:
+            total += _expanded_nodes(key_node, sizes) + _expanded_nodes(value_node, sizes)
+            if total > MAX_YAML_NODES:
+                break
+    sizes[key] = total
+    return total
+
+
 UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, UniqueKeyLoader.construct_mapping)
 
 
@@ -559,11 +683,11 @@ def read_yaml(path: str | Path) -> dict:
 def parse_override(text: str) -> tuple[list[str], Any]:
     """`section.key=value` -> (["section", "key"], YAML-parsed value)."""
     if "=" not in text:
-        raise UserError(f"--set expects section.key=value, got {text!r}")
+        raise UserError(f"--set expects section.key=value, got {quote(text)}")
     key, raw = text.split("=", 1)
     parts = key.strip().split(".")
     if len(parts) < 2 or not all(parts):
-        raise UserError(f"--set expects section.key=value, got {text!r}")
+        raise UserError(f"--set expects section.key=value, got {quote(text)}")
     try:
         value = parse_yaml(raw) if raw.strip() else ""
     except yaml.YAMLError:

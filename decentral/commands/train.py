@@ -32,7 +32,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="continue the run in --run-dir from its latest checkpoint (iteration, optimiser, "
                              "normalisers, schedule phase, RNG) with the run's own config.yaml; run.iterations is "
                              f"the total to reach; --set may change only {', '.join(CHANGEABLE_ON_RESUME)}")
+    parser.add_argument("--force", action="store_true",
+                        help="start a fresh run in a run folder that is not empty: deletes its previous training "
+                             f"outputs ({', '.join(PREVIOUS_OUTPUTS)}) first")
     parser.set_defaults(func=run)
+
+
+#: What a run folder holds from an earlier run; `train --force` removes these (and nothing else) before it starts.
+PREVIOUS_OUTPUTS = ("checkpoints", "tensorboard", "exported", "eval", "inspect", "metrics.csv", "config.yaml",
+                    "done.json")
 
 
 def refuse_multi_process() -> None:
@@ -46,30 +54,84 @@ def refuse_multi_process() -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from decentral.io import check_writable_folder
+    from decentral.runners import run_lock
 
     refuse_multi_process()
-    resume_from = None
+    if args.resume and args.force:
+        raise UserError("--force starts a fresh run and --resume continues one: use one at a time")
     if args.resume:
-        from decentral.runners.resume import resume_point
-
         run_dir = args.run_dir or Path("runs") / load_config(args.config or DEFAULT_CONFIG, args.overrides).run.name
-        point = resume_point(run_dir, args.config, args.overrides)
-        config, resume_from = point.config, point.checkpoint
     else:
         config = load_config(args.config or DEFAULT_CONFIG, args.overrides)
         run_dir = args.run_dir or Path("runs") / config.run.name
-        if (run_dir / "checkpoints").is_dir() and any((run_dir / "checkpoints").glob("model_*.pt")):
-            raise UserError(f"run folder {run_dir} already holds checkpoints; use --resume to continue it "
-                            f"or --run-dir to start a new one")
+    check_run_folder_writable(run_dir)
+    with run_lock.locked(run_dir, "train"):  # held until training ends: a second writer fails at once
+        resume_from = None
+        if args.resume:
+            from decentral.runners.resume import resume_point
+
+            point = resume_point(run_dir, args.config, args.overrides)
+            config, resume_from = point.config, point.checkpoint
+        else:
+            prepare_fresh_run_folder(run_dir, args.force)
+        from decentral.runners.train_runner import DecentralRunner
+
+        warn_unreached_phases(config)
+        runner = DecentralRunner(config, run_dir)
+        last = runner.train(config.run.iterations, resume_from=resume_from)
+    print(f"trained {runner.current_learning_iteration} iterations ({runner.env_steps} env steps) into {run_dir}; "
+          f"last checkpoint {last}")
+    return 0
+
+
+def check_run_folder_writable(run_dir: Path) -> None:
+    from decentral.io import check_writable_folder
+
     check_writable_folder(run_dir, "run folder")
     for sub in ("checkpoints", "exported", "tensorboard"):
         if (run_dir / sub).exists():
             check_writable_folder(run_dir / sub, "run folder")
-    from decentral.runners.train_runner import DecentralRunner
 
-    runner = DecentralRunner(config, run_dir)
-    last = runner.train(config.run.iterations, resume_from=resume_from)
-    print(f"trained {runner.current_learning_iteration} iterations ({runner.env_steps} env steps) into {run_dir}; "
-          f"last checkpoint {last}")
-    return 0
+
+def prepare_fresh_run_folder(run_dir: Path, force: bool) -> None:
+    """A fresh run starts in an empty folder (but for its lock): an earlier run's files are never mixed in or
+    overwritten unasked. `force` deletes the earlier run's outputs (`PREVIOUS_OUTPUTS`), nothing else."""
+    import shutil
+
+    from decentral.runners.run_lock import LOCK_NAME
+
+    existing = sorted(p.name for p in run_dir.iterdir() if p.name != LOCK_NAME) if run_dir.is_dir() else []
+    if not existing:
+        return
+    if not force:
+        if (run_dir / "checkpoints").is_dir() and any((run_dir / "checkpoints").glob("model_*.pt")):
+            raise UserError(f"run folder {run_dir} already holds checkpoints; use --resume to continue it, "
+                            f"--run-dir to start a new one, or --force to delete it and start again")
+        shown = ", ".join(existing[:5]) + (f" and {len(existing) - 5} more" if len(existing) > 5 else "")
+        raise UserError(f"run folder {run_dir} is not empty ({shown}); a fresh run needs an empty folder: pass "
+                        f"--run-dir to start elsewhere, or --force to delete the earlier run's outputs")
+    for name in PREVIOUS_OUTPUTS:
+        path = run_dir / name
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        elif path.exists() or path.is_symlink():
+            path.unlink()
+
+
+def warn_unreached_phases(config) -> None:
+    """A phase that starts at or after the last iteration never runs in this call (a later --resume with more
+    iterations may reach it, so it is a note, not an error)."""
+    import sys
+
+    from decentral.controller.registry import SINGLE_AGENT_CONTROLLERS
+    from decentral.runners.schedule import resolve_phase_starts
+
+    if config.brain.controller in SINGLE_AGENT_CONTROLLERS:
+        return
+    steps = config.env.num_envs * config.ppo.num_steps_per_env
+    starts = resolve_phase_starts(config.schedule.phases, steps, config.run.iterations, "the config")
+    late = [i for i, start in enumerate(starts) if start >= config.run.iterations]
+    if late:
+        print(f"decentral train: note: schedule phase(s) {', '.join(map(str, late))} start at iteration "
+              f"{', '.join(str(starts[i]) for i in late)}, at or after the last of {config.run.iterations} "
+              f"iterations: they do not run unless the run is resumed with more iterations", file=sys.stderr)

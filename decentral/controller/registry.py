@@ -43,3 +43,7 @@ def mlp_per_joint_controller(config: Config, obs_dims: dict[str, int]) -> Contro
 def mlp_baseline(config: Config, obs_dims: dict[str, int]) -> None:
     """rsl_rl's own MLP actor-critic on the whole observation: no per-agent spec."""
     return None
+
+
+#: Controllers that are one agent on the whole observation: no per-joint schedule applies to them.
+SINGLE_AGENT_CONTROLLERS = ("mlp",)

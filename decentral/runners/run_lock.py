@@ -1,0 +1,129 @@
+"""One writer per run folder: an OS file lock on `<run folder>/.lock`, held for the life of the writer.
+
+`train` (fresh or `--resume`), `ablate` (per run) and `evaluate`/`inspect` (when they write into the run folder)
+take it before they check or write anything; a second writer fails at once with one line naming the folder and
+the holder's pid, and touches nothing. The lock is `fcntl.flock` on an open file, so it dies with the process
+that holds it: a killed writer (kill -9, a crash) never leaves the folder blocked. The file itself stays; its
+text (the holder's pid and command) is only there to be named in the error.
+
+Within one process the lock is re-entrant (the `train` command takes it, then the runner takes it again). A child
+process that should write under its parent's lock (an ablation's `decentral train`) inherits the locked file
+descriptor (`child_environment`) and adopts it instead of locking again.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import os
+import socket
+import sys
+from pathlib import Path
+from typing import Iterator
+
+from decentral.errors import UserError
+
+LOCK_NAME = ".lock"
+INHERITED_FD_VARIABLE = "DECENTRAL_RUN_LOCK_FD"  # "<fd>:<lock path>" handed to a child process
+
+_held: dict[Path, list] = {}  # lock path -> [file descriptor, holders in this process]
+
+
+def lock_path(run_dir: str | os.PathLike) -> Path:
+    return Path(run_dir).resolve() / LOCK_NAME
+
+
+def _holder(path: Path) -> str:
+    try:
+        text = path.read_text().split()
+    except OSError:
+        return "another process"
+    return f"process {text[0]}" + (f" on {text[1]}" if len(text) > 1 and text[1] != socket.gethostname() else "")
+
+
+def _inherited_fd(path: Path) -> int | None:
+    """The descriptor a parent passed for this very lock file (same inode), or None."""
+    value = os.environ.get(INHERITED_FD_VARIABLE, "")
+    fd_text, _, named = value.partition(":")
+    if not fd_text.isdigit() or Path(named) != path:
+        return None
+    fd = int(fd_text)
+    try:
+        same = os.path.samestat(os.fstat(fd), os.stat(path))
+    except OSError:
+        return None
+    return fd if same else None
+
+
+def _note_holder(fd: int) -> None:
+    text = f"{os.getpid()} {socket.gethostname()} {' '.join(sys.argv[:4])}\n".encode()
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, text, 0)
+
+
+def acquire(run_dir: str | os.PathLike, what: str = "write into") -> Path:
+    """Lock `run_dir` (created if missing) for this process, or raise a one-line `UserError` naming the holder."""
+    path = lock_path(run_dir)
+    if path in _held:
+        _held[path][1] += 1
+        return path
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UserError(f"run folder {Path(run_dir)} cannot be created: {error.strerror}") from None
+    fd = _inherited_fd(path)
+    if fd is None:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o666)
+        except OSError as error:
+            raise UserError(f"run folder {Path(run_dir)} cannot be locked ({path}: {error.strerror})") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = _holder(path)
+        os.close(fd)
+        raise UserError(f"run folder {Path(run_dir)} is in use by {holder} (lock {path}); wait for it to finish "
+                        f"or stop it, then {what} it again") from None
+    _note_holder(fd)
+    _held[path] = [fd, 1]
+    return path
+
+
+def release(run_dir: str | os.PathLike) -> None:
+    path = lock_path(run_dir)
+    entry = _held.get(path)
+    if entry is None:
+        return
+    entry[1] -= 1
+    if entry[1] == 0:
+        del _held[path]
+        # Close only, no LOCK_UN: a descriptor adopted from a parent shares the parent's lock, which must stay.
+        os.close(entry[0])
+
+
+def holds(run_dir: str | os.PathLike) -> bool:
+    return lock_path(run_dir) in _held
+
+
+@contextlib.contextmanager
+def locked(run_dir: str | os.PathLike, what: str = "write into") -> Iterator[Path]:
+    """Hold the run folder's lock for the block."""
+    path = acquire(run_dir, what)
+    try:
+        yield path
+    finally:
+        release(run_dir)
+
+
+def child_environment(run_dir: str | os.PathLike) -> tuple[dict[str, str], tuple[int, ...]]:
+    """(environment, pass_fds) for a child process that writes into `run_dir` under this process's lock."""
+    path = lock_path(run_dir)
+    fd = _held[path][0]
+    return {**os.environ, INHERITED_FD_VARIABLE: f"{fd}:{path}"}, (fd,)
+
+
+def renote_holder(run_dir: str | os.PathLike) -> None:
+    """Name this process as the holder again (after a child that adopted the lock has ended)."""
+    entry = _held.get(lock_path(run_dir))
+    if entry is not None:
+        _note_holder(entry[0])
