@@ -61,3 +61,20 @@ def check_writable_folder(path: str | os.PathLike, what: str, hint: str = "") ->
     if not os.access(existing, os.W_OK | os.X_OK):
         where = "" if existing == path else f" ({existing} is read-only, so it cannot be created)"
         raise UserError(f"{what} {path} is not writable{where}{hint and '; ' + hint}")
+
+
+def prepare_output_folder(path: str | os.PathLike, what: str, hint: str = "") -> Path:
+    """Create `path` and prove a file can be written there (a probe file, removed at once), or raise a one-line
+    `UserError`. Called before long work starts: permission bits alone do not tell (root, read-only mounts)."""
+    from decentral.errors import UserError
+
+    path = Path(path)
+    check_writable_folder(path, what, hint)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".probe.", suffix=".tmp", dir=path)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as error:
+        raise UserError(f"{what} {path} is not writable ({error.strerror}){hint and '; ' + hint}") from None
+    return path

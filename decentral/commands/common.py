@@ -20,3 +20,31 @@ def add_config_options(parser: argparse.ArgumentParser, default: str | None = DE
 
 def config_from_args(args: argparse.Namespace) -> Config:
     return load_config(args.config, args.overrides)
+
+
+MAX_EPISODES = 100_000
+SEED_MAX = 2**32 - 1  # what the environments' seeding accepts
+
+
+def check_episode_options(episodes: int, seed: int) -> None:
+    """`--episodes` and `--seed` of evaluate/inspect: episode i uses seed + i, so every seed must be valid."""
+    from decentral.errors import UserError
+
+    if not 1 <= episodes <= MAX_EPISODES:
+        raise UserError(f"--episodes must be in [1, {MAX_EPISODES:,}], got {episodes}")
+    if not 0 <= seed <= SEED_MAX - (episodes - 1):
+        raise UserError(f"--seed must be in [0, 2**32 - 1] for every episode (seed + episode index), got {seed}")
+
+
+def lock_if_inside(run_dir, out, command: str):
+    """Lock `run_dir` while `command` writes into it (its `out` folder inside it); a context manager."""
+    import contextlib
+    from pathlib import Path
+
+    from decentral.runners import run_lock
+
+    run, target = Path(run_dir).resolve(), Path(out).resolve()
+    if run == target or run in target.parents:
+        return run_lock.locked(run_dir, f"wait for it to finish, or {command} into another folder with --out DIR"
+                               if command == "evaluate" else "wait for it to finish (or stop it), then try again")
+    return contextlib.nullcontext()

@@ -55,15 +55,13 @@ def format_imitation(summary: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.episodes < 1:
-        raise UserError(f"--episodes must be >= 1, got {args.episodes}")
+    from decentral.commands.common import check_episode_options, lock_if_inside
+
+    check_episode_options(args.episodes, args.seed)
     if args.render and args.video:
         raise UserError("--render shows the episodes in a window and --video records a GIF: use one at a time")
-    from decentral.evaluation import figures
     from decentral.evaluation.policy import load_trained_policy
-    from decentral.evaluation.rollout import run_episode, summarise
-    from decentral.io import atomic_write_text, check_writable_folder
-    from decentral.runners.setup import load_reference
+    from decentral.io import check_writable_folder, prepare_output_folder
 
     if (args.run_dir is None) == (args.pretrained is None):
         raise UserError("give a RUN_DIR or --pretrained NAME (one of them)")
@@ -73,9 +71,26 @@ def run(args: argparse.Namespace) -> int:
         args.run_dir = pretrained_run_dir(args.pretrained)
         args.out = args.out or Path("runs") / f"pretrained-{args.pretrained}" / "eval"
     out = args.out or Path(args.run_dir) / "eval"
-    if Path(args.run_dir).is_dir():  # a missing run folder is reported below, by the checkpoint lookup
-        check_writable_folder(out, "evaluation folder", "" if args.out else "pass --out DIR to write elsewhere")
-    policy = load_trained_policy(args.run_dir, args.checkpoint)
+    if args.checkpoint is not None and args.pretrained is None:
+        from decentral.runners.checkpoint import check_checkpoint_in_run
+
+        check_checkpoint_in_run(args.run_dir, args.checkpoint)
+    if not Path(args.run_dir).is_dir():  # reported by the checkpoint lookup, before any folder is made
+        load_trained_policy(args.run_dir, args.checkpoint)
+    hint = "" if args.out else "pass --out DIR to write elsewhere"
+    check_writable_folder(out, "evaluation folder", hint)
+    with lock_if_inside(args.run_dir, out, "evaluate"):
+        policy = load_trained_policy(args.run_dir, args.checkpoint)
+        prepare_output_folder(out, "evaluation folder", hint)
+        return _evaluate(args, policy, out)
+
+
+def _evaluate(args: argparse.Namespace, policy, out: Path) -> int:
+    from decentral.evaluation import figures
+    from decentral.evaluation.rollout import run_episode, summarise
+    from decentral.io import atomic_write_text
+    from decentral.runners.setup import load_reference
+
     for note in policy.notes:
         print(f"decentral evaluate: note: {note}", file=sys.stderr)
     episodes = [run_episode(policy, seed=args.seed + i, record_frames=args.video and i == 0, live=args.render)

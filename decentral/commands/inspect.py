@@ -28,9 +28,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from decentral.commands.common import check_episode_options, lock_if_inside
     from decentral.evaluation.inspection import inspect_run
 
-    report = inspect_run(args.run_dir, episodes=args.episodes, k=args.k, seed=args.seed, checkpoint=args.checkpoint)
+    check_episode_options(args.episodes, args.seed)
+    if args.checkpoint is not None:
+        from decentral.runners.checkpoint import check_checkpoint_in_run
+
+        check_checkpoint_in_run(args.run_dir, args.checkpoint)
+    if not args.run_dir.is_dir():
+        from decentral.errors import UserError
+
+        raise UserError(f"run folder {args.run_dir} not found")
+    with lock_if_inside(args.run_dir, args.run_dir / "inspect", "inspect"):
+        report = inspect_run(args.run_dir, episodes=args.episodes, k=args.k, seed=args.seed,
+                             checkpoint=args.checkpoint)
     silencing = report["silencing"]
     print(f"{args.run_dir} (iteration {report['iteration']}): unsilenced return {silencing['unsilenced_return']:.1f} "
           f"over {report['episodes']} episodes")

@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
         config = load_config(args.config or DEFAULT_CONFIG, args.overrides)
         run_dir = args.run_dir or Path("runs") / config.run.name
     check_run_folder_writable(run_dir)
-    with run_lock.locked(run_dir, "train"):  # held until training ends: a second writer fails at once
+    with run_lock.locked(run_dir):  # held until training ends: a second writer fails at once
         resume_from = None
         if args.resume:
             from decentral.runners.resume import resume_point

@@ -24,7 +24,7 @@ from decentral.evaluation import inspect_figures as figures
 from decentral.evaluation.connectome_weights import edge_weights, initial_union, spearman, weight_summary
 from decentral.evaluation.network_trace import NetworkTrace, record_episode, union_of
 from decentral.evaluation.policy import TrainedPolicy, load_trained_policy
-from decentral.io import atomic_write_text
+from decentral.io import atomic_write_text, prepare_output_folder
 from envs.joint_walker import AGENTS
 
 
@@ -106,6 +106,7 @@ def inspect_run(run_dir: Path, episodes: int = 3, k: int = 5, seed: int = 12345,
     run_dir = Path(run_dir)
     policy = load_trained_policy(run_dir, checkpoint)
     union = union_of(policy)
+    out = prepare_output_folder(run_dir / "inspect", "inspection folder")  # before the episodes run
     # As in training: one thread is fastest for these small networks (measured 2 ms vs 33 ms per step on two
     # busy cores with torch's default of one thread per core).
     torch.set_num_threads(policy.config.run.torch_threads)
@@ -117,8 +118,6 @@ def inspect_run(run_dir: Path, episodes: int = 3, k: int = 5, seed: int = 12345,
     groups = edge_weights(union, initial)
     silencing = silencing_study(policy, baseline, seeds, k)
 
-    out = run_dir / "inspect"
-    out.mkdir(parents=True, exist_ok=True)
     activation = union.nets[0].activation
     written = [
         figures.activity_raster(first, union, activation, seeds[0], out / "activity_raster.png"),

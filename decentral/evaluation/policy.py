@@ -14,7 +14,7 @@ from decentral.algorithms.frozen import hold_frozen_actions
 from decentral.config import Config, config_from_dict
 from decentral.controller.spec import controller_spec_from_dict
 from decentral.errors import UserError
-from decentral.runners.checkpoint import checkpoints_newest_first, load_checkpoint
+from decentral.runners.checkpoint import check_state_dict, checkpoints_newest_first, load_checkpoint
 from decentral.runners.schedule import RewardSchedule
 from decentral.runners.setup import rsl_train_cfg, walker_options
 from envs.joint_walker import AGENTS
@@ -80,7 +80,16 @@ def readable_checkpoint(run_dir: Path, checkpoint: Path | None = None) -> tuple[
 def load_trained_policy(run_dir: Path, checkpoint: Path | None = None) -> TrainedPolicy:
     path, payload, notes = readable_checkpoint(run_dir, checkpoint)
     config = config_from_dict(payload["config"], source=f"{path} (stored config)")
-    spec = controller_spec_from_dict(payload["controller_spec"])
+    try:
+        spec = controller_spec_from_dict(payload["controller_spec"])
+    except (KeyError, TypeError, ValueError) as error:
+        raise UserError(f"checkpoint {path}: `controller_spec` cannot be read ({type(error).__name__}: "
+                        f"{' '.join(str(error).split())[:200]})") from None
+    from decentral.controller.registry import SINGLE_AGENT_CONTROLLERS
+
+    if (spec is None) != (config.brain.controller in SINGLE_AGENT_CONTROLLERS):
+        raise UserError(f"checkpoint {path}: `controller_spec` does not fit its `{config.brain.controller}` "
+                        f"controller")
     cfg = rsl_train_cfg(config, spec)
     env_spec = walker_options(config).spec()
     # The models only need the observation shapes to be built.
@@ -88,11 +97,20 @@ def load_trained_policy(run_dir: Path, checkpoint: Path | None = None) -> Traine
     shapes["state"] = torch.zeros(1, env_spec.state_dim)
     obs = TensorDict(shapes, batch_size=[1])
     actor_class, actor_cfg = resolve_class(cfg["actor"])
-    actor = actor_class(obs, cfg["obs_groups"], "actor", len(AGENTS), **actor_cfg)
+    try:
+        actor = actor_class(obs, cfg["obs_groups"], "actor", len(AGENTS), **actor_cfg)
+    except (KeyError, TypeError, ValueError, IndexError, RuntimeError) as error:  # a damaged spec
+        raise UserError(f"checkpoint {path}: its controller spec does not build a controller "
+                        f"({type(error).__name__}: {' '.join(str(error).split())[:200]})") from None
+    check_state_dict(path, actor, payload["algorithm"]["actor_state_dict"], "actor_state_dict")
     actor.load_state_dict(payload["algorithm"]["actor_state_dict"])
     actor.eval()
     schedule = RewardSchedule.for_config(config)
     phase = payload.get("phase")
+    if phase is not None and (isinstance(phase, bool) or not isinstance(phase, int)
+                              or not 0 <= phase < len(config.schedule.phases)):
+        raise UserError(f"checkpoint {path}: `phase` {str(phase)[:50]} is not a phase of its schedule "
+                        f"(0-{len(config.schedule.phases) - 1})")
     learning = schedule.learning(phase if phase is not None else 0)
     return TrainedPolicy(config=config, actor=actor, multi_agent=spec is not None, learning=learning,
                          iteration=int(payload["iteration"]), checkpoint=path, notes=notes)

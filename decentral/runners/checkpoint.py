@@ -69,7 +69,8 @@ def remove_stale_temp_files(run_dir: Path) -> list[Path]:
     return removed
 
 
-def load_checkpoint(path: Path) -> dict:
+def load_checkpoint(path: Path, expected_kind: str | None = None, training: bool = False) -> dict:
+    """Read and validate a checkpoint (`validate_checkpoint`); any problem is one line naming the file."""
     path = Path(path)
     if not path.is_file():
         raise UserError(f"checkpoint {path} not found")
@@ -78,14 +79,99 @@ def load_checkpoint(path: Path) -> dict:
             warnings.simplefilter("ignore")
             payload = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as error:  # a truncated or foreign file
-        reason = " ".join(str(error).split())
+        reason = " ".join(str(error).split())[:200]
         raise UserError(f"checkpoint {path} could not be read: {type(error).__name__}: {reason}") from None
     if isinstance(payload, torch.jit.ScriptModule):
         raise UserError(f"{path} is a TorchScript export (like exported/policy.pt), not a training checkpoint; "
                         f"pass a checkpoints/model_N.pt file")
+    validate_checkpoint(path, payload, expected_kind=expected_kind, training=training)
+    return payload
+
+
+REQUIRED_KEYS = ("iteration", "algorithm", "controller_kind", "controller_spec", "config")
+TRAINING_KEYS = ("critic_state_dict", "optimizer_state_dict")  # in `algorithm`; a stripped checkpoint lacks them
+
+
+def validate_checkpoint(path: Path, payload, expected_kind: str | None = None, training: bool = False) -> None:
+    """Every key a checkpoint needs, of the right type; the controller kind consistent with its config (and with
+    `expected_kind`, the run's, when given); an integer iteration; finite weights. `training`: also the critic
+    and optimiser state a resume needs (a stripped, pretrained-style checkpoint has only the actor).
+
+    Tensor shapes are checked against the controller spec when the model is built (`check_state_dict`).
+    """
     if not isinstance(payload, dict):
         raise UserError(f"checkpoint {path} is not a decentral checkpoint (it holds a {type(payload).__name__})")
-    missing = {"iteration", "algorithm", "controller_kind"} - set(payload)
+    missing = [key for key in REQUIRED_KEYS if key not in payload]
     if missing:
-        raise UserError(f"checkpoint {path} is not a decentral checkpoint (missing {', '.join(sorted(missing))})")
-    return payload
+        raise UserError(f"checkpoint {path} is not a decentral checkpoint (missing {', '.join(missing)})")
+    iteration = payload["iteration"]
+    if isinstance(iteration, bool) or not isinstance(iteration, int) or iteration < 0:
+        raise UserError(f"checkpoint {path}: `iteration` must be an integer >= 0, got {_short(iteration)}")
+    config = payload["config"]
+    if not isinstance(config, dict):
+        raise UserError(f"checkpoint {path}: `config` must be a mapping, got {type(config).__name__}")
+    kind = payload["controller_kind"]
+    brain = config.get("brain") if isinstance(config.get("brain"), dict) else {}
+    configured = brain.get("controller", "decentral")
+    if not isinstance(kind, str) or kind != configured:
+        raise UserError(f"checkpoint {path}: `controller_kind` {_short(kind)} does not match its config's "
+                        f"brain.controller {_short(configured)}")
+    if expected_kind is not None and kind != expected_kind:
+        raise UserError(f"checkpoint {path} holds a `{kind}` controller, but the run is a `{expected_kind}` run; "
+                        f"pass a checkpoint of this run (or evaluate/resume the run that checkpoint belongs to)")
+    spec = payload["controller_spec"]
+    if spec is not None and not isinstance(spec, dict):
+        raise UserError(f"checkpoint {path}: `controller_spec` must be a mapping or null, got {type(spec).__name__}")
+    algorithm = payload["algorithm"]
+    if not isinstance(algorithm, dict) or not isinstance(algorithm.get("actor_state_dict"), dict):
+        raise UserError(f"checkpoint {path}: `algorithm` must hold an `actor_state_dict` mapping of tensors")
+    if training:
+        absent = [key for key in TRAINING_KEYS if not isinstance(algorithm.get(key), dict)]
+        if absent or "rng" not in payload:
+            raise UserError(f"checkpoint {path} is stripped (actor weights only, like a shipped pretrained "
+                            f"controller; no {', '.join(absent) or 'rng'}), so training cannot continue from it; "
+                            f"start a new run with --run-dir NEW (evaluate this one with `decentral evaluate`)")
+    for group in ("actor_state_dict", "critic_state_dict"):
+        state = algorithm.get(group)
+        if state is None:
+            continue
+        if not isinstance(state, dict):
+            raise UserError(f"checkpoint {path}: `algorithm.{group}` must be a mapping of tensors")
+        for name, value in state.items():
+            if not isinstance(value, torch.Tensor):
+                raise UserError(f"checkpoint {path}: `algorithm.{group}.{name}` is not a tensor "
+                                f"({type(value).__name__})")
+            if value.is_floating_point() and not bool(torch.isfinite(value).all()):
+                raise UserError(f"checkpoint {path}: `algorithm.{group}.{name}` holds non-finite values (NaN or "
+                                f"inf); use an earlier checkpoint")
+
+
+def check_state_dict(path: Path, model: torch.nn.Module, state: dict, what: str) -> None:
+    """The checkpoint's tensors are exactly the ones `model` (built from the checkpoint's spec) has, shape for
+    shape: one line naming the first difference instead of torch's multi-line RuntimeError."""
+    expected = model.state_dict()
+    missing = [name for name in expected if name not in state]
+    extra = [name for name in state if name not in expected]
+    if missing or extra:
+        detail = f"missing `{missing[0]}`" if missing else f"unexpected `{extra[0]}`"
+        more = len(missing) + len(extra) - 1
+        raise UserError(f"checkpoint {path}: `algorithm.{what}` does not fit the controller its spec builds "
+                        f"({detail}{f' and {more} more' if more else ''})")
+    for name, tensor in expected.items():
+        if tuple(state[name].shape) != tuple(tensor.shape):
+            raise UserError(f"checkpoint {path}: `algorithm.{what}.{name}` has shape {tuple(state[name].shape)}, "
+                            f"the controller its spec builds needs {tuple(tensor.shape)}")
+
+
+def check_checkpoint_in_run(run_dir: Path, checkpoint: Path) -> None:
+    """A checkpoint given for RUN_DIR must be one of RUN_DIR's: results are written into and labelled as
+    RUN_DIR's, so another run's checkpoint would be reported as this run's."""
+    run, file = Path(run_dir).resolve(), Path(checkpoint).resolve()
+    if run not in file.parents:
+        raise UserError(f"checkpoint {checkpoint} is not in run folder {run_dir}, so its results would be labelled "
+                        f"as {run_dir}'s; pass that checkpoint's own run folder as RUN_DIR instead")
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 200 else text[:197] + "..."

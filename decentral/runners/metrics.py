@@ -58,6 +58,29 @@ class MetricsLogger:
             self.writer.close()
 
 
+def check_metrics_file(path: Path) -> None:
+    """Before a resume writes anything: every row of `metrics.csv` starts with an iteration number (a damaged
+    row would otherwise fail `truncate_after` after config.yaml was rewritten)."""
+    from decentral.errors import UserError
+
+    path = Path(path)
+    if not path.exists():
+        return
+    try:
+        with path.open(newline="") as f:
+            rows = list(csv.reader(f))
+    except (OSError, UnicodeDecodeError, csv.Error) as error:
+        raise UserError(f"{path} cannot be read ({type(error).__name__}: {str(error)[:200]}); restore it or move "
+                        f"it away to resume without the earlier rows") from None
+    if rows and (not rows[0] or rows[0][0] != "iteration"):
+        raise UserError(f"{path} does not start with its header (`iteration,...`); restore it or move it away to "
+                        f"resume without the earlier rows")
+    for line, row in enumerate(rows[1:], start=2):
+        if row and not row[0].strip().isdigit():
+            raise UserError(f"{path} line {line} is not a metrics row (first field {row[0][:50]!r}, expected an "
+                            f"iteration number); fix or delete that line, then resume again")
+
+
 def _fmt(value) -> str:
     if isinstance(value, float):
         return f"{value:.6g}"

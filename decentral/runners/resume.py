@@ -90,6 +90,25 @@ def own_config(run_dir: Path, stored: dict, checkpoint: Path) -> tuple[dict, str
     return read_yaml(path), str(path), config
 
 
+def _check_same_controller(run_dir: Path, checkpoint: Path, kind: str, oldest: Path) -> None:
+    """The newest checkpoint must be of the run's controller: the one its config.yaml names, and the one its
+    first checkpoint holds (a folder another controller's run was trained into mixes the two runs)."""
+    from decentral.runners.checkpoint import load_checkpoint
+
+    path = Path(run_dir) / "config.yaml"
+    if path.is_file():
+        run_kind, where = load_config(path).brain.controller, f"its {path.name}"
+    elif oldest != checkpoint:
+        run_kind, where = load_checkpoint(oldest)["controller_kind"], f"its first checkpoint {oldest.name}"
+    else:
+        return
+    if kind != run_kind:
+        raise UserError(f"--resume: the newest checkpoint {checkpoint} holds a `{kind}` controller, but run folder "
+                        f"{run_dir} is a `{run_kind}` run ({where}); two runs were written into one folder, so it "
+                        f"cannot be resumed: start a new run with --run-dir (or remove the checkpoints that are "
+                        f"not this run's)")
+
+
 def resume_point(run_dir: Path, config_file: str | Path | None, overrides: list[str]) -> ResumePoint:
     """Validate a resume before anything is written: checkpoint readable, config unchanged, budget not shorter.
 
@@ -97,17 +116,19 @@ def resume_point(run_dir: Path, config_file: str | Path | None, overrides: list[
     the run's config only in `CHANGEABLE_ON_RESUME` keys, whose values then apply; so repeating the original
     command line with a larger `run.iterations` resumes.
     """
-    from decentral.runners.checkpoint import latest_checkpoint, load_checkpoint  # imports torch
+    from decentral.runners.checkpoint import checkpoints_newest_first, load_checkpoint  # imports torch
+    from decentral.runners.metrics import check_metrics_file
 
     run_dir = Path(run_dir)
-    checkpoint = latest_checkpoint(run_dir) if run_dir.is_dir() else None
-    if checkpoint is None:
+    found = checkpoints_newest_first(run_dir) if run_dir.is_dir() else []
+    if not found:
         raise UserError(f"--resume: no checkpoint in {run_dir / 'checkpoints'}")
-    payload = load_checkpoint(checkpoint)
-    if "config" not in payload:
-        raise UserError(f"checkpoint {checkpoint} holds no config, so it cannot be resumed exactly")
-    iteration = int(payload["iteration"])
+    checkpoint = found[0]
+    payload = load_checkpoint(checkpoint, training=True)
+    _check_same_controller(run_dir, checkpoint, payload["controller_kind"], found[-1])
+    iteration = payload["iteration"]
     data, source, run_config = own_config(run_dir, payload["config"], checkpoint)
+    check_metrics_file(run_dir / "metrics.csv")
     if config_file is not None and Path(config_file).resolve() != (run_dir / "config.yaml").resolve():
         data, source = read_yaml(config_file), str(config_file)
     else:

@@ -61,7 +61,10 @@ def _note_holder(fd: int) -> None:
     os.pwrite(fd, text, 0)
 
 
-def acquire(run_dir: str | os.PathLike, what: str = "write into") -> Path:
+DEFAULT_HINT = "wait for it to finish (or stop it), then try again"
+
+
+def acquire(run_dir: str | os.PathLike, hint: str = DEFAULT_HINT) -> Path:
     """Lock `run_dir` (created if missing) for this process, or raise a one-line `UserError` naming the holder."""
     path = lock_path(run_dir)
     if path in _held:
@@ -82,8 +85,7 @@ def acquire(run_dir: str | os.PathLike, what: str = "write into") -> Path:
     except BlockingIOError:
         holder = _holder(path)
         os.close(fd)
-        raise UserError(f"run folder {Path(run_dir)} is in use by {holder} (lock {path}); wait for it to finish "
-                        f"or stop it, then {what} it again") from None
+        raise UserError(f"run folder {Path(run_dir)} is in use by {holder} (lock {path}); {hint}") from None
     _note_holder(fd)
     _held[path] = [fd, 1]
     return path
@@ -106,9 +108,9 @@ def holds(run_dir: str | os.PathLike) -> bool:
 
 
 @contextlib.contextmanager
-def locked(run_dir: str | os.PathLike, what: str = "write into") -> Iterator[Path]:
+def locked(run_dir: str | os.PathLike, hint: str = DEFAULT_HINT) -> Iterator[Path]:
     """Hold the run folder's lock for the block."""
-    path = acquire(run_dir, what)
+    path = acquire(run_dir, hint)
     try:
         yield path
     finally:

@@ -35,6 +35,7 @@ from decentral.config import Config, save_config
 from decentral.controller.spec import ControllerSpec, controller_spec_from_dict
 from decentral.errors import UserError
 from decentral.runners.checkpoint import (
+    check_state_dict,
     checkpoint_path,
     latest_checkpoint,
     load_checkpoint,
@@ -43,6 +44,7 @@ from decentral.runners.checkpoint import (
     save_checkpoint,
     set_rng_state,
 )
+from decentral.runners import run_lock
 from decentral.runners.metrics import MetricsLogger
 from decentral.runners.schedule import RewardSchedule
 from decentral.runners.setup import controller_spec_for, make_vec_env, rsl_train_cfg
@@ -116,8 +118,15 @@ class DecentralRunner:
         return path
 
     def load_checkpoint(self, path: Path, restore_rng: bool = True) -> None:
-        payload = load_checkpoint(path)
-        self.alg.load(payload["algorithm"], load_cfg=None, strict=True)
+        payload = load_checkpoint(path, expected_kind=self.controller_kind, training=True)
+        check_state_dict(path, self.alg.actor, payload["algorithm"]["actor_state_dict"], "actor_state_dict")
+        check_state_dict(path, self.alg.critic, payload["algorithm"]["critic_state_dict"], "critic_state_dict")
+        try:
+            self.alg.load(payload["algorithm"], load_cfg=None, strict=True)
+        except (KeyError, ValueError, RuntimeError) as error:  # e.g. an optimiser state of other parameters
+            reason = " ".join(str(error).split())[:200]
+            raise UserError(f"checkpoint {path} cannot be loaded into this run: {type(error).__name__}: "
+                            f"{reason}") from None
         self.current_learning_iteration = int(payload["iteration"])
         self.env_steps = int(payload.get("env_steps", 0))
         self.returns_window.extend(payload.get("returns_window", []))
@@ -134,10 +143,15 @@ class DecentralRunner:
         """Train until `total_iterations` iterations are done (counting those of a resumed run).
 
         `resume` continues from the latest checkpoint, `resume_from` from that one (`decentral.runners.resume`
-        checks a resume before this is called).
+        checks a resume before this is called). Holds the run folder's lock throughout (`run_lock`; re-entrant,
+        so a caller that took it already keeps it).
         """
         assert self.run_dir is not None
-        self.run_dir.mkdir(parents=True, exist_ok=True)
+        with run_lock.locked(self.run_dir):
+            return self._train_locked(total_iterations, resume, resume_from)
+
+    def _train_locked(self, total_iterations: int, resume: bool, resume_from: Path | None) -> Path | None:
+        # Only under the lock: another writer's temporary files are not stale.
         remove_stale_temp_files(self.run_dir)  # left by a process killed mid-write (kill -9)
         if resume_from is None and resume:
             resume_from = latest_checkpoint(self.run_dir)
