@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import json
 import os
-import socket
 import subprocess
 import sys
 
 import pytest
 
-from decentral.ablation.run import TRAINING_MARKER, check_not_training, trained_iterations
+from decentral.ablation.run import check_not_training, trained_iterations
 from decentral.errors import UserError
 
 
@@ -25,14 +24,16 @@ def test_trained_iterations_is_the_larger_of_done_json_and_the_latest_checkpoint
     assert trained_iterations(tmp_path) == 40
 
 
-def test_a_folder_still_trained_by_a_live_process_is_an_error(tmp_path):
-    marker = tmp_path / TRAINING_MARKER
-    check_not_training(tmp_path)  # no marker
-    marker.write_text(f"{socket.gethostname()} {os.getpid()}\n")  # this test process: alive
-    with pytest.raises(UserError, match=f"still being trained by process {os.getpid()}"):
-        check_not_training(tmp_path)
-    ended = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
-    marker.write_text(f"{socket.gethostname()} {int(ended.stdout)}\n")  # that process has ended
-    check_not_training(tmp_path)
-    marker.write_text(f"another-host {os.getpid()}\n")  # cannot be checked from here
-    check_not_training(tmp_path)
+def test_a_folder_locked_by_a_live_process_is_an_error(tmp_path):
+    check_not_training(tmp_path)  # no lock file
+    holder = subprocess.Popen([sys.executable, "-c", "import sys; from decentral.runners import run_lock; "
+                               f"run_lock.acquire({str(tmp_path)!r}); print('locked', flush=True); sys.stdin.read()"],
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+                              env={**os.environ, "PYTHONPATH": os.getcwd()})
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        with pytest.raises(UserError, match=f"in use by process {holder.pid}"):
+            check_not_training(tmp_path)
+    finally:
+        holder.communicate("")
+    check_not_training(tmp_path)  # the holder has ended: its lock died with it

@@ -306,6 +306,29 @@ def test_the_training_pass_holds_large_sparse_blocks_as_csr_with_the_same_values
             torch.testing.assert_close(a, b, rtol=1e-10, atol=1e-12)
 
 
+def test_the_backward_reads_the_blocks_as_its_forward_held_them_even_if_the_choice_changes_in_between():
+    rng = np.random.default_rng(11)
+    adjacency = (rng.random((80, 80)) < 0.04) * rng.integers(5, 200, size=(80, 80))
+    net = BrainRNN(adjacency.astype(float), n_inputs=3, n_outputs=2, is_motor=rng.random(80) < 0.2,
+                   seed=11, backend="dense").double()
+    choice = list(net.core.sequence_csr)
+    xs = torch.randn(5, 3, 3, generator=torch.Generator().manual_seed(2), dtype=torch.float64)
+    h0 = net.initial_state(3, torch.Generator().manual_seed(3))
+
+    def gradients(flip_before_backward):
+        net.core.sequence_csr = list(choice)
+        net.zero_grad()
+        ys, h_T = net.forward_sequence(xs, h0)
+        if flip_before_backward:  # e.g. another forward pass re-chose the layout
+            net.core.sequence_csr = [not csr for csr in choice]
+        (ys.sin().sum() + h_T.square().sum()).backward()
+        return [p.grad.clone() for p in net.parameters()]
+
+    for a, b in zip(gradients(False), gradients(True), strict=True):
+        torch.testing.assert_close(a, b, rtol=1e-10, atol=1e-12)
+    net.core.sequence_csr = choice
+
+
 def test_sparse_backend_holds_every_block_as_csr_in_the_training_pass():
     net = random_net(2, "sparse", n=12)
     assert all(net.core.sequence_csr)

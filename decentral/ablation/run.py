@@ -18,9 +18,7 @@ that mask.
 from __future__ import annotations
 
 import json
-import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -31,13 +29,13 @@ from pathlib import Path
 from decentral.config import Config, config_to_dict, load_config, save_config
 from decentral.errors import UserError
 from decentral.io import atomic_write_text
+from decentral.runners import run_lock
 from decentral.runners.checkpoint import CHECKPOINT_RE, latest_checkpoint
 from decentral.runners.resume import CHANGEABLE_ON_RESUME
 
 # May differ between the asked config and a run folder's: what `train --resume` may change (the budget, how the
 # run is logged and saved, env worker processes), nothing that changes what is learned.
 IGNORED_KEYS = set(CHANGEABLE_ON_RESUME)
-TRAINING_MARKER = ".training"  # "host pid" of the `decentral train` process training the folder right now
 
 
 def run_dir_for(out: Path, variant: str, seed: int) -> Path:
@@ -106,6 +104,10 @@ def check_same_config(job: RunJob) -> None:
     """A run folder trained with another config (but for `IGNORED_KEYS`) must not be reused or resumed."""
     path = job.run_dir / "config.yaml"
     if not path.is_file():
+        if trained_iterations(job.run_dir) or (job.run_dir / "metrics.csv").exists():
+            raise UserError(f"run folder {job.run_dir} holds a trained run but no config.yaml, so it cannot be "
+                            f"checked against variant `{job.variant}`; restore its config.yaml, remove the folder, "
+                            f"or pass --out to start elsewhere")
         return
     try:
         existing = _flatten(config_to_dict(load_config(path)))
@@ -120,27 +122,14 @@ def check_same_config(job: RunJob) -> None:
                             f"--out to start elsewhere")
 
 
+LOCK_HINT = ("is an ablation of it still running (its training processes outlive a kill -9 of the ablation)? "
+             "wait for it to end or stop it (kill -TERM saves a checkpoint), then run the ablation again")
+
+
 def check_not_training(run_dir: Path) -> None:
-    """A run folder still trained by a process of this machine (its ablation was killed with kill -9, which
-    cannot stop the training processes, since they run in their own process group) must not be trained twice.
-    A marker from another machine cannot be checked and is ignored."""
-    marker = run_dir / TRAINING_MARKER
-    try:
-        host, pid = marker.read_text().split()
-        pid = int(pid)
-    except (OSError, ValueError):
-        return
-    if host != socket.gethostname():
-        return
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return
-    except PermissionError:
-        pass
-    raise UserError(f"run folder {run_dir} is still being trained by process {pid} (from an ablation that was "
-                    f"killed?); wait for it to end, stop it (kill -TERM {pid} saves a checkpoint), or remove "
-                    f"{marker} if that process is something else")
+    """A run folder another process writes into (a `decentral train`, or an ablation killed with kill -9 whose
+    training processes run on in their own process group) must not be trained twice."""
+    run_lock.check_free(run_dir, LOCK_HINT)
 
 
 def plan(job: RunJob) -> tuple[str, int]:
@@ -180,13 +169,27 @@ def train_one(job: RunJob, should_stop: Callable[[], bool] = lambda: False, cwd:
         return RunResult(job.variant, job.seed, "reused", trained, final_return(job.run_dir, job.iterations))
     if should_stop():
         return RunResult(job.variant, job.seed, "not_started", trained)
-    job.run_dir.mkdir(parents=True, exist_ok=True)
+    try:
+        run_lock.acquire(job.run_dir, LOCK_HINT)  # held until done.json is written, the child adopts it
+    except UserError as error:
+        return RunResult(job.variant, job.seed, "failed", trained, message=str(error))
+    try:
+        return _train_locked(job, action, should_stop, cwd, poll_s)
+    finally:
+        run_lock.release(job.run_dir)
+
+
+def _train_locked(job: RunJob, action: str, should_stop: Callable[[], bool], cwd: str | None,
+                  poll_s: float) -> RunResult:
     # The exact config of this run, so it trains (and resumes) from that file alone; only `IGNORED_KEYS`
     # can differ from an earlier call's (check_same_config), and `train --resume` accepts those.
     save_config(job.config, job.run_dir / "config.yaml")
+    # A fresh run's folder holds this config.yaml and the log (and maybe rows of a run killed before its first
+    # checkpoint): `--force` clears the earlier outputs, not the log.
     command = [sys.executable, "-m", "decentral.cli", "train", "--config", str(job.run_dir / "config.yaml"),
-               "--run-dir", str(job.run_dir)] + (["--resume"] if action == "resume" else [])
+               "--run-dir", str(job.run_dir), "--resume" if action == "resume" else "--force"]
     log = job.run_dir / "train.log"
+    environment, lock_fds = run_lock.child_environment(job.run_dir)
     start = time.monotonic()
     with open(log, "a") as output:
         output.write(f"# {time.strftime('%Y-%m-%d %H:%M:%S')} {' '.join(command)}\n")
@@ -194,9 +197,7 @@ def train_one(job: RunJob, should_stop: Callable[[], bool] = lambda: False, cwd:
         # Its own process group: a terminal's Ctrl-C reaches only the ablation, which sends exactly one
         # SIGTERM (a second signal would stop the run without its clean checkpoint).
         process = subprocess.Popen(command, stdout=output, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                   cwd=cwd, process_group=0)
-        marker = job.run_dir / TRAINING_MARKER
-        atomic_write_text(marker, f"{socket.gethostname()} {process.pid}\n")
+                                   cwd=cwd, process_group=0, env=environment, pass_fds=lock_fds)
         signalled = False
         try:
             while True:
@@ -213,7 +214,7 @@ def train_one(job: RunJob, should_stop: Callable[[], bool] = lambda: False, cwd:
             process.wait()
             raise
         finally:
-            marker.unlink(missing_ok=True)
+            run_lock.renote_holder(job.run_dir)
     wall = time.monotonic() - start
     if returncode == 0:
         atomic_write_text(job.run_dir / "done.json", json.dumps({

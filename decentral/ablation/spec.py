@@ -22,10 +22,12 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from decentral.config import Config, load_config, read_yaml
+from decentral.config import Config, check_folder_name, load_config, quote, read_yaml
 from decentral.errors import UserError
 
 KEYS = ("base", "budget", "seeds", "threshold", "jobs", "variants")
+#: Upper limits, checked before any config is built (`seeds: 1e8` would otherwise build configs for hours).
+LIMITS = {"budget": 10**12, "seeds": 1000, "jobs": 1024}
 
 
 @dataclass
@@ -79,6 +81,7 @@ def load_ablation(path: Path, seeds: int | None = None, budget: int | None = Non
     if not isinstance(file_variants, dict) or not file_variants:
         raise UserError(f"`variants` in {path} must be a non-empty mapping of name -> overlay")
     for name, overlay in file_variants.items():
+        check_folder_name(name, f"variant name in {path}")
         if overlay is None:
             file_variants[name] = {}
         elif not isinstance(overlay, dict):
@@ -86,8 +89,9 @@ def load_ablation(path: Path, seeds: int | None = None, budget: int | None = Non
 
     def number(key, default, kind):
         value = data.get(key, default)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or (kind is int and value != int(value)):
-            raise UserError(f"`{key}` in {path} expects {kind.__name__}, got {value!r}")
+        if (isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)
+                or (kind is int and value != int(value))):
+            raise UserError(f"`{key}` in {path} expects a finite {kind.__name__}, got {quote(value)}")
         return kind(value)
 
     spec = AblationSpec(path=Path(path), base=base,
@@ -99,6 +103,9 @@ def load_ablation(path: Path, seeds: int | None = None, budget: int | None = Non
         spec.jobs = jobs
     if spec.seeds < 1 or spec.budget < 1 or spec.jobs < 1:
         raise UserError(f"`seeds`, `budget` and `jobs` in {path} must be >= 1")
+    for key, limit in LIMITS.items():
+        if getattr(spec, key) > limit:
+            raise UserError(f"`{key}` of {path} is {getattr(spec, key):,}, above the limit of {limit:,}")
     if variants:
         unknown = [v for v in variants if v not in spec.variants]
         if unknown:

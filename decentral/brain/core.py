@@ -356,22 +356,30 @@ class LayeredCore(nn.Module):
         edge_values = values.index_select(0, self.csr_ids).split(self.nnz)
         return [win.view(n, n_in), bias, *edge_values, wout.view(n, n_out), bout]
 
-    def materialise_sequence(self, values: torch.Tensor) -> list[torch.Tensor]:
-        """Blocks for the training sequence pass: edge block j as CSR values where `sequence_csr[j]`, else dense."""
-        if all(self.sequence_csr):
+    def materialise_sequence(self, values: torch.Tensor,
+                             sequence_csr: list[bool] | tuple[bool, ...] | None = None) -> list[torch.Tensor]:
+        """Blocks for the training sequence pass: edge block j as CSR values where `sequence_csr[j]` (default: the
+        current `self.sequence_csr`), else dense."""
+        layout = self.sequence_csr if sequence_csr is None else sequence_csr
+        if all(layout):
             return self.materialise(values, dense=False)
         dense = self.materialise(values, dense=True)
-        if not any(self.sequence_csr):
+        if not any(layout):
             return dense
         csr_values = values.index_select(0, self.csr_ids).split(self.nnz)
-        mid = [v if csr else d for d, v, csr in zip(dense[2:-2], csr_values, self.sequence_csr)]
+        mid = [v if csr else d for d, v, csr in zip(dense[2:-2], csr_values, layout)]
         return [dense[0], dense[1], *mid, dense[-2], dense[-1]]
 
-    def sequence_matrices(self, blocks: list[torch.Tensor], transposed: bool = False) -> list[torch.Tensor]:
-        """The edge blocks [R, F_0, ...] of `materialise_sequence` as operands (CSR or dense), or their transposes."""
+    def sequence_matrices(self, blocks: list[torch.Tensor], transposed: bool = False,
+                          sequence_csr: list[bool] | tuple[bool, ...] | None = None) -> list[torch.Tensor]:
+        """The edge blocks [R, F_0, ...] of `materialise_sequence` as operands (CSR or dense), or their transposes.
+
+        `sequence_csr` says which blocks are CSR values (default: the current `self.sequence_csr`); the backward
+        passes the choice its forward made, so a change in between cannot misread the saved blocks."""
         mid = blocks[2:-2]
+        layout = self.sequence_csr if sequence_csr is None else sequence_csr
         return [self._csr(j, v, transposed) if csr else (v.t() if transposed else v)
-                for j, (v, csr) in enumerate(zip(mid, self.sequence_csr))]
+                for j, (v, csr) in enumerate(zip(mid, layout))]
 
     def _csr(self, j: int, vals: torch.Tensor, transposed: bool = False) -> torch.Tensor:
         shape = (self.n_nodes, self.n_nodes) if j == 0 else self.block_shapes[j - 1]
@@ -520,12 +528,14 @@ class _LayeredSequence(torch.autograd.Function):
 
     @staticmethod
     def forward(ctx, core: LayeredCore, xs, h0, drives, values):
-        blocks = core.materialise_sequence(values)
+        layout = tuple(core.sequence_csr)  # which saved blocks are CSR values; the backward reads them the same way
+        blocks = core.materialise_sequence(values, layout)
         win, bias, *_, wout, bout = blocks
-        r, *fs = core.sequence_matrices(blocks)
+        r, *fs = core.sequence_matrices(blocks, sequence_csr=layout)
         ys, h_T, S = kernels.scripted("seq_forward")(xs, h0, drives, win, bias, r, fs, wout, bout,
                                                       *core._structure())
         ctx.core = core
+        ctx.sequence_csr = layout
         ctx.has_drive = drives is not None
         ctx.save_for_backward(xs, h0, S, *blocks)
         return ys, h_T
@@ -537,7 +547,7 @@ class _LayeredSequence(torch.autograd.Function):
         xs, h0, S, *blocks = ctx.saved_tensors
         T, B, n = xs.shape[0], xs.shape[1], core.n_nodes
         win, *_, wout, bout = blocks
-        r_t, *f_t = core.sequence_matrices(blocks, transposed=True)
+        r_t, *f_t = core.sequence_matrices(blocks, transposed=True, sequence_csr=ctx.sequence_csr)
         gys = S.new_zeros(T, B, core.n_outputs) if gys is None else gys.contiguous()
         gh = S.new_zeros(B, n) if gh is None else gh
         G_all, g_state = kernels.scripted("seq_backward")(gys, gh, S, wout, r_t, f_t, core.order, core.sizes,

@@ -49,15 +49,18 @@ def run(args: argparse.Namespace) -> int:
 
     if args.backend != "ray" and (args.address is not None or args.cpus_per_run != 1.0):
         raise UserError("--address and --cpus-per-run need --backend ray")
-    if args.cpus_per_run <= 0:
-        raise UserError(f"--cpus-per-run must be > 0, got {args.cpus_per_run}")
+    if not 0 < args.cpus_per_run <= 1024:
+        raise UserError(f"--cpus-per-run must be a number in (0, 1024], got {args.cpus_per_run}")
     for name in ("seeds", "budget", "jobs"):
         value = getattr(args, name)
         if value is not None and value < 1:
             raise UserError(f"--{name} must be >= 1, got {value}")
+    from decentral.io import check_writable_folder
+
+    out = args.out or Path("runs") / args.config.stem
+    check_writable_folder(out, "ablation folder", "" if args.out else "pass --out DIR")
     spec = load_ablation(args.config, seeds=args.seeds, budget=args.budget,
                          variants=args.variants, jobs=args.jobs)
-    out = args.out or Path("runs") / args.config.stem
     runs = run_ablation(spec, out, backend=args.backend, address=args.address, cpus_per_run=args.cpus_per_run,
                         max_in_flight=args.jobs)
     first = next(iter(runs.values()))[0]

@@ -103,6 +103,23 @@ def release(run_dir: str | os.PathLike) -> None:
         os.close(entry[0])
 
 
+def check_free(run_dir: str | os.PathLike, hint: str = DEFAULT_HINT) -> None:
+    """Raise the one-line error `acquire` would, without taking the lock or creating anything."""
+    path = lock_path(run_dir)
+    if path in _held:
+        return
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CLOEXEC)
+    except OSError:
+        return  # no lock file: nobody has locked the folder
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        raise UserError(f"run folder {Path(run_dir)} is in use by {_holder(path)} (lock {path}); {hint}") from None
+    finally:
+        os.close(fd)
+
+
 def holds(run_dir: str | os.PathLike) -> bool:
     return lock_path(run_dir) in _held
 
