@@ -9,7 +9,8 @@ state and outputs one value per agent. What changes relative to rsl_rl:
 - each agent's probability ratio comes from its own action dimensions only, and the loss is the sum of
   the per-agent clipped surrogate losses (plus the value loss of every agent's return);
 - agents that do not learn yet (reward schedule) contribute no surrogate term, and everything that belongs
-  to them (network, delayed edges into it, action std, observation normaliser) stays unchanged (`FrozenAgents`);
+  to them (network, delayed edges into it, action std, observation normaliser) stays unchanged (`FrozenAgents`),
+  and once they learn, their entries of shared tensors step like a fresh Adam's (`AgentEntrySteps`);
 - truncated episodes are bootstrapped from the critic's value of the state they ended in (`bootstrap_time_outs`).
 
 With one agent and all rewards equal this reduces exactly to rsl_rl's PPO update (tested).
@@ -27,6 +28,7 @@ from rsl_rl.algorithms import PPO
 from rsl_rl.utils import resolve_class, resolve_obs_groups
 from tensordict import TensorDict
 
+from decentral.algorithms.entry_steps import AgentEntrySteps
 from decentral.algorithms.frozen import FrozenAgents
 from decentral.algorithms.time_outs import bootstrap_time_outs
 from decentral.models.per_agent_actor import PerAgentActor
@@ -109,6 +111,9 @@ class VectorPPO(PPO):
             batches = self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs)
         learning = self.learning.to(torch.float32)
         frozen = FrozenAgents(self.actor, self.learning)
+        # Shared entries of an agent that was frozen step like a fresh Adam's once it learns (`AgentEntrySteps`).
+        entry_steps = (AgentEntrySteps(self.optimizer, self.actor, self.learning)
+                       if isinstance(self.actor, PerAgentActor) else None)
         totals: dict[str, float] = defaultdict(float)
         num_updates = 0
 
@@ -154,7 +159,11 @@ class VectorPPO(PPO):
             frozen.drop_gradients()
             nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
             nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
+            if entry_steps is not None:
+                entry_steps.before_step()
             self.optimizer.step()
+            if entry_steps is not None:
+                entry_steps.after_step()
             frozen.restore_entries()
 
             num_updates += 1

@@ -76,8 +76,8 @@ def run(args: argparse.Namespace) -> int:
             prepare_fresh_run_folder(run_dir, args.force)
         from decentral.runners.train_runner import DecentralRunner
 
-        warn_unreached_phases(config)
         runner = DecentralRunner(config, run_dir)
+        warn_unreached_phases(config)  # once everything is built: an error after it would make stderr two lines
         last = runner.train(config.run.iterations, resume_from=resume_from)
     print(f"trained {runner.current_learning_iteration} iterations ({runner.env_steps} env steps) into {run_dir}; "
           f"last checkpoint {last}")
