@@ -64,6 +64,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     synth.add_argument("--out", required=True, metavar="DIR", help="directory to write neurons.csv, connections.csv, ...")
     synth.add_argument("--seed", type=int, default=0, help="random seed (default 0); same seed, same files")
     synth.add_argument("--legs", type=int, default=2, choices=(2, 6), help="2 = T1 left/right (default), 6 = T1-T3")
+    synth.add_argument("--force", action="store_true", help="overwrite tables already in --out")
     synth.set_defaults(func=run_synth)
 
     plot = actions.add_parser("plot", help="draw the selected subgraphs")
@@ -226,7 +227,7 @@ def run_summary(args: argparse.Namespace) -> int:
 def run_synth(args: argparse.Namespace) -> int:
     from decentral.connectome import generate_synthetic_tables, write_synthetic_connectome
 
-    out = write_synthetic_connectome(args.out, seed=args.seed, legs=args.legs)
+    out = write_synthetic_connectome(args.out, seed=args.seed, legs=args.legs, overwrite=args.force)
     tables = generate_synthetic_tables(args.seed, args.legs)
     strong = int((tables.connections["weight"] >= 5).sum())
     print(f"wrote SYNTHETIC connectome to {out}: {len(tables.neurons)} neurons, {len(tables.connections)} connections "

@@ -388,12 +388,24 @@ weight, including sub-threshold 1-4 synapse contacts), roi-connections.csv (per-
 """
 
 
-def write_synthetic_connectome(out_dir: str | Path, seed: int = 0, legs: int = 2) -> Path:
-    """Write the synthetic connectome's files into `out_dir` (created if needed); returns out_dir."""
-    tables = generate_synthetic_tables(seed, legs)
+SYNTHETIC_FILES = ("neurons.csv", "connections.csv", "roi-connections.csv", "SYNTHETIC.md")
+
+
+def write_synthetic_connectome(out_dir: str | Path, seed: int = 0, legs: int = 2, overwrite: bool = False) -> Path:
+    """Write the synthetic connectome's files into `out_dir` (created if needed); returns out_dir.
+
+    A folder that already holds tables (any `.csv`, or one of the files written here) is refused unless
+    `overwrite`: they may be a real export."""
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise UserError(f"{out_dir}: exists and is not a directory")
+    if out_dir.is_dir() and not overwrite:
+        present = sorted({p.name for p in out_dir.glob("*.csv")} | {n for n in SYNTHETIC_FILES if (out_dir / n).exists()})
+        if present:
+            raise UserError(f"{out_dir} already holds tables ({', '.join(present[:4])}"
+                            f"{' and more' if len(present) > 4 else ''}); pass --force to overwrite them, or "
+                            f"another --out")
+    tables = generate_synthetic_tables(seed, legs)
     out_dir.mkdir(parents=True, exist_ok=True)
     for name, frame in (("neurons.csv", tables.neurons), ("connections.csv", tables.connections),
                         ("roi-connections.csv", tables.roi_connections)):

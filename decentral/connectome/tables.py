@@ -324,6 +324,11 @@ def synapse_counts(frame: pd.DataFrame, column: str, path: Path) -> np.ndarray:
         i = _first_bad(negative)
         raise UserError(f"{path}: column '{column}', {where(path, i)}: {_shown(raw.iloc[i])} is negative "
                         f"(synapse counts are >= 0)")
+    fractional = values != np.floor(values)
+    if fractional.any():  # a count of synapses is whole; 2.5 means a wrong column or a normalised export
+        i = _first_bad(fractional)
+        raise UserError(f"{path}: column '{column}', {where(path, i)}: {_shown(raw.iloc[i])} is not a whole number "
+                        f"(synapse counts are integers)")
     too_large = values >= 2.0**63
     if too_large.any():  # counts are stored as int64; a larger one would wrap to a negative count
         i = _first_bad(too_large)
