@@ -75,7 +75,9 @@ def acquire(run_dir: str | os.PathLike, hint: str = DEFAULT_HINT) -> Path:
     except OSError as error:
         raise UserError(f"run folder {Path(run_dir)} cannot be created: {error.strerror}") from None
     fd = _inherited_fd(path)
-    if fd is None:
+    if fd is not None:
+        os.set_inheritable(fd, False)  # this process's own children (env workers) need not keep the lock alive
+    else:
         try:
             fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o666)
         except OSError as error:
