@@ -36,7 +36,10 @@ def cli(*args: str) -> subprocess.CompletedProcess:
 
 def train_tiny(folder: Path, controller: str = "decentral") -> Path:
     config = folder / f"{controller}.yaml"
-    config.write_text(TINY_CONFIG.format(controller=controller))
+    text = TINY_CONFIG.format(controller=controller)
+    if controller == "mlp":  # one agent: a per-joint schedule is refused for it
+        text = text.replace("learn: [hip]}, {start_iteration: 1, learn: [all]}", "learn: [all]}")
+    config.write_text(text)
     result = cli("train", "--config", str(config), "--run-dir", str(folder / controller))
     assert result.returncode == 0, result.stderr
     return folder / controller

@@ -32,7 +32,10 @@ run: {{iterations: 2, save_interval: 1, progress: false}}
 
 def train_tiny(folder: Path, controller: str) -> Path:
     config = folder / f"{controller}.yaml"
-    config.write_text(TINY_CONFIG.format(controller=controller))
+    text = TINY_CONFIG.format(controller=controller)
+    if controller == "mlp":  # one agent: a per-joint schedule is refused for it
+        text = text.replace("learn: [hip]}, {start_iteration: 1, learn: [all]}", "learn: [all]}")
+    config.write_text(text)
     run = folder / controller
     result = subprocess.run([sys.executable, "-m", "decentral.cli", "train", "--config", str(config),
                              "--run-dir", str(run)], cwd=REPO, capture_output=True, text=True, timeout=600)
