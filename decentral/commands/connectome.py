@@ -67,6 +67,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     synth.add_argument("--scale", type=float, default=None, metavar="F",
                        help="instead, the MANC-sized model (six legs plus non-leg neuropils) at F of the full size "
                             "(1 = 23,460 neurons, ~3.2M connections; 0.02-1); for scale tests and large selections")
+    synth.add_argument("--force", action="store_true", help="overwrite tables already in --out")
     synth.set_defaults(func=run_synth)
 
     plot = actions.add_parser("plot", help="draw the selected subgraphs")
@@ -232,7 +233,7 @@ def run_synth(args: argparse.Namespace) -> int:
     if args.scale is not None:
         return _run_scaled_synth(args)
     args.legs = 2 if args.legs is None else args.legs
-    out = write_synthetic_connectome(args.out, seed=args.seed, legs=args.legs)
+    out = write_synthetic_connectome(args.out, seed=args.seed, legs=args.legs, overwrite=args.force)
     tables = generate_synthetic_tables(args.seed, args.legs)
     strong = int((tables.connections["weight"] >= 5).sum())
     print(f"wrote SYNTHETIC connectome to {out}: {len(tables.neurons)} neurons, {len(tables.connections)} connections "
@@ -256,7 +257,7 @@ def _run_scaled_synth(args: argparse.Namespace) -> int:
 
     if args.legs is not None and args.legs != LEGS:
         raise UserError(f"--legs {args.legs} with --scale: the scaled model always has {LEGS} legs (T1-T3)")
-    tables = write_scaled_connectome(args.out, scale=check_scale(args.scale), seed=args.seed)
+    tables = write_scaled_connectome(args.out, scale=check_scale(args.scale), seed=args.seed, overwrite=args.force)
     strong = int((tables.connections["weight"] >= 5).sum())
     print(f"wrote SYNTHETIC connectome to {args.out}: {len(tables.neurons):,} neurons, {len(tables.connections):,} "
           f"connections ({strong:,} with >= 5 synapses), {len(tables.roi_connections):,} per-ROI rows "

@@ -438,12 +438,15 @@ which reuses the statistics of the small synthetic default. {neurons:,} neurons,
 """
 
 
-def write_scaled_connectome(out_dir: str | Path, scale: float = 1.0, seed: int = 0) -> ScaledTables:
-    """Write the scaled tables into `out_dir` (each file atomically); returns the tables."""
-    tables = generate_scaled_tables(scale, seed)
+def write_scaled_connectome(out_dir: str | Path, scale: float = 1.0, seed: int = 0,
+                            overwrite: bool = False) -> ScaledTables:
+    """Write the scaled tables into `out_dir` (each file atomically); returns the tables. A folder holding tables
+    is refused unless `overwrite` (`synthetic.refuse_existing_tables`)."""
+    from decentral.connectome.synthetic import refuse_existing_tables
+
     out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise UserError(f"{out_dir}: exists and is not a directory")
+    refuse_existing_tables(out_dir, overwrite)
+    tables = generate_scaled_tables(scale, seed)
     out_dir.mkdir(parents=True, exist_ok=True)
     for name, frame in (("neurons.csv", tables.neurons), ("connections.csv", tables.connections),
                         ("roi-connections.csv", tables.roi_connections)):
