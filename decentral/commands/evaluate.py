@@ -95,10 +95,6 @@ def run(args: argparse.Namespace) -> int:
         args.run_dir = pretrained_run_dir(args.pretrained)
         args.out = args.out or Path("runs") / f"pretrained-{args.pretrained}" / "eval"
     out = args.out or Path(args.run_dir) / "eval"
-    if args.checkpoint is not None and args.pretrained is None:
-        from decentral.runners.checkpoint import check_checkpoint_in_run
-
-        check_checkpoint_in_run(args.run_dir, args.checkpoint)
     if not Path(args.run_dir).is_dir():  # reported by the checkpoint lookup, before any folder is made
         load_trained_policy(args.run_dir, args.checkpoint)
     hint = "" if args.out else "pass --out DIR to write elsewhere"

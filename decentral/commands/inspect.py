@@ -34,10 +34,6 @@ def run(args: argparse.Namespace) -> int:
     from decentral.evaluation.inspection import inspect_run
 
     check_episode_options(args.episodes, args.seed)
-    if args.checkpoint is not None:
-        from decentral.runners.checkpoint import check_checkpoint_in_run
-
-        check_checkpoint_in_run(args.run_dir, args.checkpoint)
     if not args.run_dir.is_dir():
         from decentral.errors import UserError
 

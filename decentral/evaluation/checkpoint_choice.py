@@ -15,6 +15,7 @@ from pathlib import Path
 from decentral.errors import UserError
 from decentral.runners.checkpoint import (
     best_checkpoint_path,
+    check_checkpoint_in_run,
     checkpoint_path,
     checkpoints_newest_first,
     load_checkpoint,
@@ -83,11 +84,13 @@ def _iteration_range(run_dir: Path) -> str:
 def choose_checkpoint(run_dir: Path | None, choice: str | Path | None = None) -> ChosenCheckpoint:
     """The checkpoint `choice` names in `run_dir` (see the module docstring); one-line errors otherwise."""
     if choice is not None and not isinstance(choice, str):  # a path given by code
-        return ChosenCheckpoint(Path(choice), load_checkpoint(Path(choice)), f"{Path(choice)}: the given file")
+        choice = str(choice)
     text = None if choice is None else choice.strip()
     if text is not None and text not in ("best", "latest") and not text.isdigit():
         path = Path(text)
         if path.is_file():
+            if run_dir is not None:  # results are labelled as run_dir's: another run's checkpoint is refused
+                check_checkpoint_in_run(run_dir, path)
             return ChosenCheckpoint(path, load_checkpoint(path), f"{path}: the given file")
         if path.suffix == ".pt" or "/" in text or path.exists():
             raise UserError(f"--checkpoint {text}: checkpoint file not found" if not path.exists() else
