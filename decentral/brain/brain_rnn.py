@@ -61,7 +61,8 @@ class BrainRNN(nn.Module):
         init: edge-weight scheme, a name in `INIT_REGISTRY` (see `decentral.brain.init`).
         hidden_init: ``"normal"`` (N(0, 1), the report's choice) or ``"zeros"``, for `initial_state`.
         activation: ``"tanh"``, ``"sigmoid"``, ``"relu"`` or ``"identity"``.
-        motor_last, coloring: layering options of `color_layers`.
+        motor_last: layering option of `color_layers` (motor neurons in the last layers).
+        coloring: layering option of `color_layers` (the networkx colouring strategy).
         dale_signs: transmitter -> sign map for ``init="dale"``; default `DEFAULT_DALE_SIGNS`.
         seed: seeds the input-node choice and the initial weights.
         name: a label (kept in the wiring).

@@ -168,7 +168,12 @@ class JointWalkerVecEnv:
         workers: processes stepping the physics (1 = in this process).
         start_method: multiprocessing start method for ``workers > 1``
             (default ``"spawn"``: safe with torch and threads already running).
-        hardcore, max_cycles, neighbourhood_k, lidar, reward_weights, reference,
+        hardcore: as for ``parallel_env``.
+        max_cycles: as for ``parallel_env``.
+        neighbourhood_k: as for ``parallel_env``.
+        lidar: as for ``parallel_env``.
+        reward_weights: as for ``parallel_env``.
+        reference: as for ``parallel_env``.
         include_phase_in_state: as for ``parallel_env``.
 
     ``step`` returns ``(obs, state, rewards, terminated, truncated, infos)``:
