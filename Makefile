@@ -1,7 +1,7 @@
 # The two set-up commands of the README. Both create (or update) the same virtual environment first.
 #   make demo   install, show the shipped (trained) default controller walking, then train a short fresh run of
 #               the default decentral controller on the embedded default connectome
-#   make test   install, then run the test suite
+#   make test   install, then run the test suite (tests/test_docs.py builds the docs site with mkdocs --strict)
 VENV ?= .venv
 PYTHON ?= python3
 BIN := $(VENV)/bin
@@ -17,7 +17,7 @@ $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet torch==2.13.0
-	$(BIN)/python -m pip install --quiet -e '.[dev,ray]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,ray,docs]'
 	touch $@
 
 demo: install

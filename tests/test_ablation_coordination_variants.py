@@ -68,7 +68,7 @@ def overlap(real_edges, variant_edges) -> float:
 def test_rewired_keeps_every_degree_on_the_pathway_and_moves_the_edges(wiring):
     real, rewired = edges(wiring), edges(apply_coordination_variant("rewired", wiring, seed=0))
     assert degrees(rewired) == degrees(real)  # out- and in-degree of every coordination and joint neuron
-    assert blocks(rewired) == blocks(real)  # follows from the degrees, as the README says
+    assert blocks(rewired) == blocks(real)  # follows from the degrees, as docs/guides/ablations.md says
     assert sorted(w for *_, w in rewired) == sorted(w for *_, w in real)
     check_simple(rewired, joints_internal=False)
     assert joints_unchanged(wiring, apply_coordination_variant("rewired", wiring, seed=0))

@@ -97,10 +97,15 @@ def test_malformed_override():
         load_config(None, ["learning_rate"])
 
 
-def test_readme_documents_every_config_key():
+def test_the_docs_config_page_documents_every_config_key():
+    """docs/reference/config.md, as the docs build generates it (docs/hooks.py), names every key."""
     import dataclasses
+    import importlib.util
 
-    readme = (REPO / "README.md").read_text()
+    spec = importlib.util.spec_from_file_location("docs_hooks", REPO / "docs" / "hooks.py")
+    hooks = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hooks)
+    page = hooks.expand_markers((REPO / "docs" / "reference" / "config.md").read_text(), "reference/config.md")
     for section in dataclasses.fields(Config):
         for f in dataclasses.fields(getattr(Config(), section.name)):
-            assert f"`{section.name}.{f.name}`" in readme, f"README lacks {section.name}.{f.name}"
+            assert f"`{section.name}.{f.name}`" in page, f"docs/reference/config.md lacks {section.name}.{f.name}"

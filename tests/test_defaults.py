@@ -1,14 +1,14 @@
-"""One source of defaults: the config dataclasses. default.yaml, BrainRNN and the README agree with them."""
+"""One source of defaults: the config dataclasses. default.yaml, BrainRNN and the docs' config page agree with them."""
 
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import inspect
 from pathlib import Path
 
 from decentral.brain import BrainRNN
 from decentral.config import BrainConfig, Config, describe_config, load_config
-from decentral.config_table import README, readme_table
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -25,6 +25,12 @@ def test_brainrnn_keyword_defaults_agree_with_the_brain_config():
         assert signature[name].default == getattr(brain, name), name
 
 
-def test_the_readme_config_table_is_generated_from_the_dataclasses():
-    assert readme_table(README.read_text()) == describe_config(), (
-        "README config table is out of date: run `python -m decentral.config_table`")
+def test_the_docs_config_table_is_generated_from_the_dataclasses():
+    """docs/reference/config.md holds the generator's marker, and the build puts describe_config() there."""
+    spec = importlib.util.spec_from_file_location("docs_hooks", REPO / "docs" / "hooks.py")
+    hooks = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hooks)
+    source = (REPO / "docs" / "reference" / "config.md").read_text()
+    assert "<!-- generated: config -->" in source
+    page = hooks.expand_markers(source, "reference/config.md")
+    assert describe_config() in page and "<!-- generated:" not in page

@@ -12,7 +12,7 @@ from decentral.errors import UserError
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "reference", help="record or convert reference gaits (.npz)",
-        description="Reference gaits in the joint_walker .npz format (see README, 'Reference gait').",
+        description="Reference gaits in the joint_walker .npz format (see docs/guides/walker.md, 'Reference gait').",
     )
     sub = parser.add_subparsers(dest="reference_command", metavar="ACTION", required=True)
     record = sub.add_parser(

@@ -25,7 +25,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     add_config_options(parser, default=None, config_help=(
         f"YAML config (default: {DEFAULT_CONFIG}; with --resume: the run's own config.yaml); every key is "
-        "documented in the README"))
+        "documented in docs/reference/config.md"))
     parser.add_argument("--run-dir", type=Path, default=None, metavar="DIR",
                         help="run folder (default: runs/<run.name>)")
     parser.add_argument("--resume", action="store_true",

@@ -1,6 +1,6 @@
 """From a connectome to the walker's wiring: one subgraph per joint plus a coordination subgraph.
 
-Rules (the README repeats them):
+Rules (docs/guides/connectomes.md repeats them):
 
 - A walker leg is mapped to a fly leg neuropil (`{0: "LegNpT1_L", 1: "LegNpT1_R"}`); each walker
   leg needs its own neuropil, unless `mirror=True`: then two walker legs may share one, and the second

@@ -3,7 +3,7 @@
 A variant takes the walker's wiring (joint subgraphs, coordination subgraph, interface edges) and a seed,
 and returns the wiring the controller is built from (`dataclasses.replace` of it, so fields it does not
 touch pass through). `coordination=None` means no coordination network. Config validation reads the names
-from `COORDINATION_VARIANTS`, and `keeps` / `destroys` are what the README's ablation table says.
+from `COORDINATION_VARIANTS`, and `keeps` / `destroys` are what docs/reference/coordination-variants.md shows (generated from them).
 
 Adding a variant is one function in this file:
 
