@@ -49,8 +49,10 @@ def cli_reference() -> str:
     """Every command's and sub-command's `--help`, in the parser's order, at a fixed width."""
     from decentral.cli import build_parser
 
-    saved = os.environ.get("COLUMNS")
-    os.environ["COLUMNS"] = HELP_WIDTH  # argparse wraps to the terminal width: fix it so the page is stable
+    # argparse wraps to the terminal width and (Python >= 3.14) colours help on a terminal: fix both so the page
+    # is the same wherever it is built.
+    saved = {name: os.environ.get(name) for name in ("COLUMNS", "NO_COLOR")}
+    os.environ.update(COLUMNS=HELP_WIDTH, NO_COLOR="1")
     try:
         sections: list[str] = []
 
@@ -63,10 +65,11 @@ def cli_reference() -> str:
 
         walk(build_parser(), 2)
     finally:
-        if saved is None:
-            os.environ.pop("COLUMNS", None)
-        else:
-            os.environ["COLUMNS"] = saved
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
     return "\n".join(sections)
 
 
