@@ -1,14 +1,103 @@
-"""Shared test set-up: one torch thread, the `slow` marker, and the path to ../shared data."""
+"""Shared test set-up: one torch thread, the markers, the path to ../shared data, the CLI helpers and the tiny
+training settings every test that trains uses.
+
+- `run_cli(...)` runs `decentral ...` in this process (`decentral.cli.main`) and returns its exit code and
+  output: most CLI tests check what a command prints and writes, which needs no new interpreter (each one
+  imports torch for seconds). `run_cli_subprocess(...)` is for tests whose point is the process boundary
+  (signals, kill -9, the run-folder lock between two processes, Ray).
+- `TINY` is the `--set` list of a tiny training run (4 envs x 16 steps, one epoch, 60-step episodes, no export,
+  no evaluation during training); tests that need export or evaluation turn them on.
+- `tiny_run` is one such run, trained once per session, for the tests that only read a run (copy it first to
+  change it).
+"""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
+import subprocess
+import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
+
+TINY = ["--set", "env.num_envs=4", "--set", "ppo.num_steps_per_env=16", "--set", "ppo.num_mini_batches=2",
+        "--set", "ppo.num_learning_epochs=1", "--set", "run.progress=false", "--set", "env.max_cycles=60",
+        "--set", "run.export=false", "--set", "run.eval_interval=0"]
+"""A tiny training run's overrides (append `--set run.iterations=N` and what the test needs)."""
+
+
+@dataclass
+class CliResult:
+    """What a `decentral` command gave: exit code and output, as `subprocess.CompletedProcess` names them."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+@contextlib.contextmanager
+def _environment(env: dict | None):
+    saved = {key: os.environ.get(key) for key in env or {}}
+    os.environ.update(env or {})
+    try:
+        yield
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
+def run_cli(*args: str, env: dict | None = None, cwd: Path = REPO) -> CliResult:
+    """`decentral ARGS` in this process (relative paths against `cwd`, the repository by default)."""
+    from decentral.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    previous = Path.cwd()
+    os.chdir(cwd)
+    try:
+        with _environment(env), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main([str(a) for a in args])
+            except SystemExit as exit_:  # argparse's usage errors
+                code = exit_.code if isinstance(exit_.code, int) else 1
+    finally:
+        os.chdir(previous)
+    return CliResult(code, out.getvalue(), err.getvalue())
+
+
+def run_cli_subprocess(*args: str, env: dict | None = None, cwd: Path = REPO, timeout: float = 600,
+                       **kwargs) -> subprocess.CompletedProcess:
+    """`decentral ARGS` in a new interpreter: for tests about the process boundary."""
+    return subprocess.run([sys.executable, "-m", "decentral.cli", *map(str, args)], cwd=cwd, capture_output=True,
+                          text=True, timeout=timeout, env=None if env is None else {**os.environ, **env}, **kwargs)
+
+
+def one_line_error(result) -> str:
+    """The single stderr line of a command that failed with exit 2 (a `UserError`), no traceback."""
+    assert result.returncode == 2, (result.returncode, result.stderr[-2000:])
+    assert "Traceback" not in result.stderr and result.stderr.strip().count("\n") == 0, result.stderr
+    return result.stderr.strip()
+
+
+@pytest.fixture(scope="session")
+def tiny_run(tmp_path_factory) -> Path:
+    """A 2-iteration default run (hips first, then all), checkpoints 1 and 2, evaluated after each iteration
+    (so it has best.pt and the eval columns) and exported. Shared: copy it before changing it."""
+    run_dir = tmp_path_factory.mktemp("tiny") / "run"
+    result = run_cli("train", "--config", "configs/default.yaml", "--run-dir", run_dir, *TINY,
+                     "--set", "run.iterations=2", "--set", "run.save_interval=1", "--set", "run.export=true",
+                     "--set", "run.eval_interval=1", "--set", "run.eval_episodes=1",
+                     "--set", "schedule.phases=[{start_iteration: 0, learn: [hip]}, {start_iteration: 1, learn: [all]}]")
+    assert result.returncode == 0, result.stderr
+    return run_dir
 
 
 def pytest_addoption(parser):
@@ -26,6 +115,7 @@ def pytest_configure(config):
 
 
 def pytest_collection_modifyitems(config, items):
+    # Tests that train or start a `decentral` process are end-to-end (`e2e`); `make test-fast` leaves them out.
     if config.getoption("--runslow"):
         return
     skip_slow = pytest.mark.skip(reason="slow learning check: run with --runslow (CI runs the short version)")

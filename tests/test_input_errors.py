@@ -1,6 +1,7 @@
 """Bad input that used to end in a traceback (or train silently) is now exit 2 and one line naming it.
 
-The CLI runs in a subprocess, as a user runs it; the bad files are made here, in tmp_path.
+The CLI runs in-process (`conftest.run_cli`: the same `main` a user's command runs, without a new interpreter
+per case); the bad files are made here, in tmp_path.
 """
 
 from __future__ import annotations
@@ -8,30 +9,15 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import TINY, one_line_error
+from conftest import run_cli as cli
 
 from decentral.config import load_config
 from decentral.errors import UserError
-
-REPO = Path(__file__).resolve().parents[1]
-TINY = ["--set", "env.num_envs=4", "--set", "ppo.num_steps_per_env=16", "--set", "ppo.num_mini_batches=2",
-        "--set", "ppo.num_learning_epochs=1", "--set", "run.progress=false", "--set", "env.max_cycles=60"]
-
-
-def cli(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "decentral.cli", *args], cwd=REPO, capture_output=True, text=True,
-                          timeout=600, env=None if env is None else {**os.environ, **env})
-
-
-def one_line_error(result: subprocess.CompletedProcess) -> str:
-    assert result.returncode == 2, (result.returncode, result.stderr[-2000:])
-    assert "Traceback" not in result.stderr and result.stderr.strip().count("\n") == 0, result.stderr
-    return result.stderr.strip()
 
 
 def train_error(tmp_path: Path, *args: str, env: dict | None = None) -> str:
@@ -53,7 +39,7 @@ def train_error(tmp_path: Path, *args: str, env: dict | None = None) -> str:
     ("ppo.gamma=1.5", "`ppo.gamma` in configs/default.yaml must be in (0, 1], got 1.5"),
 ])
 def test_config_value_out_of_range(tmp_path, override, expected):
-    # The subprocess reads configs/default.yaml, and the error names it (the --set is applied to it).
+    # The command reads configs/default.yaml, and the error names it (the --set is applied to it).
     assert expected in train_error(tmp_path, "--config", "configs/default.yaml", "--set", override)
 
 
@@ -70,7 +56,7 @@ def test_config_value_out_of_range(tmp_path, override, expected):
 ])
 def test_more_ranges_checked_at_load(override, expected):
     with pytest.raises(UserError) as info:
-        load_config(REPO / "configs" / "default.yaml", [override])
+        load_config(Path(__file__).resolve().parents[1] / "configs" / "default.yaml", [override])
     assert expected in str(info.value) and override.split("=")[0].split("[")[0] in str(info.value)
 
 
@@ -138,14 +124,6 @@ def test_multi_process_launch_is_refused(tmp_path):
 # -- evaluate -------------------------------------------------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory) -> Path:
-    run_dir = tmp_path_factory.mktemp("errors") / "run"
-    result = cli("train", "--run-dir", str(run_dir), *TINY, "--set", "run.iterations=2", "--set", "run.save_interval=1")
-    assert result.returncode == 0, result.stderr
-    return run_dir
-
-
 def test_evaluate_torchscript_file_as_checkpoint(tiny_run):
     exported = tiny_run / "exported" / "policy.pt"
     message = one_line_error(cli("evaluate", str(tiny_run), "--checkpoint", str(exported), "--episodes", "1"))
@@ -154,6 +132,7 @@ def test_evaluate_torchscript_file_as_checkpoint(tiny_run):
 
 def test_evaluate_where_eval_cannot_be_written(tiny_run, tmp_path):
     run_dir = Path(shutil.copytree(tiny_run, tmp_path / "run"))
+    shutil.rmtree(run_dir / "eval", ignore_errors=True)  # the shared run may have been evaluated already
     (run_dir / "eval").write_text("")  # a file where the folder should be (what root sees as "read-only")
     message = one_line_error(cli("evaluate", str(run_dir), "--episodes", "1"))
     assert f"evaluation folder {run_dir / 'eval'} is not a folder; pass --out DIR" in message
@@ -166,13 +145,13 @@ def test_evaluate_where_eval_cannot_be_written(tiny_run, tmp_path):
 def test_evaluate_skips_an_unreadable_latest_checkpoint_and_says_so(tiny_run, tmp_path):
     run_dir = Path(shutil.copytree(tiny_run, tmp_path / "run"))
     (run_dir / "checkpoints" / "model_2.pt").write_bytes(b"truncated")
-    result = cli("evaluate", str(run_dir), "--episodes", "2", "--json")
+    result = cli("evaluate", str(run_dir), "--checkpoint", "latest", "--episodes", "2", "--json")
     assert result.returncode == 0, result.stderr
     assert "model_2.pt could not be read" in result.stderr and "using model_1.pt instead" in result.stderr
     summary = json.loads(result.stdout)
     assert summary["iteration"] == 1 and summary["checkpoint"].endswith("model_1.pt")
     (run_dir / "checkpoints" / "model_1.pt").write_bytes(b"")
-    message = one_line_error(cli("evaluate", str(run_dir), "--episodes", "1"))
+    message = one_line_error(cli("evaluate", str(run_dir), "--checkpoint", "latest", "--episodes", "1"))
     assert "model_2.pt could not be read" in message and "nor can the 1 older one(s)" in message
 
 

@@ -1,19 +1,19 @@
 """`decentral train --resume` continues with the run's own config; anything else it would change is refused.
 
-One tiny run (2 iterations) is trained per module; each test resumes a copy of it in a subprocess.
+One tiny run (2 iterations) is trained per module; each test resumes a copy of it (the CLI in-process).
 """
 
 from __future__ import annotations
 
 import csv
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import torch
 import yaml
+from conftest import one_line_error
+from conftest import run_cli as cli
 
 from decentral.errors import UserError
 from decentral.runners.resume import CHANGEABLE_ON_RESUME, resume_point
@@ -22,18 +22,7 @@ REPO = Path(__file__).resolve().parents[1]
 # Every hyperparameter below differs from configs/default.yaml, so a resume that fell back to it would show.
 FIRST_RUN = ["--set", "env.num_envs=4", "--set", "ppo.num_steps_per_env=16", "--set", "ppo.num_mini_batches=2",
              "--set", "ppo.num_learning_epochs=1", "--set", "ppo.learning_rate=1e-3", "--set", "run.progress=false",
-             "--set", "run.iterations=2", "--set", "run.save_interval=1"]
-
-
-def cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "decentral.cli", *args], cwd=REPO, capture_output=True, text=True,
-                          timeout=600)
-
-
-def one_line_error(result: subprocess.CompletedProcess) -> str:
-    assert result.returncode == 2, result.stderr
-    assert "Traceback" not in result.stderr and result.stderr.strip().count("\n") == 0, result.stderr
-    return result.stderr.strip()
+             "--set", "run.iterations=2", "--set", "run.save_interval=1", "--set", "env.max_cycles=60"]
 
 
 @pytest.fixture(scope="module")

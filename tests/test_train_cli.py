@@ -1,4 +1,5 @@
-"""`decentral train` in a subprocess: run folder contents, --resume, Ctrl-C and a killed run."""
+"""`decentral train`: run folder contents and --resume (in-process), Ctrl-C and a killed run (subprocesses: the
+process boundary is the point there)."""
 
 from __future__ import annotations
 
@@ -12,17 +13,16 @@ from pathlib import Path
 
 import pytest
 import torch
+from conftest import run_cli
 
 REPO = Path(__file__).resolve().parents[1]
-TINY = ["--set", "env.num_envs=4", "--set", "ppo.num_steps_per_env=16", "--set", "ppo.num_mini_batches=2",
+TINY = ["--set", "env.num_envs=4", "--set", "env.max_cycles=60", "--set", "ppo.num_steps_per_env=16", "--set", "ppo.num_mini_batches=2",
         "--set", "ppo.num_learning_epochs=1", "--set", "run.progress=false",
         "--set", "schedule.phases=[{start_iteration: 0, learn: [hip]}, {start_iteration: 2, learn: [all]}]"]
 
 
-def train(run_dir: Path, *extra: str, config: str = "configs/default.yaml", **kwargs) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "decentral.cli", "train", "--config", config, "--run-dir",
-                           str(run_dir), *TINY, *extra], cwd=REPO, capture_output=True, text=True, timeout=600,
-                          **kwargs)
+def train(run_dir: Path, *extra: str, config: str = "configs/default.yaml"):
+    return run_cli("train", "--config", config, "--run-dir", str(run_dir), *TINY, *extra)
 
 
 def iterations_logged(run_dir: Path) -> list[int]:
@@ -60,7 +60,7 @@ def test_train_writes_run_folder_and_resume_continues(tmp_path):
 
 def test_the_resolved_config_alone_reproduces_the_run(tmp_path):
     first = tmp_path / "a"
-    assert train(first, "--set", "run.iterations=1").returncode == 0
+    assert train(first, "--set", "run.iterations=1", "--set", "run.export=false").returncode == 0
     second = tmp_path / "b"
     result = subprocess.run([sys.executable, "-m", "decentral.cli", "train", "--config", str(first / "config.yaml"),
                              "--run-dir", str(second)], cwd=REPO, capture_output=True, text=True, timeout=600)
@@ -83,7 +83,8 @@ def _wait_for(path: Path, process: subprocess.Popen, timeout: float = 300) -> No
 
 def _start(run_dir: Path) -> subprocess.Popen:
     command = [sys.executable, "-m", "decentral.cli", "train", "--config", "configs/default.yaml", "--run-dir",
-               str(run_dir), *TINY, "--set", "run.iterations=1000", "--set", "run.save_interval=2"]
+               str(run_dir), *TINY, "--set", "run.iterations=1000", "--set", "run.save_interval=2",
+               "--set", "run.export=false"]
     return subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -96,7 +97,7 @@ def test_killed_run_resumes_from_its_last_checkpoint(tmp_path):
     last = max(int(p.stem.split("_")[1]) for p in (run_dir / "checkpoints").glob("model_*.pt"))
     for checkpoint in (run_dir / "checkpoints").glob("model_*.pt"):  # none is half-written
         assert torch.load(checkpoint, weights_only=False)["iteration"] == int(checkpoint.stem.split("_")[1])
-    resumed = train(run_dir, "--set", f"run.iterations={last + 1}", "--resume")
+    resumed = train(run_dir, "--set", f"run.iterations={last + 1}", "--set", "run.export=false", "--resume")
     assert resumed.returncode == 0, resumed.stderr
     assert f"(iteration {last})" in resumed.stdout + resumed.stderr
     assert iterations_logged(run_dir) == list(range(last + 1))
