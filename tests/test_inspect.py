@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -29,9 +28,7 @@ run: {{iterations: 2, save_interval: 1, progress: false, export: false}}
 FIGURES = ("activity_raster.png", "motor_readout.png", "weights_vs_synapses.png", "silencing.png")
 
 
-def cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "decentral.cli", *args], cwd=REPO, capture_output=True, text=True,
-                          timeout=600)
+from conftest import run_cli as cli  # noqa: E402  (in-process: these tests check what inspect writes)
 
 
 def train_tiny(folder: Path, controller: str = "decentral") -> Path:
@@ -46,15 +43,16 @@ def train_tiny(folder: Path, controller: str = "decentral") -> Path:
 
 
 @pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory) -> Path:
-    return train_tiny(tmp_path_factory.mktemp("inspect"))
+def own_run(tiny_run, tmp_path_factory) -> Path:
+    """A copy of the session's tiny run (hips first, then all; two checkpoints): inspect writes into it."""
+    return Path(shutil.copytree(tiny_run, tmp_path_factory.mktemp("inspect") / "run"))
 
 
-def test_inspect_writes_figures_and_json(tiny_run):
-    result = cli("inspect", str(tiny_run), "--episodes", "2", "--k", "2")
+def test_inspect_writes_figures_and_json(own_run):
+    result = cli("inspect", str(own_run), "--episodes", "2", "--k", "2")
     assert result.returncode == 0, result.stderr
     assert "unsilenced return" in result.stdout and "Spearman" in result.stdout
-    out = tiny_run / "inspect"
+    out = own_run / "inspect"
     for name in FIGURES:
         assert (out / name).stat().st_size > 10_000, name
     report = json.loads((out / "inspect.json").read_text())
@@ -81,7 +79,7 @@ def test_inspect_writes_figures_and_json(tiny_run):
         assert np.mean(active) >= np.mean(entry["random"]["mean_abs_state"])  # no k others are more active
 
     # Silencing nothing (k = 0) gives the unsilenced return, for every network.
-    result = cli("inspect", str(tiny_run), "--episodes", "1", "--k", "0")
+    result = cli("inspect", str(own_run), "--episodes", "1", "--k", "0")
     assert result.returncode == 0, result.stderr
     zero = json.loads((out / "inspect.json").read_text())["silencing"]
     assert zero["unsilenced_returns"] == silencing["unsilenced_returns"][:1]
@@ -90,8 +88,8 @@ def test_inspect_writes_figures_and_json(tiny_run):
         assert entry["most_active"]["returns"] == zero["unsilenced_returns"]
 
 
-def test_unsilenced_episode_is_the_evaluation_episode(tiny_run):
-    policy = load_trained_policy(tiny_run)
+def test_unsilenced_episode_is_the_evaluation_episode(own_run):
+    policy = load_trained_policy(own_run, "latest")  # phase 1: every agent acts
     union = policy.actor.union
     for seed in (12345, 7):
         evaluated = run_episode(policy, seed=seed)  # what `decentral evaluate` runs
@@ -104,8 +102,8 @@ def test_unsilenced_episode_is_the_evaluation_episode(tiny_run):
     np.testing.assert_allclose(nothing.actions[free], readout[free], atol=1e-5)
 
 
-def test_silencing_clamps_nodes_to_zero_and_restores_the_weights(tiny_run):
-    policy = load_trained_policy(tiny_run)
+def test_silencing_clamps_nodes_to_zero_and_restores_the_weights(own_run):
+    policy = load_trained_policy(own_run, "latest")  # phase 1: every agent acts
     union = policy.actor.union
     before = {name: p.detach().clone() for name, p in union.named_parameters()}
     silence = {0: [0, 1, 2], 4: [0, 5]}
@@ -122,15 +120,15 @@ def test_silencing_clamps_nodes_to_zero_and_restores_the_weights(tiny_run):
         assert (net.edge_weight[net.edge_index[0] == 3] == 0).all()
 
 
-def test_initial_weights_are_those_training_started_from(tiny_run):
+def test_initial_weights_are_those_training_started_from(own_run):
     from decentral.runners.checkpoint import load_checkpoint
     from decentral.runners.train_runner import DecentralRunner
 
-    policy = load_trained_policy(tiny_run)
+    policy = load_trained_policy(own_run, "latest")  # phase 1: every agent acts
     payload = load_checkpoint(policy.checkpoint)
     runner = DecentralRunner(policy.config, None, controller_spec=payload["controller_spec"], num_envs=2)
     fresh = runner.alg.get_policy().union
-    rebuilt, source = initial_union(policy, tiny_run)
+    rebuilt, source = initial_union(policy, own_run)
     assert "controller spec" in source
     for (name, a), (_, b) in zip(fresh.named_parameters(), rebuilt.named_parameters()):
         assert torch.equal(a, b), name

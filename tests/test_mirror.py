@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import networkx as nx
 import numpy as np
 import pytest
+from conftest import run_cli as cli
 import torch
 
 from decentral.brain import BrainRNN, BrainRNNUnion
@@ -26,7 +25,7 @@ needs_excerpt = pytest.mark.skipif(not (EXCERPT / "neurons.csv").is_file(),
 ONE_LEG_TWICE = {0: "LegNpT1_L", 1: "LegNpT1_L"}
 TINY = ["--set", "env.num_envs=4", "--set", "env.max_cycles=60", "--set", "ppo.num_steps_per_env=16",
         "--set", "ppo.num_mini_batches=2", "--set", "ppo.num_learning_epochs=1", "--set", "run.progress=false",
-        "--set", "run.iterations=1"]
+        "--set", "run.iterations=1", "--set", "run.export=false", "--set", "run.eval_interval=0"]
 
 
 @pytest.fixture(scope="module")
@@ -121,11 +120,6 @@ def test_mirrored_controller_round_trips_through_wiring():
     torch.testing.assert_close(ha, hb)
     for a, b in zip(ya, yb):
         torch.testing.assert_close(a, b)
-
-
-def cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "decentral.cli", *args], cwd=REPO, capture_output=True, text=True,
-                          timeout=600)
 
 
 def train_and_evaluate(run_dir: Path, config: str, *extra: str) -> dict:

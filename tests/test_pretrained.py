@@ -7,10 +7,9 @@ If a code change breaks loading, or changes what the shipped weights do, this fa
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
+from conftest import run_cli
 
 from decentral.evaluation.policy import load_trained_policy
 from decentral.evaluation.rollout import run_episode
@@ -34,10 +33,8 @@ def test_the_shipped_controller_reproduces_its_recorded_first_episode():
 
 
 def test_evaluate_pretrained_from_the_cli(tmp_path):
-    out = subprocess.run([sys.executable, "-m", "decentral.cli", "evaluate", "--pretrained", "default",
-                          "--episodes", "1", "--out", str(tmp_path / "eval")], capture_output=True, text=True)
+    out = run_cli("evaluate", "--pretrained", "default", "--episodes", "1", "--out", str(tmp_path / "eval"))
     assert out.returncode == 0, out.stderr
     assert (tmp_path / "eval" / "summary.json").is_file()
-    bad = subprocess.run([sys.executable, "-m", "decentral.cli", "evaluate", "--pretrained", "nope"],
-                         capture_output=True, text=True)
+    bad = run_cli("evaluate", "--pretrained", "nope")
     assert bad.returncode == 2 and "no pretrained controller 'nope'" in bad.stderr

@@ -4,12 +4,12 @@ dummy video driver), PettingZoo's own render and max-cycles tests, and the stand
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
+import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import run_cli_subprocess
 from pettingzoo.test import max_cycles_test, render_test
 
 import envs.joint_walker as joint_walker
@@ -74,19 +74,14 @@ def test_supersuit_pipeline():
     vec.close()
 
 
-def test_evaluate_render_shows_the_episodes_live(tmp_path):
-    repo = Path(__file__).resolve().parents[1]
-    config = tmp_path / "tiny.yaml"
-    config.write_text("env: {num_envs: 2, max_cycles: 40}\nppo: {num_steps_per_env: 8, num_mini_batches: 1, "
-                      "num_learning_epochs: 1}\nrun: {iterations: 1, save_interval: 1, progress: false, export: false}\n")
-
+def test_evaluate_render_shows_the_episodes_live(tiny_run, tmp_path):
+    # A subprocess: pygame's display state should not outlive this test in the suite's process.
     def cli(*args):
-        return subprocess.run([sys.executable, "-m", "decentral.cli", *args], cwd=repo, capture_output=True,
-                              text=True, timeout=600, env={**os.environ, "SDL_VIDEODRIVER": "dummy"})
+        return run_cli_subprocess(*args, env={"SDL_VIDEODRIVER": "dummy"})
 
-    assert cli("train", "--config", str(config), "--run-dir", str(tmp_path / "run")).returncode == 0
-    result = cli("evaluate", str(tmp_path / "run"), "--episodes", "1", "--render")
+    run_dir = Path(shutil.copytree(tiny_run, tmp_path / "run"))
+    result = cli("evaluate", str(run_dir), "--episodes", "1", "--render")
     assert result.returncode == 0, result.stderr
     assert "return" in result.stdout and "found no display" in result.stderr  # headless: it says so
-    both = cli("evaluate", str(tmp_path / "run"), "--render", "--video")
+    both = cli("evaluate", str(run_dir), "--render", "--video")
     assert both.returncode == 2 and "--render" in both.stderr and len(both.stderr.strip().splitlines()) == 1
