@@ -8,7 +8,7 @@ BIN := $(VENV)/bin
 DEMO_RUN := runs/demo-$(shell date +%Y%m%d-%H%M%S)
 DEMO_ITERATIONS ?= 60
 
-.PHONY: demo test install clean-venv
+.PHONY: demo test test-fast install clean-venv
 
 install: $(VENV)/.installed
 
@@ -32,7 +32,11 @@ demo: install
 	@echo "== the shipped controller walking: runs/pretrained-default/eval/episode.gif; the short run: $(DEMO_RUN)/eval/"
 
 test: install
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=15
+
+# The edit-test loop: everything but end-to-end runs, Ray and the slow learning checks (about a minute).
+test-fast: install
+	$(BIN)/python -m pytest -q -m "not e2e and not slow and not ray"
 
 clean-venv:
 	rm -rf $(VENV)

@@ -114,8 +114,25 @@ def pytest_configure(config):
         pass
 
 
+#: Modules whose tests train, start `decentral` processes or run many evaluation episodes: end-to-end (`e2e`).
+E2E_MODULES = {
+    "test_ablation_backends", "test_ablation_interrupt", "test_ablation_run_folder", "test_ablation_coordination_variants",
+    "test_train_cli", "test_resume", "test_training_evaluation", "test_mirror", "test_learning", "test_onnx_export",
+    "test_frozen_reference_actions", "test_run_folders", "test_render", "test_inspect", "test_evaluate_ablate",
+    "test_pretrained", "test_connectome_scaled", "test_schedule_steps", "test_runner_checks", "test_init_scaled",
+}
+#: Fixtures that train a run: a test that uses one is end-to-end wherever it lives.
+E2E_FIXTURES = {"tiny_run", "own_run", "evaluated_run", "local_ablation", "trained", "run_copy", "knees_frozen_run"}
+
+
 def pytest_collection_modifyitems(config, items):
-    # Tests that train or start a `decentral` process are end-to-end (`e2e`); `make test-fast` leaves them out.
+    # `make test-fast` (-m "not e2e and not slow and not ray") leaves out what trains or starts processes.
+    for item in items:
+        module = item.module.__name__.rsplit(".", 1)[-1] if item.module else ""
+        if module in E2E_MODULES or E2E_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.e2e)
+        if "ray" in item.name.split("_"):
+            item.add_marker(pytest.mark.ray)
     if config.getoption("--runslow"):
         return
     skip_slow = pytest.mark.skip(reason="slow learning check: run with --runslow (CI runs the short version)")

@@ -126,6 +126,7 @@ def test_bad_signals_are_refused():
     assert short["hip_phase_difference"] is None and not gait.is_alternating(short)["alternating"]
 
 
+@pytest.mark.e2e
 def test_evaluate_writes_the_gait_of_the_shipped_controller(tmp_path):
     out = tmp_path / "eval"
     result = subprocess.run([sys.executable, "-m", "decentral.cli", "evaluate", "--pretrained", "default",
