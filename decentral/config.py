@@ -23,6 +23,8 @@ from typing import Any, Literal
 import yaml
 
 from decentral.errors import UserError
+from decentral.registries import registered_entry, registered_names
+from decentral.schedule_phases import resolve_phase_starts
 
 
 @dataclass
@@ -143,7 +145,7 @@ class RewardConfig:
 class PhaseConfig:
     """One phase of a per-joint reward schedule, active from its start until the next phase.
 
-    A phase gives exactly one start (`decentral.runners.schedule.resolve_phase_starts` turns it into an iteration).
+    A phase gives exactly one start (`decentral.schedule_phases.resolve_phase_starts` turns it into an iteration).
     """
 
     start_iteration: int | None = None
@@ -443,16 +445,13 @@ def validate(config: Config, source: str) -> None:
     if chunk < 0 or (chunk and config.ppo.num_steps_per_env % chunk):
         raise UserError(f"`ppo.bptt_chunk_length` in {source} must be 0 (whole trajectories) or divide "
                         f"`ppo.num_steps_per_env` ({config.ppo.num_steps_per_env}), got {chunk}")
-    from decentral.controller.coordination_variants import COORDINATION_VARIANTS  # the registry (imports torch)
-
-    if config.brain.coordination not in COORDINATION_VARIANTS:
-        raise UserError(f"`brain.coordination` in {source} expects one of {', '.join(COORDINATION_VARIANTS)}, "
+    variants = registered_names("brain.coordination")
+    if config.brain.coordination not in variants:
+        raise UserError(f"`brain.coordination` in {source} expects one of {', '.join(variants)}, "
                         f"got {config.brain.coordination!r}")
     if not 0.0 < config.brain.p_in <= 1.0:
         raise UserError(f"`brain.p_in` in {source} must be in (0, 1], got {config.brain.p_in}")
     check_ranges(config, source)
-    from decentral.runners.schedule import resolve_phase_starts  # the one resolution of phase starts
-
     resolve_phase_starts(phases, config.env.num_envs * config.ppo.num_steps_per_env, config.run.iterations, source)
     check_registered_names(config, source)
     check_schedule_fits_controller(config, source)
@@ -461,9 +460,7 @@ def validate(config: Config, source: str) -> None:
 def check_schedule_fits_controller(config: Config, source: str) -> None:
     """A single-agent controller (`mlp`) has no joints to schedule: only the default schedule (ignored) or one
     phase from 0 in which everything learns is accepted; anything else would be silently ignored."""
-    from decentral.controller.registry import SINGLE_AGENT_CONTROLLERS
-
-    if config.brain.controller not in SINGLE_AGENT_CONTROLLERS or config.schedule == ScheduleConfig():
+    if not registered_entry("brain.controller", config.brain.controller).single_agent or config.schedule == ScheduleConfig():
         return
     phases = config.schedule.phases
     whole = (len(phases) == 1 and not phases[0].weights and set(phases[0].learn) == {"all"}
@@ -574,22 +571,9 @@ def check_ranges(config: Config, source: str) -> None:
             raise UserError(f"`{key}` in {source} must be a finite number, got {quote(value)}")
 
 
-# key -> (module, tuple): the names the component itself accepts, so a new entry there is valid here too.
-# Imported when checked (the brain modules import torch; `decentral --help` should not).
-REGISTERED_NAMES = {
-    "brain.controller": ("decentral.controller.registry", "CONTROLLERS"),
-    "brain.init": ("decentral.brain.init", "INIT_REGISTRY"),
-    "brain.hidden_init": ("decentral.brain.brain_rnn", "HIDDEN_INITS"),
-    "brain.activation": ("decentral.brain.core", "ACTIVATIONS"),
-    "brain.coloring": ("decentral.brain.layering", "COLORING_STRATEGIES"),
-}
-
-
-def registered_names(key: str) -> tuple[str, ...]:
-    import importlib
-
-    module, name = REGISTERED_NAMES[key]
-    return tuple(getattr(importlib.import_module(module), name))
+# Keys whose value names an entry of a registry (`decentral.registries`, filled by the component that owns
+# it), so a new entry there is valid here too; the docs table lists their names as the type.
+REGISTERED_NAMES = ("brain.controller", "brain.init", "brain.hidden_init", "brain.activation", "brain.coloring")
 
 
 def check_registered_names(config: Config, source: str) -> None:
@@ -759,7 +743,6 @@ def to_yaml(config: Config) -> str:
 def save_config(config: Config, path: str | Path) -> None:
     """Write the resolved config atomically (a run folder's `config.yaml`)."""
     from decentral.io import atomic_write_text
-    from decentral.runners.schedule import resolve_phase_starts
 
     steps = config.env.num_envs * config.ppo.num_steps_per_env
     starts = resolve_phase_starts(config.schedule.phases, steps, config.run.iterations, str(path))

@@ -47,7 +47,7 @@ class AblationSpec:
     def config(self, variant: str, seed: int) -> Config:
         config = load_config(self.base, self.overrides(variant, seed))
         config.run.iterations = self.iterations(config)
-        from decentral.runners.schedule import resolve_phase_starts
+        from decentral.schedule_phases import resolve_phase_starts
 
         # Phases given as fractions of the budget resolve anew for its iterations (two may now coincide).
         resolve_phase_starts(config.schedule.phases, config.env.num_envs * config.ppo.num_steps_per_env,

@@ -17,8 +17,10 @@ from decentral.brain.init import (
     transmitter_signs,
 )
 from decentral.brain.layering import color_layers, validate_layers
+from decentral.registries import registry
 
 HIDDEN_INITS = ("normal", "zeros")
+registry("brain.hidden_init").register_names(HIDDEN_INITS)  # the names `brain.hidden_init` accepts
 WIRING_VERSION = 1
 
 

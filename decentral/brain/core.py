@@ -41,8 +41,10 @@ from torch import nn
 
 from decentral.brain import kernels
 from decentral.brain.kernels import ACT_CODES
+from decentral.registries import registry
 
 ACTIVATIONS = ("tanh", "sigmoid", "relu", "identity")
+registry("brain.activation").register_names(ACTIVATIONS)  # the names `brain.activation` accepts
 BACKENDS = ("auto", "dense", "sparse")
 
 # Node count from which "auto" uses the sparse backend. Measured on one CPU thread (benchmarks/brainrnn_speed.py

@@ -36,6 +36,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from decentral.registries import registry
+
 #: Default transmitter -> sign map of the Dale option. "unknown" covers missing or unlisted transmitters.
 DEFAULT_DALE_SIGNS: dict[str, float] = {"acetylcholine": 1.0, "gaba": -1.0, "glutamate": -1.0, "unknown": 1.0}
 
@@ -115,14 +117,14 @@ class InitScheme:
     dale: bool = False
 
 
-INIT_REGISTRY: dict[str, InitScheme] = {}
+INIT_REGISTRY: dict[str, InitScheme] = registry("brain.init")
 """Every edge-initialisation scheme by name; config validation reads its keys (`brain.init`)."""
 
 
 def init_scheme(name: str, dale: bool = False):
     """Register an edge-initialisation scheme: adding one is this decorator on one function in this file."""
     def register(fn):
-        INIT_REGISTRY[name] = InitScheme(name, fn, dale)
+        INIT_REGISTRY.register(name, InitScheme(name, fn, dale))
         return fn
     return register
 

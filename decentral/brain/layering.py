@@ -18,6 +18,8 @@ from __future__ import annotations
 import networkx as nx
 import numpy as np
 
+from decentral.registries import registry
+
 #: networkx greedy-colouring strategies accepted by `color_layers`.
 COLORING_STRATEGIES = (
     "largest_first",
@@ -28,6 +30,7 @@ COLORING_STRATEGIES = (
     "connected_sequential_dfs",
     "saturation_largest_first",
 )
+registry("brain.coloring").register_names(COLORING_STRATEGIES)  # the names `brain.coloring` accepts
 
 
 def _colour_classes(adjacency: np.ndarray, nodes: np.ndarray, strategy: str, seed: int) -> list[np.ndarray]:

@@ -123,10 +123,10 @@ def warn_unreached_phases(config) -> None:
     iterations may reach it, so it is a note, not an error)."""
     import sys
 
-    from decentral.controller.registry import SINGLE_AGENT_CONTROLLERS
-    from decentral.runners.schedule import resolve_phase_starts
+    from decentral.controller.registry import is_single_agent
+    from decentral.schedule_phases import resolve_phase_starts
 
-    if config.brain.controller in SINGLE_AGENT_CONTROLLERS:
+    if is_single_agent(config.brain.controller):
         return
     steps = config.env.num_envs * config.ppo.num_steps_per_env
     starts = resolve_phase_starts(config.schedule.phases, steps, config.run.iterations, "the config")

@@ -30,6 +30,7 @@ from decentral.connectome.wiring import COORDINATION, InterfaceEdge, Subgraph, W
 from decentral.controller.variants import (random_block, random_same_density, rewire_degree_preserving,
                                            rewire_edge_list)
 from decentral.errors import UserError
+from decentral.registries import registry
 
 VariantFunction = Callable[[WalkerWiring, int], WalkerWiring]
 
@@ -42,16 +43,14 @@ class CoordinationVariant:
     destroys: str
 
 
-COORDINATION_VARIANTS: dict[str, CoordinationVariant] = {}
+COORDINATION_VARIANTS: dict[str, CoordinationVariant] = registry("brain.coordination")
 
 
 def coordination_variant(name: str, *, keeps: str, destroys: str) -> Callable[[VariantFunction], VariantFunction]:
     """Register `function` as the `brain.coordination` value `name`."""
 
     def register(function: VariantFunction) -> VariantFunction:
-        if name in COORDINATION_VARIANTS:
-            raise ValueError(f"coordination variant {name!r} registered twice")
-        COORDINATION_VARIANTS[name] = CoordinationVariant(name, function, keeps, destroys)
+        COORDINATION_VARIANTS.register(name, CoordinationVariant(name, function, keeps, destroys))
         return function
 
     return register

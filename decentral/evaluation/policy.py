@@ -69,7 +69,7 @@ def build_actor(config: Config, spec, source: str = "the controller spec") -> to
 def load_trained_policy(run_dir: Path | None, checkpoint: Path | str | None = None) -> TrainedPolicy:
     """The deterministic policy of a run's checkpoint: `checkpoint` is a `--checkpoint` choice (best, latest,
     an iteration number or a file; `decentral.evaluation.checkpoint_choice`), None for the run's default."""
-    from decentral.controller.registry import SINGLE_AGENT_CONTROLLERS
+    from decentral.controller.registry import is_single_agent
     from decentral.evaluation.checkpoint_choice import choose_checkpoint
 
     chosen = choose_checkpoint(run_dir, checkpoint)
@@ -80,7 +80,7 @@ def load_trained_policy(run_dir: Path | None, checkpoint: Path | str | None = No
     except (KeyError, TypeError, ValueError) as error:
         raise UserError(f"checkpoint {path}: `controller_spec` cannot be read ({type(error).__name__}: "
                         f"{' '.join(str(error).split())[:200]})") from None
-    if (spec is None) != (config.brain.controller in SINGLE_AGENT_CONTROLLERS):
+    if (spec is None) != is_single_agent(config.brain.controller):
         raise UserError(f"checkpoint {path}: `controller_spec` does not fit its `{config.brain.controller}` "
                         f"controller")
     actor = build_actor(config, spec, source=f"checkpoint {path}: its controller spec")

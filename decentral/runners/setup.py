@@ -66,7 +66,7 @@ def controller_spec_for(config: Config) -> ControllerSpec | None:
     from decentral.controller.registry import CONTROLLERS
 
     spec = walker_options(config).spec()
-    return CONTROLLERS[config.brain.controller](config, {agent: spec.obs_dim(agent) for agent in AGENTS})
+    return CONTROLLERS[config.brain.controller].build(config, {agent: spec.obs_dim(agent) for agent in AGENTS})
 
 
 def rsl_train_cfg(config: Config, controller_spec: ControllerSpec | None) -> dict:
