@@ -1,0 +1,240 @@
+"""The config schema: one dataclass per section (`connectome`, `brain`, `env`, `reward`, `schedule`, `ppo`,
+`run`), each field with its type, default and docstring (the docs' configuration table is generated from them,
+`decentral.config.describe`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+
+@dataclass
+class ConnectomeConfig:
+    """Where the wiring comes from and how subgraphs are selected from it."""
+
+    source: str = "synthetic"
+    """`synthetic` (the embedded, deterministic MANC-like default) or a path to a MANC/neuPrint export."""
+    synthetic_seed: int = 0
+    """Seed of the synthetic generator (same seed, same files)."""
+    synthetic_legs: int = 2
+    """Legs the synthetic generator builds: 2 (one left/right pair) or 6."""
+    min_weight: int = 5
+    """Edges with fewer synapses than this are dropped (the report used 5)."""
+    k_hops: int = 2
+    """Premotor interneurons within this many synaptic hops upstream of a joint's motor pools join it."""
+    leg_neuropils: dict[int, str] = field(default_factory=lambda: {0: "LegNpT1_L", 1: "LegNpT1_R"})
+    """Walker leg number -> fly leg neuropil its joint networks are taken from."""
+    mirror: bool = False
+    """Let two walker legs map to one leg neuropil: the second gets a mirrored copy of the first's joint networks
+    (same neurons, edges and synapse counts) and the same interface edges to the coordination network. Assumes
+    bilateral symmetry; needed for the one-leg real excerpt (`configs/real_excerpt.yaml`)."""
+    hip_knee_edges: Literal["drop", "delayed"] = "drop"
+    """Synapses between a leg's hip and knee networks (35% of the within-leg synapses on the synthetic default,
+    17.5% on the real excerpt): `drop` leaves them out (the legs' joints then talk only through the coordination
+    network); `delayed` keeps them as one-tick delayed, trainable edges between the two joint networks, with
+    their source network's init and Dale sign, like the interface edges."""
+
+
+@dataclass
+class BrainConfig:
+    """How each BrainRNN is built from its subgraph, and which controller is used."""
+
+    controller: str = "decentral"  # a name registered in decentral.controller.registry.CONTROLLERS
+    """`decentral`: one BrainRNN per joint (+ coordination); `mlp_per_joint`: an MLP per joint with about the
+    same parameter count; `mlp`: rsl_rl's own MLP actor-critic on the whole observation (baseline)."""
+    coordination: str = "connectome"
+    """Coordination variant, a name registered in `decentral/controller/coordination_variants.py`:
+    `connectome` (the real inter-leg subgraph), `none` (independent legs), `rewired` / `random` (the
+    coordination pathway degree-preserving rewired / randomised per block), `rewired_internal` /
+    `random_internal` (its internal edges only), `rewired_all` (every network and edge, degree-preserving)."""
+    init: str = "pytorch"  # a name registered in decentral.brain.init.INIT_REGISTRY (checked in `validate`)
+    """Weight initialisation: report 3.1.4 (synapse-count scaled), PyTorch uniform, Dale's law signs, or the
+    count-scaled schemes (|w| proportional to the synapse count, scaled per network to the PyTorch init's mean
+    square; random or Dale signs). The report's scheme (and `dale`, which uses its magnitudes) makes the joint
+    networks chaotic (a 1e-6 state perturbation grows ~1e6-fold over a rollout); the scaled schemes do not, and
+    their first-update gradient norm is within 2x of PyTorch's (`benchmarks/init_gradients.py`); `pytorch` is
+    the default."""
+    hidden_init: str = "zeros"  # one of decentral.brain.brain_rnn.HIDDEN_INITS
+    """Hidden state at episode start: zeros or N(0, 1) (the report retained N(0, 1))."""
+    activation: str = "tanh"  # one of decentral.brain.core.ACTIVATIONS
+    """Neuron activation function."""
+    p_in: float = 1.0
+    """Fraction of each joint network's nodes that receive the observation (seeded choice); 1.0 learned
+    faster than 0.5 in our runs."""
+    motor_last: bool = True
+    """Force motor neurons (the readout) into the last layer, as the report does."""
+    coloring: str = "largest_first"  # one of decentral.brain.layering.COLORING_STRATEGIES
+    """networkx greedy colouring strategy used to layer the graph."""
+    dale_signs: dict[str, float] = field(
+        default_factory=lambda: {"acetylcholine": 1.0, "gaba": -1.0, "glutamate": -1.0, "unknown": 1.0}
+    )
+    """Sign of a neuron's outgoing weights by transmitter, for `init: dale`."""
+    mlp_hidden_dims: list[int] = field(default_factory=lambda: [64, 64])
+    """Hidden sizes of the `mlp` baseline actor (and of each `mlp_per_joint` MLP, rescaled to match)."""
+    critic_hidden_dims: list[int] = field(default_factory=lambda: [256, 256])
+    """Hidden sizes of the centralised critic MLP."""
+    seed: int = 0
+    """Seed for input-node choice and weight initialisation."""
+
+
+@dataclass
+class EnvConfig:
+    """The per-joint walker and how many copies run per rollout."""
+
+    num_envs: int = 16
+    """Environment copies stepped together."""
+    workers: int = 1
+    """Processes stepping them (1 = in-process; faster on 2 cores)."""
+    hardcore: bool = False
+    """BipedalWalkerHardcore terrain."""
+    max_cycles: int = 1600
+    """Steps before an episode is truncated (BipedalWalker-v3's own limit is 1600)."""
+    neighbourhood_k: int = 1
+    """Each agent also sees the joints within k hops in the body graph (0 = its own joint only)."""
+    lidar: bool = False
+    """Give every agent the 10 lidar readings."""
+    reference: str = "default"
+    """Reference gait `.npz` for imitation rewards and frozen agents; `default` = the shipped one (recorded from
+    a trained default controller), `procedural` = gymnasium's scripted walker, the default of runs before it."""
+    include_phase_in_state: bool = False
+    """Append the reference phase to the critic's global state."""
+
+
+@dataclass
+class RewardConfig:
+    """Default per-agent reward weights (report 3.2.2); schedule phases may override them per joint."""
+
+    native: float = 1.0
+    """Weight of BipedalWalker's own (shared) reward: forward progress, torque cost, fall penalty."""
+    goal: float = 0.0
+    """w_G: weight of the goal reward (equation 2)."""
+    imitation: float = 0.0
+    """w_I: weight of the imitation reward (equation 1)."""
+    pose: float = 0.7
+    """w_P: pose term inside the imitation reward."""
+    velocity: float = 0.3
+    """w_V: velocity term inside the imitation reward."""
+    limit: float = 0.0
+    """Gait term: penalty per step on each joint's agent while its joint is within 0.05 rad of a joint limit
+    (`envs.joint_walker.gait_terms`; the limp pins one hip there)."""
+    alternation: float = 0.0
+    """Gait term: shared bonus each time the hips pass each other (hip_0 - hip_1 changes side by more than
+    0.25 rad), which a limping walker never does."""
+
+
+@dataclass
+class PhaseConfig:
+    """One phase of a per-joint reward schedule, active from its start until the next phase.
+
+    A phase gives exactly one start (`decentral.schedule_phases.resolve_phase_starts` turns it into an iteration).
+    """
+
+    start_iteration: int | None = None
+    """First training iteration of this phase (or give `start_step` or `start_fraction` instead)."""
+    start_step: int | None = None
+    """Start at the first iteration whose env-step count (steps collected before it) reaches this many env steps;
+    keeps its meaning when `env.num_envs` or `ppo.num_steps_per_env` changes."""
+    start_fraction: float | None = None
+    """Start at this fraction, in [0, 1), of the run's env-step budget (`run.iterations` x `env.num_envs` x
+    `ppo.num_steps_per_env`), resolved like `start_step`."""
+    learn: list[str] = field(default_factory=lambda: ["hip", "knee"])
+    """Agents (`hip_0`) or joint groups (`hip`, `knee`, `all`) that learn in this phase; others are frozen."""
+    weights: dict[str, dict[str, float]] = field(default_factory=dict)
+    """Per agent or group reward-weight overrides, e.g. `{knee: {native: 0.5}}`."""
+
+
+@dataclass
+class ScheduleConfig:
+    """Per-joint reward schedule: phases by training iteration, env step or fraction of the budget."""
+
+    phases: list[PhaseConfig] = field(
+        default_factory=lambda: [
+            PhaseConfig(start_iteration=0, learn=["hip"]),
+            PhaseConfig(start_iteration=20, learn=["hip", "knee"]),
+        ]
+    )
+    """Phases in order of their start (`start_iteration`, `start_step` or `start_fraction`, one per phase); the first
+    must start at 0, and the starts, resolved to iterations, must strictly increase."""
+    frozen_action: Literal["reference", "zero"] = "reference"
+    """What a frozen agent does: the reference gait's action at the current phase, or 0."""
+
+
+@dataclass
+class PPOConfig:
+    """Shared-critic PPO hyper-parameters (names follow rsl_rl's PPO)."""
+
+    num_steps_per_env: int = 128
+    """Rollout length per environment per iteration."""
+    learning_rate: float = 3e-4
+    """Adam learning rate."""
+    schedule: Literal["fixed", "adaptive"] = "fixed"
+    """`adaptive` changes the learning rate to keep the KL near `desired_kl`."""
+    desired_kl: float = 0.01
+    """Target KL for the adaptive schedule."""
+    num_learning_epochs: int = 5
+    """Passes over each rollout."""
+    num_mini_batches: int = 4
+    """Mini-batches per epoch (split over environments for recurrent actors)."""
+    bptt_chunk_length: int = 8
+    """Truncated backpropagation through time for recurrent actors: the update cuts each environment's rollout
+    into chunks of this many steps, each started from the hidden state stored during the rollout (0 = whole
+    trajectories, rsl_rl's layout). Must divide `num_steps_per_env`."""
+    clip_param: float = 0.2
+    """PPO ratio clipping."""
+    gamma: float = 0.99
+    """Discount factor."""
+    lam: float = 0.95
+    """GAE lambda."""
+    value_loss_coef: float = 1.0
+    """Weight of the value loss."""
+    use_clipped_value_loss: bool = True
+    """Clip the value update like the policy update."""
+    entropy_coef: float = 0.0
+    """Entropy bonus."""
+    max_grad_norm: float = 1.0
+    """Gradient-norm clipping."""
+    init_noise_std: float = 0.5
+    """Initial action standard deviation."""
+    obs_normalization: bool = True
+    """Running mean/std normalisation of observations (actor and critic)."""
+
+
+@dataclass
+class RunConfig:
+    """Budget, seeding, logging and checkpoints of one training run."""
+
+    name: str = "default"
+    """Run folder name under `runs/` when `--run-dir` is not given."""
+    iterations: int = 1500
+    """Training iterations (each = num_envs * num_steps_per_env env steps)."""
+    seed: int = 0
+    """Seed for torch, numpy and the environments."""
+    save_interval: int = 25
+    """Write a checkpoint every this many iterations (and at the end, and on Ctrl-C)."""
+    eval_interval: int = 50
+    """Evaluate the deterministic policy every this many iterations and at the end (0: never); the best
+    evaluation so far is kept as `checkpoints/best.pt` (`decentral.runners.evaluation`)."""
+    eval_episodes: int = 3
+    """Deterministic episodes per evaluation during training."""
+    eval_seed: int = 1_000_000
+    """Episode i of every evaluation during training uses seed eval_seed + i (training never seeds an episode
+    there; `decentral evaluate` defaults to other seeds, 12345 + i, for a fresh estimate)."""
+    torch_threads: int = 1
+    """torch intra-op threads (1 is fastest for these small networks)."""
+    export: bool = True
+    """Export the trained policy (TorchScript and ONNX) at the end."""
+    progress: bool = True
+    """Show a progress bar."""
+
+
+@dataclass
+class Config:
+    """The whole configuration of a run."""
+
+    connectome: ConnectomeConfig = field(default_factory=ConnectomeConfig)
+    brain: BrainConfig = field(default_factory=BrainConfig)
+    env: EnvConfig = field(default_factory=EnvConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    schedule: ScheduleConfig = field(default_factory=ScheduleConfig)
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    run: RunConfig = field(default_factory=RunConfig)

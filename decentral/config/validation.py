@@ -1,0 +1,194 @@
+"""Checks beyond the types: value ranges and upper limits, registered names, and checks across fields.
+
+What the type check alone lets through (a negative learning rate, gamma 1.5, `activation: elu`, a schedule
+whose phases do not increase) would otherwise fail deep inside torch or train silently on nonsense. Registered
+names are read through `decentral.registries`, so this module imports nothing above the config layer.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import typing
+from typing import Any
+
+from decentral.config.conversion import quote
+from decentral.config.schema import Config, RewardConfig, ScheduleConfig
+from decentral.errors import UserError
+from decentral.registries import registered_entry, registered_names
+from decentral.schedule_phases import resolve_phase_starts
+
+
+def validate(config: Config, source: str) -> None:
+    """Every check beyond the types (those are checked while converting, `decentral.config.conversion`)."""
+    check_folder_name(config.run.name, f"`run.name` in {source}")
+    phases = config.schedule.phases
+    if len(phases) > MAX_PHASES:
+        raise UserError(f"`schedule.phases` in {source} has {len(phases):,} phases, above the limit of {MAX_PHASES}")
+    groups = {"hip", "knee", "all", "hip_0", "knee_0", "hip_1", "knee_1"}
+    weight_keys = {f.name for f in dataclasses.fields(RewardConfig)}
+    for i, phase in enumerate(phases):
+        if not phase.learn:
+            raise UserError(f"`schedule.phases[{i}].learn` in {source} is empty: no agent would learn in that phase; "
+                            f"name the agents or groups that learn (e.g. [hip])")
+        for name in phase.learn:
+            if name not in groups:
+                raise UserError(f"`schedule.phases[{i}].learn` in {source}: unknown agent or group {name!r}; "
+                                f"expected one of {sorted(groups)}")
+        for name, weights in phase.weights.items():
+            if name not in groups:
+                raise UserError(f"`schedule.phases[{i}].weights.{name}` in {source}: unknown agent or group; "
+                                f"expected one of {sorted(groups)}")
+            for wkey in weights:
+                if wkey not in weight_keys:
+                    close = difflib.get_close_matches(wkey, sorted(weight_keys), n=1)
+                    hint = f"; did you mean `{close[0]}`?" if close else ""
+                    raise UserError(f"unknown key `schedule.phases[{i}].weights.{name}.{wkey}` in {source}{hint}")
+    positive = {
+        "env.num_envs": config.env.num_envs, "env.workers": config.env.workers,
+        "ppo.num_steps_per_env": config.ppo.num_steps_per_env, "run.save_interval": config.run.save_interval,
+        "ppo.num_mini_batches": config.ppo.num_mini_batches, "run.torch_threads": config.run.torch_threads,
+    }
+    for key, value in positive.items():
+        if value < 1:
+            raise UserError(f"`{key}` in {source} must be >= 1, got {value}")
+    if config.env.num_envs % config.ppo.num_mini_batches:
+        raise UserError(f"`env.num_envs` ({config.env.num_envs}) in {source} must be divisible by "
+                        f"`ppo.num_mini_batches` ({config.ppo.num_mini_batches}) for recurrent mini-batches")
+    chunk = config.ppo.bptt_chunk_length
+    if chunk < 0 or (chunk and config.ppo.num_steps_per_env % chunk):
+        raise UserError(f"`ppo.bptt_chunk_length` in {source} must be 0 (whole trajectories) or divide "
+                        f"`ppo.num_steps_per_env` ({config.ppo.num_steps_per_env}), got {chunk}")
+    variants = registered_names("brain.coordination")
+    if config.brain.coordination not in variants:
+        raise UserError(f"`brain.coordination` in {source} expects one of {', '.join(variants)}, "
+                        f"got {config.brain.coordination!r}")
+    if not 0.0 < config.brain.p_in <= 1.0:
+        raise UserError(f"`brain.p_in` in {source} must be in (0, 1], got {config.brain.p_in}")
+    check_ranges(config, source)
+    resolve_phase_starts(phases, config.env.num_envs * config.ppo.num_steps_per_env, config.run.iterations, source)
+    check_registered_names(config, source)
+    check_schedule_fits_controller(config, source)
+
+
+def check_schedule_fits_controller(config: Config, source: str) -> None:
+    """A single-agent controller (`mlp`) has no joints to schedule: only the default schedule (ignored) or one
+    phase from 0 in which everything learns is accepted; anything else would be silently ignored."""
+    if not registered_entry("brain.controller", config.brain.controller).single_agent or config.schedule == ScheduleConfig():
+        return
+    phases = config.schedule.phases
+    whole = (len(phases) == 1 and not phases[0].weights and set(phases[0].learn) == {"all"}
+             and phases[0].start_iteration in (0, None) and not phases[0].start_step and not phases[0].start_fraction)
+    if not whole:
+        raise UserError(f"`schedule` in {source}: the `{config.brain.controller}` controller is one agent, so a "
+                        f"per-joint schedule cannot apply to it; remove `schedule` or give one phase "
+                        f"{{start_iteration: 0, learn: [all]}}")
+
+
+_SEED_MAX = 2**32 - 1  # numpy's legacy seeding (np.random.seed) accepts [0, 2**32 - 1]
+
+# key -> (predicate, what is expected); NaN fails every predicate, so `.nan` is caught as well.
+RANGES: dict[str, tuple[typing.Callable[[float], bool], str]] = {
+    "run.iterations": (lambda v: v >= 1, ">= 1"),
+    "run.seed": (lambda v: 0 <= v <= _SEED_MAX, "in [0, 2**32 - 1]"),
+    "run.eval_interval": (lambda v: v >= 0, ">= 0 (0: no evaluation during training)"),
+    "run.eval_episodes": (lambda v: 1 <= v <= 1000, "in [1, 1000]"),
+    "run.eval_seed": (lambda v: 0 <= v <= _SEED_MAX - 1000, "in [0, 2**32 - 1001]"),
+    "brain.seed": (lambda v: 0 <= v <= _SEED_MAX, "in [0, 2**32 - 1]"),
+    "connectome.synthetic_seed": (lambda v: 0 <= v <= _SEED_MAX, "in [0, 2**32 - 1]"),
+    "connectome.min_weight": (lambda v: v >= 1, "a synapse count >= 1"),
+    "connectome.k_hops": (lambda v: v >= 0, ">= 0"),
+    "env.max_cycles": (lambda v: v >= 1, ">= 1"),
+    "env.neighbourhood_k": (lambda v: v >= 0, ">= 0"),
+    "ppo.num_learning_epochs": (lambda v: v >= 1, ">= 1"),
+    "ppo.learning_rate": (lambda v: 0 < v < math.inf, "a finite number > 0"),
+    "ppo.desired_kl": (lambda v: 0 < v < math.inf, "a finite number > 0"),
+    "ppo.clip_param": (lambda v: 0 < v < math.inf, "a finite number > 0"),
+    "ppo.gamma": (lambda v: 0 < v <= 1, "in (0, 1]"),
+    "ppo.lam": (lambda v: 0 <= v <= 1, "in [0, 1]"),
+    "ppo.value_loss_coef": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
+    "ppo.entropy_coef": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
+    "ppo.max_grad_norm": (lambda v: 0 < v < math.inf, "a finite number > 0"),
+    "ppo.init_noise_std": (lambda v: 0 < v < math.inf, "a finite number > 0"),
+    "reward.limit": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a penalty weight)"),
+    "reward.alternation": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a bonus weight)"),
+}
+
+
+# Upper limits, checked before anything is allocated: a typo like `num_envs: 1e8` would otherwise end in a
+# std::bad_alloc or an hour of swapping. Far above any run of this project, far below what breaks a machine.
+UPPER_LIMITS: dict[str, int] = {
+    "env.num_envs": 4096,
+    "env.workers": 256,
+    "env.max_cycles": 1_000_000,
+    "env.neighbourhood_k": 16,
+    "ppo.num_steps_per_env": 100_000,
+    "ppo.num_learning_epochs": 1000,
+    "ppo.num_mini_batches": 4096,
+    "run.iterations": 100_000_000,
+    "run.save_interval": 100_000_000,
+    "run.torch_threads": 1024,
+    "connectome.k_hops": 100,
+}
+MAX_BATCH = 10_000_000  # transitions per iteration (num_envs x num_steps_per_env): the rollout storage's size
+MAX_LAYERS, MAX_LAYER_SIZE = 32, 16384  # per hidden-size list (brain.mlp_hidden_dims, brain.critic_hidden_dims)
+MAX_PHASES = 1000
+
+
+def check_folder_name(name: Any, what: str) -> None:
+    """A run or variant name becomes one folder: not empty, not `.`/`..`, no path separator."""
+    if (not isinstance(name, str) or name.strip() in ("", ".", "..") or "/" in name or "\\" in name
+            or "\0" in name or len(name) > 255):
+        raise UserError(f"{what} must be a plain folder name (not empty, not . or .., no / or \\, at most 255 "
+                        f"characters), got {quote(name)}")
+
+
+def _value_at(config: Config, key: str) -> Any:
+    value: Any = config
+    for part in key.split("."):
+        value = getattr(value, part)
+    return value
+
+
+def check_ranges(config: Config, source: str) -> None:
+    """Every number in its valid range, every hidden-size list non-empty and positive, every weight finite."""
+    for key, (ok, expected) in RANGES.items():
+        value = _value_at(config, key)
+        if not ok(value):
+            raise UserError(f"`{key}` in {source} must be {expected}, got {quote(value)}")
+    for key, limit in UPPER_LIMITS.items():
+        value = _value_at(config, key)
+        if value > limit:
+            raise UserError(f"`{key}` in {source} is {value:,}, above the limit of {limit:,}")
+    batch = config.env.num_envs * config.ppo.num_steps_per_env
+    if batch > MAX_BATCH:
+        raise UserError(f"`env.num_envs` x `ppo.num_steps_per_env` in {source} is {batch:,} transitions per "
+                        f"iteration, above the limit of {MAX_BATCH:,}")
+    for key in ("brain.mlp_hidden_dims", "brain.critic_hidden_dims"):
+        dims = _value_at(config, key)
+        if not dims or any(d < 1 for d in dims):
+            raise UserError(f"`{key}` in {source} must be a non-empty list of layer sizes >= 1, got {quote(dims)}")
+        if len(dims) > MAX_LAYERS or max(dims) > MAX_LAYER_SIZE:
+            raise UserError(f"`{key}` in {source} is {quote(dims)}; the limit is {MAX_LAYERS} layers of at most "
+                            f"{MAX_LAYER_SIZE:,} units")
+    weights = {f"reward.{name}": value for name, value in dataclasses.asdict(config.reward).items()}
+    weights.update({f"brain.dale_signs.{name}": value for name, value in config.brain.dale_signs.items()})
+    for i, phase in enumerate(config.schedule.phases):
+        for group, overrides in phase.weights.items():
+            weights.update({f"schedule.phases[{i}].weights.{group}.{name}": v for name, v in overrides.items()})
+    for key, value in weights.items():
+        if not math.isfinite(value):
+            raise UserError(f"`{key}` in {source} must be a finite number, got {quote(value)}")
+
+
+# Keys whose value names an entry of a registry (`decentral.registries`, filled by the component that owns
+# it), so a new entry there is valid here too; the docs table lists their names as the type.
+REGISTERED_NAMES = ("brain.controller", "brain.init", "brain.hidden_init", "brain.activation", "brain.coloring")
+
+
+def check_registered_names(config: Config, source: str) -> None:
+    for key in REGISTERED_NAMES:
+        value, allowed = _value_at(config, key), registered_names(key)
+        if value not in allowed:
+            raise UserError(f"`{key}` expects {' | '.join(map(repr, allowed))}, got {value!r} in {source}")
