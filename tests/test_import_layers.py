@@ -35,3 +35,9 @@ def test_registered_names_come_from_the_owning_modules():
     assert registered_names("brain.coordination") == tuple(COORDINATION_VARIANTS)
     assert registered_entry("brain.controller", "mlp").single_agent
     assert not registered_entry("brain.controller", "decentral").single_agent
+
+
+def test_the_training_environment_adapter_does_not_import_the_algorithms():
+    loaded = _modules_after_import("decentral.adapters.rsl_vec_env")
+    assert not {m for m in loaded if m.startswith("decentral.algorithms")}, loaded
+    assert "decentral.frozen_actions" in loaded

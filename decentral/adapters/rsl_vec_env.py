@@ -17,7 +17,7 @@ import torch
 from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
-from decentral.algorithms.frozen import hold_frozen_actions
+from decentral.frozen_actions import hold_frozen_actions
 from envs.joint_walker import AGENTS, JointWalkerVecEnv, RewardWeights
 
 

@@ -3,35 +3,16 @@
 An agent "belongs" its own network's parameters (`agent_parameters`), its entries of shared parameters
 (`agent_parameter_entries`: its action-std entry, the delayed edges ending in its network) and its
 observation normaliser (`agent_buffers`, left alone by `update_normalization(obs, learning)`).
-What a frozen agent *does* is `hold_frozen_actions` (its fixed action), used by the training environment and by
-evaluation. Dropping gradients is not enough for the shared entries: Adam's momentum from an earlier phase would still
+What a frozen agent *does* (its fixed action) is `decentral.frozen_actions.hold_frozen_actions`, used by the training
+environment and by evaluation. Dropping gradients is not enough for the shared entries: Adam's momentum from an earlier phase would still
 move them, so their values are also written back after every optimiser step.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
-import numpy as np
 import torch
 
 from decentral.models.per_agent_actor import PerAgentActor
-
-
-def hold_frozen_actions(actions: np.ndarray, learning: np.ndarray, frozen_action: str,
-                        reference_actions: Callable[[], np.ndarray]) -> np.ndarray:
-    """Actions (..., A) with every frozen agent's replaced by its fixed one, in training and in evaluation alike.
-
-    `frozen_action` is `schedule.frozen_action`: "reference" (the reference gait's action at the current phase,
-    from `reference_actions()`, asked only when an agent is frozen) or "zero".
-    """
-    learning = np.asarray(learning, dtype=bool)
-    if learning.all():
-        return actions
-    fixed = reference_actions() if frozen_action == "reference" else np.zeros_like(actions)
-    actions = np.array(actions, copy=True)
-    actions[..., ~learning] = np.asarray(fixed)[..., ~learning]
-    return actions
 
 
 class FrozenAgents:

@@ -10,10 +10,10 @@ import torch
 from rsl_rl.utils import resolve_class
 from tensordict import TensorDict
 
-from decentral.algorithms.frozen import hold_frozen_actions
 from decentral.config import Config, config_from_dict
 from decentral.controller.spec import controller_spec_from_dict
 from decentral.errors import UserError
+from decentral.frozen_actions import hold_frozen_actions
 from decentral.runners.checkpoint import check_state_dict
 from decentral.runners.schedule import RewardSchedule
 from decentral.runners.setup import rsl_train_cfg, walker_options
