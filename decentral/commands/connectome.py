@@ -101,17 +101,16 @@ def _parse_leg_map(text: str | None):
 
 
 def _load(args: argparse.Namespace):
-    from decentral.connectome import load_connectome, synthetic_connectome
+    from decentral.connectome.sources import SYNTHETIC, ConnectomeRequest, is_synthetic, open_connectome
 
-    if args.source is None:
-        if args.neurons or args.edges or args.roi_edges:
-            raise UserError("--neurons/--edges/--roi-edges need --source")
-        return synthetic_connectome(seed=0 if args.seed is None else args.seed,
-                                    legs=2 if args.legs is None else args.legs, min_weight=args.min_weight)
-    if args.seed is not None or args.legs is not None:
+    source = SYNTHETIC if args.source is None else args.source
+    if not is_synthetic(source) and (args.seed is not None or args.legs is not None):
         raise UserError("--seed and --legs apply to the synthetic connectome, not to --source")
-    return load_connectome(args.source, min_weight=args.min_weight,
-                           neurons=args.neurons, edges=args.edges, roi_edges=args.roi_edges)
+    return open_connectome(ConnectomeRequest(source, min_weight=args.min_weight,
+                                             synthetic_seed=0 if args.seed is None else args.seed,
+                                             synthetic_legs=2 if args.legs is None else args.legs,
+                                             neurons=args.neurons, edges=args.edges, roi_edges=args.roi_edges,
+                                             what="--source"))
 
 
 def _wiring(args: argparse.Namespace, connectome):

@@ -7,27 +7,19 @@ without re-running the connectome selection.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from decentral.brain import BrainRNN
 from decentral.config import BrainConfig, ConnectomeConfig
-from decentral.connectome import WalkerWiring, load_connectome, select_walker_wiring, synthetic_connectome
+from decentral.connectome import WalkerWiring, select_walker_wiring
+from decentral.connectome.sources import ConnectomeRequest, open_connectome
 from decentral.controller.coordination_variants import apply_coordination_variant
 from decentral.controller.spec import BrainRNNControllerSpec
-from decentral.errors import UserError
 
 
 def load_wiring(config: ConnectomeConfig) -> WalkerWiring:
     """Load the configured connectome (or the synthetic default) and select the walker's subgraphs."""
-    if config.source == "synthetic":
-        connectome = synthetic_connectome(seed=config.synthetic_seed, legs=config.synthetic_legs,
-                                          min_weight=config.min_weight)
-    else:
-        if not Path(config.source).expanduser().exists():
-            raise UserError(f"`connectome.source` {config.source}: no such file or directory (a relative path is "
-                            f"read from the current directory, {Path.cwd()}); expected a MANC/neuPrint export or "
-                            "`synthetic`")
-        connectome = load_connectome(Path(config.source).expanduser(), min_weight=config.min_weight)
+    connectome = open_connectome(ConnectomeRequest(config.source, min_weight=config.min_weight,
+                                                   synthetic_seed=config.synthetic_seed,
+                                                   synthetic_legs=config.synthetic_legs))
     return select_walker_wiring(connectome, dict(config.leg_neuropils), k_hops=config.k_hops,
                                 min_weight=config.min_weight, mirror=config.mirror, hip_knee=config.hip_knee_edges)
 
