@@ -2,9 +2,10 @@
 
 - A hand-written page holds a marker comment `<!-- generated: NAME -->`; the build replaces it with the
   generated markdown of NAME (`GENERATORS`): the config table (`decentral.config.describe_config`), the CLI
-  reference (every sub-command's `--help`, from `decentral.cli.build_parser`) and the coordination-variants
-  table (`decentral.controller.coordination_variants.COORDINATION_VARIANTS`). So these pages cannot go stale,
-  and on GitHub the page still exists (with the marker left as a comment).
+  reference (every sub-command's `--help`, from `decentral.cli.build_parser`), the coordination-variants
+  table (`decentral.controller.coordination_variants.COORDINATION_VARIANTS`) and the connectome formats list
+  (`decentral.connectome.sources.formats_markdown`, from the source and table-layout registries). So these
+  pages cannot go stale, and on GitHub the page still exists (with the marker left as a comment).
 - Every file under `benchmarks/results/` is added to the site as `results/data/<path>` (nothing is copied
   into `docs/`), and a page's markdown link into `benchmarks/results/` (relative to the page's file, as
   GitHub resolves it) is rewritten to that copy. Tables are included with pymdownx.snippets instead.
@@ -86,7 +87,14 @@ def coordination_variants_table() -> str:
     return "\n".join(rows)
 
 
-GENERATORS = {"config": config_reference, "cli": cli_reference, "coordination-variants": coordination_variants_table}
+def connectome_formats() -> str:
+    from decentral.connectome.sources import formats_markdown
+
+    return formats_markdown()
+
+
+GENERATORS = {"config": config_reference, "cli": cli_reference, "coordination-variants": coordination_variants_table,
+              "connectome-formats": connectome_formats}
 
 
 def expand_markers(markdown: str, where: str) -> str:

@@ -16,6 +16,7 @@ import pandas as pd
 
 from decentral.connectome.annotate import annotate_neurons
 from decentral.connectome.model import Connectome
+from decentral.connectome.sources import ConnectomeRequest, register_connectome_source
 from decentral.connectome.tables import (
     EDGE_ALIASES,
     NEURON_ALIASES,
@@ -204,3 +205,11 @@ def load_connectome(
         dropped=dropped,
         synthetic=bool(synthetic),
     )
+
+
+@register_connectome_source("tables", takes_files=True, claims=lambda value: Path(value).expanduser().exists(),
+                            summary="a directory of connectome tables, or one of its files (any existing path; "
+                                    "the table layouts below), as CSV/TSV, feather or parquet")
+def _table_source(request: ConnectomeRequest) -> Connectome:
+    return load_connectome(Path(request.source).expanduser(), min_weight=request.min_weight,
+                           neurons=request.neurons, edges=request.edges, roi_edges=request.roi_edges)

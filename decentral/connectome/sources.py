@@ -1,11 +1,23 @@
-"""Where a connectome comes from: the one decision between the synthetic default and tables on disk.
+"""Where a connectome comes from: a registry of sources, and the one decision of which one a value names.
 
 `connectome.source` in a config and `--source`/`--synthetic` of `decentral connectome` both end in
-`open_connectome`, so every command reads a source the same way and says the same thing when it is missing.
+`open_connectome`, so every command reads a source the same way. A source is one registered function from a
+`ConnectomeRequest` to a `Connectome` (as flyvis's `register_connectome`):
+
+    @register_connectome_source("my_source", summary="...", claims=lambda value: value.startswith("my:"))
+    def my_source(request: ConnectomeRequest) -> Connectome: ...
+
+A value that is a registered name picks that source; any other value goes to the first source (in
+registration order) whose `claims(value)` is true: the table files (`decentral.connectome.loader`) claim every
+existing path. The built-in sources register themselves in `decentral/connectome/loader.py` (tables on disk)
+and `decentral/connectome/synthetic.py` (the synthetic default); a new table layout is a
+`decentral.connectome.tables.register_table_layout` call instead. The docs' formats list is generated from
+both registries (`formats_markdown`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,7 +29,7 @@ SYNTHETIC = "synthetic"
 
 @dataclass(frozen=True)
 class ConnectomeRequest:
-    """What a command asks for: `source` is `synthetic` or a path (a directory, or one of its table files)."""
+    """What a command asks for: `source` is a registered source name (`synthetic`) or a path."""
 
     source: str = SYNTHETIC
     min_weight: float = 5
@@ -31,24 +43,74 @@ class ConnectomeRequest:
     """How the source was given, for messages (`connectome.source`, --source)."""
 
 
-def is_synthetic(source: str) -> bool:
-    """Whether a `connectome.source` / --source value names the synthetic default rather than a path."""
-    return source == SYNTHETIC
+@dataclass(frozen=True)
+class ConnectomeSource:
+    name: str
+    load: Callable[[ConnectomeRequest], Connectome]
+    summary: str
+    """One line for the docs' formats list."""
+    claims: Callable[[str], bool] | None = None
+    """Whether a value other than `name` belongs to this source (a path, a URL); None: only `name` does."""
+    takes_files: bool = False
+    """Whether the source reads `neurons`/`edges`/`roi_edges` overrides (the table files do)."""
+
+
+CONNECTOME_SOURCES: dict[str, ConnectomeSource] = {}
+
+
+def register_connectome_source(name: str, *, summary: str, claims: Callable[[str], bool] | None = None,
+                               takes_files: bool = False):
+    """Register `load(request) -> Connectome` as connectome source `name`."""
+    def register(load: Callable[[ConnectomeRequest], Connectome]):
+        if name in CONNECTOME_SOURCES:
+            raise ValueError(f"connectome source {name!r} registered twice")
+        CONNECTOME_SOURCES[name] = ConnectomeSource(name, load, summary, claims, takes_files)
+        return load
+    return register
+
+
+def source_for(value: str, what: str = "`connectome.source`") -> ConnectomeSource:
+    """The source a `connectome.source` / --source value names: the one decision, for every command."""
+    if value in CONNECTOME_SOURCES:
+        return CONNECTOME_SOURCES[value]
+    for source in CONNECTOME_SOURCES.values():
+        if source.claims is not None and source.claims(value):
+            return source
+    names = ", ".join(f"`{name}`" for name in CONNECTOME_SOURCES)
+    raise UserError(f"{what} {value}: no such file or directory (a relative path is read from the current "
+                    f"directory, {Path.cwd()}); expected a MANC/neuPrint export or a source name ({names})")
+
+
+def is_synthetic(value: str) -> bool:
+    """Whether a `connectome.source` / --source value names the synthetic default."""
+    return value == SYNTHETIC
 
 
 def open_connectome(request: ConnectomeRequest) -> Connectome:
-    """The `Connectome` `request` names: the synthetic default, or the tables at its path."""
-    from decentral.connectome.loader import load_connectome
-    from decentral.connectome.synthetic import synthetic_connectome
+    """The `Connectome` `request` names."""
+    source = source_for(request.source, request.what)
+    if not source.takes_files and (request.neurons or request.edges or request.roi_edges):
+        raise UserError(f"--neurons/--edges/--roi-edges need --source with table files, not the `{source.name}` "
+                        f"source")
+    return source.load(request)
 
-    if is_synthetic(request.source):
-        if request.neurons or request.edges or request.roi_edges:
-            raise UserError("--neurons/--edges/--roi-edges need --source")
-        return synthetic_connectome(seed=request.synthetic_seed, legs=request.synthetic_legs,
-                                    min_weight=request.min_weight)
-    path = Path(request.source).expanduser()
-    if not path.exists():
-        raise UserError(f"{request.what} {request.source}: no such file or directory (a relative path is read from "
-                        f"the current directory, {Path.cwd()}); expected a MANC/neuPrint export or `{SYNTHETIC}`")
-    return load_connectome(path, min_weight=request.min_weight, neurons=request.neurons, edges=request.edges,
-                           roi_edges=request.roi_edges)
+
+def formats_markdown() -> str:
+    """The docs' list of sources and table layouts (docs/guides/connectomes.md, generated by docs/hooks.py)."""
+    from decentral.connectome.tables import ROLES, TABLE_LAYOUTS
+
+    def names(layout, role: str) -> str:
+        shown = [f"`{name}`" for name in layout.names.get(role, ())]
+        shown += [f"`{prefix}*`" for prefix in layout.prefixes.get(role, ())]
+        if role == "neurons" and layout.properties_suffix:
+            shown.append(f"`*{layout.properties_suffix}` (properties)")
+        return ", ".join(shown) or "-"
+
+    lines = ["Sources (`connectome.source`, `--source`):", ""]
+    lines += [f"- `{source.name}`: {' '.join(source.summary.split())}" for source in CONNECTOME_SOURCES.values()]
+    lines += ["", "Table layouts (file names, compared lower-cased, without the table suffix):", "",
+              "| layout | neurons | connections | per-ROI connections (optional) | what |", "|---|---|---|---|---|"]
+    for layout in TABLE_LAYOUTS.values():
+        lines.append(f"| {layout.name} | " + " | ".join(names(layout, role) for role in ROLES)
+                     + f" | {' '.join(layout.summary.split())} |")
+    return "\n".join(lines)

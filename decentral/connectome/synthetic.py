@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from decentral.connectome.sources import SYNTHETIC, ConnectomeRequest, register_connectome_source
 from decentral.connectome.transmitters import hemilineage_transmitter
 from decentral.errors import UserError
 from decentral.io import atomic_write_text, atomic_write_with
@@ -427,3 +428,10 @@ def synthetic_connectome(seed: int = 0, legs: int = 2, min_weight: float = 5):
     with tempfile.TemporaryDirectory(prefix="decentral-synthetic-") as tmp:
         write_synthetic_connectome(tmp, seed=seed, legs=legs)
         return load_connectome(tmp, min_weight=min_weight, source=f"synthetic MANC-like connectome (seed {seed}, {legs} legs)")
+
+
+@register_connectome_source(SYNTHETIC, summary="the embedded, deterministic MANC-like default "
+                                               "(`connectome.synthetic_seed`, `connectome.synthetic_legs`)")
+def _synthetic_source(request: ConnectomeRequest):
+    return synthetic_connectome(seed=request.synthetic_seed, legs=request.synthetic_legs,
+                                min_weight=request.min_weight)

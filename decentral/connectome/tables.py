@@ -1,6 +1,7 @@
 """Find, read and validate connectome tables: neurons, connections, per-ROI connections.
 
-Three real layouts reach us, and all become the same three pandas tables with neuPrint column names
+Three real layouts reach us (each a `TableLayout` registered with `register_table_layout`, which is all a new
+layout needs), and all become the same three pandas tables with neuPrint column names
 (`bodyId`; `bodyId_pre`, `bodyId_post`, `weight`; plus `roi` for per-ROI rows):
 
 - neuPrint "traced adjacencies" (neuprint-python's `fetch_traced_adjacencies`: `traced-neurons.csv`,
@@ -20,7 +21,7 @@ silently mangled connectome would train a controller on wiring that does not exi
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -30,18 +31,65 @@ from decentral.errors import UserError
 
 TABLE_SUFFIXES = (".csv", ".csv.gz", ".tsv", ".feather", ".ftr", ".parquet", ".pq")
 
-# Role -> predicate on the lower-cased file stem. Order matters only for messages.
-_ROLE_NAMES = {
-    "neurons": ("neurons", "traced-neurons"),
-    "edges": ("connections", "total-connections", "traced-total-connections", "traced-connections"),
-    "roi_edges": ("roi-connections", "traced-roi-connections", "traced-connections-per-roi", "connections-per-roi"),
-}
-_ROLE_PREFIXES = {
-    "neurons": ("neuprint_neurons",),
-    "edges": ("neuprint_neuron_connections",),
-    "roi_edges": (),
-}
-PROPERTIES_SUFFIX = "neuron-properties"  # e.g. manc-v1.0-neuron-properties.feather
+ROLES = ("neurons", "edges", "roi_edges")
+
+
+@dataclass(frozen=True)
+class TableLayout:
+    """One export's file names: lower-cased file stems (without the table suffix) per role, or their prefixes."""
+
+    name: str
+    """Shown as the connectome's `layout` in summaries."""
+    names: dict[str, tuple[str, ...]]
+    """Role (`neurons`, `edges`, `roi_edges`) -> exact file stems."""
+    prefixes: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    """Role -> stem prefixes (`Neuprint_Neurons_manc_v1.ftr`); a file matched by prefix names this layout."""
+    properties_suffix: str | None = None
+    """Stem suffix of an extra neuron-property table joined on bodyId (searched beside the folder too)."""
+    summary: str = ""
+    """One line for the docs' list of accepted formats."""
+
+
+TABLE_LAYOUTS: dict[str, TableLayout] = {}
+"""Every table layout `discover` recognises, in registration order (the docs' formats list reads it)."""
+
+
+def register_table_layout(layout: TableLayout) -> TableLayout:
+    """Make `discover` recognise `layout`'s file names: a new export layout is one call of this."""
+    if layout.name in TABLE_LAYOUTS:
+        raise ValueError(f"table layout {layout.name!r} registered twice")
+    unknown = (set(layout.names) | set(layout.prefixes)) - set(ROLES)
+    if unknown:
+        raise ValueError(f"table layout {layout.name!r}: unknown roles {sorted(unknown)}; expected {ROLES}")
+    TABLE_LAYOUTS[layout.name] = layout
+    return layout
+
+
+def _role_names(role: str) -> list[str]:
+    """Every layout's exact stems for `role`, first registered first (the order messages list them in)."""
+    return list(dict.fromkeys(name for layout in TABLE_LAYOUTS.values() for name in layout.names.get(role, ())))
+
+
+NEUPRINT = register_table_layout(TableLayout(
+    "neuPrint traced-adjacency tables",
+    names={"neurons": ("neurons", "traced-neurons"),
+           "edges": ("connections", "total-connections", "traced-total-connections"),
+           "roi_edges": ("roi-connections", "traced-roi-connections")},
+    summary="neuprint-python's `fetch_traced_adjacencies` output, and the shorter names of excerpts and of the "
+            "synthetic generator"))
+register_table_layout(TableLayout(
+    "MANC flat export (traced adjacencies + neuron properties)",
+    names={"neurons": ("traced-neurons",), "edges": ("traced-connections",),
+           "roi_edges": ("traced-connections-per-roi", "connections-per-roi")},
+    properties_suffix="neuron-properties",  # manc-v1.0-neuron-properties.feather
+    summary="the MANC v1.0 flat export; its `manc-v1.0-neuron-properties.feather` may sit beside the adjacency "
+            "folder (the traced-neuron list decides which neurons exist, the property table adds their columns)"))
+register_table_layout(TableLayout(
+    "MANC Neo4j feather export",
+    names={},
+    prefixes={"neurons": ("neuprint_neurons",), "edges": ("neuprint_neuron_connections",)},
+    summary="the MANC v1.0 Neo4j-style export (type suffixes stripped, the connections' `roiInfo` JSON gives the "
+            "per-ROI weights)"))
 
 # Canonical column -> accepted aliases (compared case-insensitively, after stripping Neo4j suffixes).
 # Earlier aliases win when several are present (weight before weightHR before weightHP).
@@ -100,12 +148,32 @@ def _stem(path: Path) -> str:
 def role_of(path: Path) -> str | None:
     """`neurons`, `edges`, `roi_edges` or `properties` from a file name; None if it names none."""
     stem = _stem(path)
-    if stem.endswith(PROPERTIES_SUFFIX):
+    if any(layout.properties_suffix and stem.endswith(layout.properties_suffix) for layout in TABLE_LAYOUTS.values()):
         return "properties"
-    for role, names in _ROLE_NAMES.items():
-        if stem in names or any(stem.startswith(prefix) for prefix in _ROLE_PREFIXES[role]):
-            return role
+    for role in ROLES:
+        for layout in TABLE_LAYOUTS.values():
+            if stem in layout.names.get(role, ()) or stem.startswith(layout.prefixes.get(role, ()) or ("\0",)):
+                return role
     return None
+
+
+def layout_of(neurons: Path, edges: Path, properties: Path | None) -> str:
+    """The layout's name: one whose prefix names the neuron or edge file; else, when a property table was found,
+    the layout that has one; else one (without a property table) whose names include the edge file; else
+    neuPrint's (files given explicitly under other names)."""
+    stems = {"neurons": _stem(neurons), "edges": _stem(edges)}
+    layouts = list(TABLE_LAYOUTS.values())
+    for layout in layouts:
+        if any(stem.startswith(layout.prefixes.get(role, ()) or ("\0",)) for role, stem in stems.items()):
+            return layout.name
+    if properties is not None:
+        for layout in layouts:
+            if layout.properties_suffix and _stem(properties).endswith(layout.properties_suffix):
+                return layout.name
+    for layout in layouts:
+        if stems["edges"] in layout.names.get("edges", ()) and not layout.properties_suffix:
+            return layout.name
+    return NEUPRINT.name
 
 
 def _is_table(path: Path) -> bool:
@@ -163,7 +231,7 @@ def discover(path: str | Path, neurons=None, edges=None, roi_edges=None) -> Tabl
                 "keep one or pass the file explicitly"
             )
         if not options and required:
-            looked = ", ".join(f"{name}.csv" for name in _ROLE_NAMES[role])
+            looked = ", ".join(f"{name}.csv" for name in _role_names(role))
             raise UserError(f"{directory}: no {role.replace('_', ' ')} table (looked for {looked}, also .feather/.parquet)")
         return options[0] if options else None
 
@@ -177,11 +245,7 @@ def discover(path: str | Path, neurons=None, edges=None, roi_edges=None) -> Tabl
         properties = None
     edge_file = pick("edges", required=True)
     roi_file = pick("roi_edges", required=False)
-    names = " ".join(p.name.lower() for p in (neuron_file, edge_file) if p is not None)
-    layout = "MANC Neo4j feather export" if "neuprint_" in names else "neuPrint traced-adjacency tables"
-    if properties is not None:
-        layout = "MANC flat export (traced adjacencies + neuron properties)"
-    return TableFiles(neuron_file, edge_file, roi_file, properties, layout)
+    return TableFiles(neuron_file, edge_file, roi_file, properties, layout_of(neuron_file, edge_file, properties))
 
 
 def read_table(path: Path) -> pd.DataFrame:
