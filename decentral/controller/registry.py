@@ -1,8 +1,13 @@
-"""The controllers `brain.controller` can name: each is one registered function from a config to its spec.
+"""The controllers `brain.controller` can name: one registry entry each, with its spec class and its builder.
 
-Adding a controller is one function here (plus its spec dataclass in `spec.py` and its actor model); config
-validation reads the registry's names through `decentral.registries`. A builder returning `None` means rsl_rl's
-own single-agent MLP actor-critic (the baseline).
+A new controller is three things: a spec (a `ControllerSpec` subclass with `kind`, `actor_class` and a
+`from_config(config, obs_dims)` classmethod), its actor model, and one line here:
+
+    register_controller("my_controller", MyControllerSpec)
+
+Checkpoints are decoded through the entries' spec classes (`controller_spec_from_dict`), config validation
+reads the names through `decentral.registries`, and the runner calls `build`. A builder returning `None`
+means rsl_rl's own single-agent MLP actor-critic (the baseline, which has no spec).
 """
 
 from __future__ import annotations
@@ -11,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from decentral.config import Config
-from decentral.controller.spec import ControllerSpec
+from decentral.controller.spec import BrainRNNControllerSpec, ControllerSpec, JointMLPControllerSpec
 from decentral.registries import registry
 
 ControllerBuilder = Callable[[Config, dict[str, int]], ControllerSpec | None]
@@ -19,10 +24,13 @@ ControllerBuilder = Callable[[Config, dict[str, int]], ControllerSpec | None]
 
 @dataclass(frozen=True)
 class Controller:
-    """One `brain.controller` value: how it is built, and whether it is one agent on the whole observation."""
+    """One `brain.controller` value: how it is built, the spec class its checkpoints hold, and whether it is one
+    agent on the whole observation."""
 
     name: str
     build: ControllerBuilder
+    spec: type[ControllerSpec] | None = None
+    """The spec class of this controller's `kind` (None: the single-agent baseline, which has no spec)."""
     single_agent: bool = False
     """One agent on the whole observation (`mlp`): no per-joint schedule applies to it."""
 
@@ -30,12 +38,17 @@ class Controller:
 CONTROLLERS: dict[str, Controller] = registry("brain.controller")
 
 
-def controller(name: str, *, single_agent: bool = False):
-    """Register a controller builder `(config, obs_dims per agent) -> ControllerSpec | None` under `name`."""
-    def register(fn: ControllerBuilder) -> ControllerBuilder:
-        CONTROLLERS.register(name, Controller(name, fn, single_agent))
-        return fn
-    return register
+def register_controller(name: str, spec: type[ControllerSpec] | None, *, build: ControllerBuilder | None = None,
+                        single_agent: bool = False) -> Controller:
+    """Register controller `name`; `build(config, obs_dims per agent)` defaults to `spec.from_config`."""
+    if spec is not None and spec.kind != name:
+        raise ValueError(f"controller {name!r}: its spec {spec.__name__} has kind {spec.kind!r}; they must match "
+                         f"(checkpoints store the kind)")
+    if build is None:
+        build = getattr(spec, "from_config", None)
+        if build is None:
+            raise ValueError(f"controller {name!r} needs a spec with a `from_config` classmethod or a `build` function")
+    return CONTROLLERS.register(name, Controller(name, build, spec, single_agent))
 
 
 def is_single_agent(name: str) -> bool:
@@ -43,23 +56,20 @@ def is_single_agent(name: str) -> bool:
     return CONTROLLERS[name].single_agent
 
 
-@controller("decentral")
-def decentral_controller(config: Config, obs_dims: dict[str, int]) -> ControllerSpec:
+def _decentral(config: Config, obs_dims: dict[str, int]) -> ControllerSpec:
     """One BrainRNN per joint agent on its connectome subgraph, plus the coordination network."""
     from decentral.controller.build import build_controller_spec, load_wiring
 
     return build_controller_spec(config.brain, load_wiring(config.connectome), list(obs_dims), obs_dims)
 
 
-@controller("mlp_per_joint")
-def mlp_per_joint_controller(config: Config, obs_dims: dict[str, int]) -> ControllerSpec:
+def _mlp_per_joint(config: Config, obs_dims: dict[str, int]) -> ControllerSpec:
     """One MLP per joint agent, sized like that joint's BrainRNN (the connectome ablation)."""
     from decentral.controller.mlp_per_joint import mlp_per_joint_spec
 
     return mlp_per_joint_spec(config, obs_dims)
 
 
-@controller("mlp", single_agent=True)
-def mlp_baseline(config: Config, obs_dims: dict[str, int]) -> None:
-    """rsl_rl's own MLP actor-critic on the whole observation: no per-agent spec."""
-    return None
+register_controller("decentral", BrainRNNControllerSpec, build=_decentral)
+register_controller("mlp_per_joint", JointMLPControllerSpec, build=_mlp_per_joint)
+register_controller("mlp", None, build=lambda config, obs_dims: None, single_agent=True)  # rsl_rl's own MLP

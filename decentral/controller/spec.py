@@ -2,8 +2,10 @@
 
 A spec is plain data (recorded BrainRNN wirings, delayed edges, MLP sizes), so a checkpoint stores it as a
 dict (`to_dict`) and evaluation rebuilds exactly the trained controller from it (`controller_spec_from_dict`),
-without re-running the connectome selection. One dataclass per controller kind; each names the rsl_rl actor
-class that builds it (`actor_class`, given to rsl_rl by class name).
+without re-running the connectome selection. One dataclass per controller kind, subclassing `ControllerSpec`;
+each names the rsl_rl actor class that builds it (`actor_class`, given to rsl_rl by class name). The spec class
+of a kind is read from the controller registry (`decentral.controller.registry`: each entry carries its spec),
+so a new controller adds nothing here.
 """
 
 from __future__ import annotations
@@ -12,11 +14,17 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+from decentral.registries import registered_entry, registered_names
+
 
 @dataclass(frozen=True)
-class _Spec:
+class ControllerSpec:
+    """Base of every controller spec: plain data a checkpoint stores (`to_dict`) and the actor is built from."""
+
     kind: ClassVar[str]
+    """The name stored in checkpoints (the registered controller's name)."""
     actor_class: ClassVar[str]
+    """`"module:Class"` of the rsl_rl actor built from this spec."""
     agents: list[str]
     """Agents in action order."""
 
@@ -31,7 +39,7 @@ class _Spec:
 
 
 @dataclass(frozen=True)
-class BrainRNNControllerSpec(_Spec):
+class BrainRNNControllerSpec(ControllerSpec):
     """The decentral controller: one BrainRNN per agent (union order = agent order), then coordination."""
 
     kind: ClassVar[str] = "decentral"
@@ -47,7 +55,7 @@ class BrainRNNControllerSpec(_Spec):
 
 
 @dataclass(frozen=True)
-class JointMLPControllerSpec(_Spec):
+class JointMLPControllerSpec(ControllerSpec):
     """The `mlp_per_joint` ablation: one MLP per agent, sized like that joint's BrainRNN."""
 
     kind: ClassVar[str] = "mlp_per_joint"
@@ -58,19 +66,22 @@ class JointMLPControllerSpec(_Spec):
     activation: str = "tanh"
 
 
-ControllerSpec = BrainRNNControllerSpec | JointMLPControllerSpec
-SPEC_KINDS: dict[str, type] = {cls.kind: cls for cls in (BrainRNNControllerSpec, JointMLPControllerSpec)}
+def spec_kinds() -> dict[str, type[ControllerSpec]]:
+    """Spec kind -> spec class, from the registered controllers (those that have a spec)."""
+    entries = [registered_entry("brain.controller", name) for name in registered_names("brain.controller")]
+    return {entry.spec.kind: entry.spec for entry in entries if entry.spec is not None}
 
 
 def controller_spec_from_dict(data: dict | ControllerSpec | None) -> ControllerSpec | None:
     """The typed spec of a checkpoint's dict (older checkpoints have no `kind`: MLP sizes meant the MLP)."""
-    if data is None or isinstance(data, (BrainRNNControllerSpec, JointMLPControllerSpec)):
+    if data is None or isinstance(data, ControllerSpec):
         return data
     data = dict(data)
     kind = data.pop("kind", "mlp_per_joint" if "hidden_dims" in data else "decentral")
-    if kind not in SPEC_KINDS:
-        raise ValueError(f"unknown controller spec kind {kind!r}; expected one of {sorted(SPEC_KINDS)}")
+    kinds = spec_kinds()
+    if kind not in kinds:
+        raise ValueError(f"unknown controller spec kind {kind!r}; expected one of {sorted(kinds)}")
     data.pop("actor_class", None)
-    cls = SPEC_KINDS[kind]
+    cls = kinds[kind]
     names = {f.name for f in dataclasses.fields(cls)}
     return cls(**{key: value for key, value in data.items() if key in names})
