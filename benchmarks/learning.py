@@ -264,6 +264,10 @@ def main() -> None:
     parser.add_argument("--fresh-episodes", type=int, default=10,
                         help="fresh deterministic episodes of best.pt and the final checkpoint per run (0: none)")
     parser.add_argument("--fresh-seed", type=int, default=2_000_000, help="seed of the first fresh episode")
+    parser.add_argument("--keep-runs", type=Path, default=None, metavar="DIR",
+                        help="also keep every run as a stripped run folder DIR/LABEL/seed_S (config, metrics, best.pt "
+                             "and the final checkpoint without optimiser or critic, fresh evaluations): the study's "
+                             "tables can be re-made from them with --runs")
     args = parser.parse_args()
     if not args.setting and not args.runs:
         args.setting = ["default=configs/default.yaml", "mlp_baseline=configs/mlp_baseline.yaml"]
@@ -279,6 +283,15 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.out / "learning.csv", curves.to_csv(index=False))
     atomic_write_text(args.out / "learning_runs.csv", table.to_csv(index=False))
+    if args.keep_runs is not None:
+        from decentral.pretrained import strip_run_folder
+
+        for label, dirs in runs.items():
+            for d in dirs:
+                seed = int(load_config(d / "config.yaml").run.seed)
+                kept = args.keep_runs / label / f"seed_{seed}"
+                if kept.resolve() != d.resolve():
+                    strip_run_folder(d, kept)
     markdown = summary_markdown(table, args.threshold) + "\n" + to_markdown(table, args.at, args.threshold)
     atomic_write_text(args.out / "learning.md", markdown)
     plot_runs(runs, args.out / "learning.png", args.threshold)

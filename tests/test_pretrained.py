@@ -38,3 +38,17 @@ def test_evaluate_pretrained_from_the_cli(tmp_path):
     assert (tmp_path / "eval" / "summary.json").is_file()
     bad = run_cli("evaluate", "--pretrained", "nope")
     assert bad.returncode == 2 and "no pretrained controller 'nope'" in bad.stderr
+
+
+def test_a_stripped_run_folder_keeps_what_re_makes_its_tables(tiny_run, tmp_path):
+    from decentral.pretrained import strip_run_folder
+
+    kept = strip_run_folder(tiny_run, tmp_path / "kept" / "seed_0")
+    assert sorted(p.name for p in (kept / "checkpoints").iterdir()) == ["best.json", "best.pt", "model_2.pt"]
+    assert (kept / "metrics.csv").read_bytes() == (tiny_run / "metrics.csv").read_bytes()
+    best = load_trained_policy(kept, "best")
+    assert best.iteration == json.loads((kept / "checkpoints" / "best.json").read_text())["iteration"]
+    assert load_trained_policy(kept, "latest").iteration == 2
+    import torch
+
+    assert set(torch.load(kept / "checkpoints" / "model_2.pt", weights_only=False)["algorithm"]) == {"actor_state_dict"}

@@ -44,6 +44,33 @@ def strip_checkpoint(source: Path, target: Path) -> Path:
     return target
 
 
+def strip_run_folder(run_dir: Path, target: Path) -> Path:
+    """A study's finished run, kept small enough for the repository: `config.yaml`, `metrics.csv`, `done.json`,
+    `checkpoints/best.json`, `fresh_eval/` and, stripped (`strip_checkpoint`), `checkpoints/best.pt` and the final
+    `checkpoints/model_N.pt`: what re-makes the study's tables and re-evaluates its checkpoints. Written into a
+    temporary folder beside `target`, then renamed onto it (an older copy is replaced)."""
+    from decentral.runners.checkpoint import best_checkpoint_path, latest_checkpoint
+
+    run_dir, target = Path(run_dir), Path(target)
+    final = latest_checkpoint(run_dir)
+    if final is None or not (run_dir / "metrics.csv").is_file():
+        raise UserError(f"{run_dir} is not a finished run folder (no checkpoint or no metrics.csv)")
+    staging = target.parent / f".{target.name}.tmp"
+    shutil.rmtree(staging, ignore_errors=True)
+    (staging / "checkpoints").mkdir(parents=True)
+    for name in ("config.yaml", "metrics.csv", "done.json", "checkpoints/best.json"):
+        if (run_dir / name).is_file():
+            shutil.copy2(run_dir / name, staging / name)
+    for checkpoint in {final, best_checkpoint_path(run_dir)}:
+        if checkpoint.is_file():
+            strip_checkpoint(checkpoint, staging / "checkpoints" / checkpoint.name)
+    if (run_dir / "fresh_eval").is_dir():
+        shutil.copytree(run_dir / "fresh_eval", staging / "fresh_eval")
+    shutil.rmtree(target, ignore_errors=True)
+    staging.rename(target)
+    return target
+
+
 def ship_run(run_dir: Path, checkpoint: Path, name: str, provenance: str, figures: dict) -> Path:
     """Copy a finished run into the package as pretrained controller `name` (replacing an older one)."""
     folder = PRETRAINED_DIR / name
