@@ -105,7 +105,7 @@ def per_run(label: str, run_dir: Path, at: list[int], threshold: float, fresh_ep
             fresh = fresh_evaluation(run_dir, which, fresh_episodes, fresh_seed)
             row.update({f"fresh_{which}.{key}": value for key, value in fresh.items()
                         if key in ("iteration", "mean_return", "std_return", "falls", "mean_distance",
-                                   "alternating_episodes", "swing.hip_0", "swing.hip_1", "hip_phase",
+                                   "alternating", "alternating_episodes", "swing.hip_0", "swing.hip_1", "hip_phase",
                                    "hip_phase_R", "at_limit.max", "episodes", "seed")})
     return row
 
@@ -138,7 +138,7 @@ def evaluation_markdown(table: pd.DataFrame, threshold: float) -> str:
             f"env steps to an evaluation >= {threshold:g}"]
     if fresh:
         head += ["best.pt, fresh: return ± sd (falls)", "end, fresh: return ± sd (falls)",
-                 "best.pt, fresh: hip swings / phase (R) / at limit"]
+                 "best.pt, fresh: hip swings / phase (R) / at limit", "best.pt, fresh: alternating (episodes)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for _, r in table.iterrows():
         if r["best_eval_return"] != r["best_eval_return"]:  # trained without evaluations (run.eval_interval 0)
@@ -155,6 +155,8 @@ def evaluation_markdown(table: pd.DataFrame, threshold: float) -> str:
             cells.append(f"{_cell(r['fresh_best.swing.hip_0'], 2)}, {_cell(r['fresh_best.swing.hip_1'], 2)} rad / "
                          f"{_cell(r['fresh_best.hip_phase'], 2)} ({_cell(r['fresh_best.hip_phase_R'], 2)}) / "
                          f"{_cell(r['fresh_best.at_limit.max'], 2)}")
+            cells.append(f"{'yes' if r['fresh_best.alternating'] else 'no'} "
+                         f"({int(r['fresh_best.alternating_episodes'])}/{int(r['fresh_best.episodes'])})")
         lines.append("| " + " | ".join(cells) + " |")
     lines.append("")
     text = ("Evaluation during training: deterministic episodes every run.eval_interval iterations and at the end, "
@@ -165,7 +167,9 @@ def evaluation_markdown(table: pd.DataFrame, threshold: float) -> str:
         text += (f" Fresh: {int(r['fresh_best.episodes'])} deterministic episodes on other seeds "
                  f"({int(r['fresh_best.seed'])} + i), mean ± sample std, (falls/episodes); gait on those episodes: "
                  "5-95% swing range of each hip, hip-hip phase difference (circular mean, rad; pi = alternating) "
-                 "and its resultant R, and the largest fraction of steps any joint spends within 0.05 rad of a limit.")
+                 "and its resultant R, and the largest fraction of steps any joint spends within 0.05 rad of a limit; "
+                 "alternating: the summary meets issue 21's criteria (both hips swing >= 0.5 rad, phase within "
+                 "pi +- pi/4 with R >= 0.6, no joint at a limit > 20% of steps), and in how many episodes alone.")
     lines.append(text)
     return "\n".join(lines)
 
