@@ -77,6 +77,7 @@ nav:
   - Results:
       - results/index.md
       - Headline (default vs MLP): results/headline.md
+      - Gait and the gait reward: results/gait.md
       - The shipped controller: results/shipped-controller.md
       - Coordination ablation: results/ablation-coordination.md
       - Schedule ablation: results/ablation-schedule.md
