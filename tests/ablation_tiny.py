@@ -18,7 +18,7 @@ ppo: {num_steps_per_env: 16, num_mini_batches: 2, num_learning_epochs: 1}
 run: {iterations: 2, save_interval: 1, progress: false}
 """
 STEPS_PER_ITERATION = 64
-TIME_COLUMNS = {"steps_per_s", "collect_s", "learn_s"}  # wall-clock measurements, never equal across runs
+TIME_COLUMNS = {"steps_per_s", "collect_s", "learn_s", "eval_s"}  # wall-clock measurements, never equal across runs
 
 
 def write_ablation(folder: Path, iterations: int = 2, seeds: int = 2, jobs: int = 2,

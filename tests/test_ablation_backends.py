@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pandas as pd
 import pytest
+from conftest import run_cli
 from ablation_tiny import REPO, cli, metrics_without_time, write_ablation
 
 
@@ -86,26 +87,26 @@ def test_a_run_folder_trained_with_another_config_is_an_error(local_ablation):
 
 def test_overlays_are_validated_completely_before_any_run_starts(tmp_path):
     spec = write_ablation(tmp_path, variants=f"  full: {{}}\n  bad: {{connectome.source: {tmp_path / 'missing'}}}\n")
-    result = cli("ablate", "--config", str(spec), "--out", str(tmp_path / "out"))
+    result = run_cli("ablate", "--config", str(spec), "--out", str(tmp_path / "out"))  # refused before any run
     assert result.returncode == 2 and result.stderr.strip().count("\n") == 0
     assert "variant `bad`" in result.stderr and "missing" in result.stderr
     assert not (tmp_path / "out").exists()
     spec.write_text(spec.read_text().replace("connectome.source", "brain.p_in").replace(
         str(tmp_path / "missing"), "1.5"))
-    result = cli("ablate", "--config", str(spec), "--out", str(tmp_path / "out"))
+    result = run_cli("ablate", "--config", str(spec), "--out", str(tmp_path / "out"))
     assert result.returncode == 2 and "variant `bad`" in result.stderr and "`brain.p_in`" in result.stderr
 
 
 def test_ablation_file_errors_name_the_key(tmp_path):
     spec = tmp_path / "ablation.yaml"
     spec.write_text("variants:\n  full: {}\n  bad: {brain.coordnation: none}\n")
-    result = cli("ablate", "--config", str(spec), "--out", str(tmp_path / "out"))
+    result = run_cli("ablate", "--config", str(spec), "--out", str(tmp_path / "out"))  # in-process: errors only
     assert result.returncode == 2
     assert "variant `bad`" in result.stderr and "did you mean `brain.coordination`" in result.stderr
     spec.write_text("budgt: 5\nvariants: {full: {}}\n")
-    result = cli("ablate", "--config", str(spec))
+    result = run_cli("ablate", "--config", str(spec))
     assert result.returncode == 2 and "did you mean `budget`" in result.stderr
-    result = cli("ablate", "--config", str(spec), "--address", "auto")
+    result = run_cli("ablate", "--config", str(spec), "--address", "auto")
     assert result.returncode == 2 and "--address and --cpus-per-run need --backend ray" in result.stderr
 
 
