@@ -17,6 +17,8 @@ from pathlib import Path
 
 import pytest
 import torch
+from conftest import one_line_error as check_one_line_error
+from conftest import run_cli
 
 from decentral.cli import main
 
@@ -26,11 +28,9 @@ TINY = ["--set", "env.num_envs=2", "--set", "ppo.num_steps_per_env=8", "--set", 
         "--set", "brain.critic_hidden_dims=[16]", "--set", "run.iterations=2", "--set", "run.save_interval=1"]
 
 
-def one_line_error(capsys, argv: list[str], *expected: str) -> str:
-    """`main(argv)` exits 2 with exactly one stderr line holding every `expected` text."""
-    assert main(argv) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "Traceback" not in err, err
+def one_line_error(argv: list[str], *expected: str) -> str:
+    """`decentral ARGV` (in-process) exits 2 with exactly one stderr line holding every `expected` text."""
+    err = check_one_line_error(run_cli(*argv))
     for text in expected:
         assert text in err, err
     return err
@@ -77,7 +77,7 @@ def test_a_second_writer_fails_at_once_and_touches_nothing(run_copy, capsys):
                      ["evaluate", str(run_copy), "--episodes", "1"],
                      ["inspect", str(run_copy), "--episodes", "1"]):
             start = time.monotonic()
-            one_line_error(capsys, argv, f"run folder {run_copy} is in use by process {holder.pid}")
+            one_line_error(argv, f"run folder {run_copy} is in use by process {holder.pid}")
             assert time.monotonic() - start < 20  # at once: no episode, no training step
         assert snapshot(run_copy) == before  # byte for byte, the lock file's text included
     finally:
@@ -96,7 +96,7 @@ def test_two_train_processes_into_one_folder(tmp_path, capsys):
         while not list((run / "checkpoints").glob("model_*.pt")):
             assert first.poll() is None and time.monotonic() < deadline, first.stderr.read() if first.poll() else ""
             time.sleep(0.2)
-        one_line_error(capsys, ["train", "--run-dir", str(run), "--force", *TINY, "--set", "run.seed=1"],
+        one_line_error(["train", "--run-dir", str(run), "--force", *TINY, "--set", "run.seed=1"],
                        f"run folder {run} is in use by process {first.pid}")
     finally:
         first.send_signal(signal.SIGTERM)
@@ -120,7 +120,7 @@ def test_stale_temp_files_of_a_live_writer_are_left_alone(run_copy, capsys):
     temp.write_bytes(b"partial")
     holder = hold_lock(run_copy)
     try:
-        one_line_error(capsys, ["train", "--run-dir", str(run_copy), "--resume", "--set", "run.iterations=3"],
+        one_line_error(["train", "--run-dir", str(run_copy), "--resume", "--set", "run.iterations=3"],
                        "in use by")
         assert temp.read_bytes() == b"partial"
     finally:
@@ -136,7 +136,7 @@ def test_a_fresh_train_into_a_non_empty_folder_refuses_and_force_starts_over(tmp
     (run / "metrics.csv").write_text("iteration,mean_return\n0,1.0\n1,2.0\n")
     (run / "tensorboard").mkdir()
     (run / "tensorboard" / "events.old").write_text("old run")
-    one_line_error(capsys, ["train", "--run-dir", str(run), *TINY], f"run folder {run} is not empty", "--force")
+    one_line_error(["train", "--run-dir", str(run), *TINY], f"run folder {run} is not empty", "--force")
     assert (run / "metrics.csv").read_text() == "iteration,mean_return\n0,1.0\n1,2.0\n"
     assert main(["train", "--run-dir", str(run), "--force", *TINY]) == 0
     assert not (run / "tensorboard" / "events.old").exists()
@@ -145,7 +145,7 @@ def test_a_fresh_train_into_a_non_empty_folder_refuses_and_force_starts_over(tmp
 
 
 def test_a_fresh_train_into_a_folder_with_checkpoints_points_to_resume(run_copy, capsys):
-    one_line_error(capsys, ["train", "--run-dir", str(run_copy), *TINY], "already holds checkpoints", "--resume")
+    one_line_error(["train", "--run-dir", str(run_copy), *TINY], "already holds checkpoints", "--resume")
 
 
 def test_a_run_shorter_than_its_schedule_says_so(trained):
@@ -163,7 +163,7 @@ def test_connectome_synth_does_not_overwrite_tables(tmp_path, capsys):
     out = tmp_path / "tables"
     out.mkdir()
     (out / "neurons.csv").write_text("bodyId\n1\n")
-    one_line_error(capsys, ["connectome", "synth", "--out", str(out)], f"{out} already holds tables", "--force")
+    one_line_error(["connectome", "synth", "--out", str(out)], f"{out} already holds tables", "--force")
     assert (out / "neurons.csv").read_text() == "bodyId\n1\n"
     assert main(["connectome", "synth", "--out", str(out), "--force"]) == 0
     assert (out / "neurons.csv").read_text() != "bodyId\n1\n"
@@ -174,7 +174,7 @@ def test_connectome_synth_does_not_overwrite_tables(tmp_path, capsys):
 
 @pytest.mark.parametrize("name", ["", ".", "..", "../../x", "a/b"])
 def test_run_names_are_plain_folder_names(name, capsys):
-    one_line_error(capsys, ["train", "--set", f"run.name={name}"], "`run.name`", "must be a plain folder name")
+    one_line_error(["train", "--set", f"run.name={name}"], "`run.name`", "must be a plain folder name")
 
 
 @pytest.mark.parametrize("override, expected", [
@@ -185,11 +185,11 @@ def test_run_names_are_plain_folder_names(name, capsys):
     ("schedule.phases=[{start_iteration: 0, learn: []}]", "is empty: no agent would learn"),
 ])
 def test_config_bounds(override, expected, capsys):
-    one_line_error(capsys, ["train", "--set", override], expected)
+    one_line_error(["train", "--set", override], expected)
 
 
 def test_a_schedule_given_to_a_single_agent_controller(capsys):
-    one_line_error(capsys, ["train", "--config", "configs/mlp_baseline.yaml", "--set",
+    one_line_error(["train", "--config", "configs/mlp_baseline.yaml", "--set",
                             "schedule.phases=[{start_iteration: 0, learn: [hip]}, {start_iteration: 5, learn: [all]}]"],
                    "the `mlp` controller is one agent")
 
@@ -200,11 +200,11 @@ def test_yaml_alias_bomb_and_deep_nesting_are_refused_quickly(tmp_path, capsys):
     lines += [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]" for i in range(1, 10)]
     bomb.write_text("\n".join(lines) + "\nenv: {num_envs: *a9}\n")
     start = time.monotonic()
-    one_line_error(capsys, ["train", "--config", str(bomb)], "aliases expand to more than 100,000 values")
+    one_line_error(["train", "--config", str(bomb)], "aliases expand to more than 100,000 values")
     assert time.monotonic() - start < 10
     deep = tmp_path / "deep.yaml"
     deep.write_text("[" * 50_000)
-    one_line_error(capsys, ["train", "--config", str(deep)], "nested deeper than 64 levels")
+    one_line_error(["train", "--config", str(deep)], "nested deeper than 64 levels")
 
 
 def test_an_error_quotes_at_most_about_200_characters_of_a_value(tmp_path, capsys):
@@ -212,7 +212,7 @@ def test_an_error_quotes_at_most_about_200_characters_of_a_value(tmp_path, capsy
     anchors = ['&a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
     anchors += [f"&a{i} [{', '.join([f'*a{i - 1}'] * 9)}]" for i in range(1, 4)]  # 9**4 values, under the limit
     big.write_text(f"run: {{name: [{', '.join(anchors)}]}}\n")
-    err = one_line_error(capsys, ["train", "--config", str(big)], "`run.name` expects str")
+    err = one_line_error(["train", "--config", str(big)], "`run.name` expects str")
     assert len(err) < 400, len(err)
 
 
@@ -230,17 +230,17 @@ def ablation_file(tmp_path: Path, body: str) -> Path:
     ("budget: 32\nvariants: {'../../x': {}}\n", "variant name in"),
 ])
 def test_ablation_file_bounds(tmp_path, body, expected, capsys):
-    one_line_error(capsys, ["ablate", "--config", str(ablation_file(tmp_path, body)), "--out", str(tmp_path / "o")],
+    one_line_error(["ablate", "--config", str(ablation_file(tmp_path, body)), "--out", str(tmp_path / "o")],
                    expected)
 
 
 def test_ablate_options_checked_first(tmp_path, capsys):
     spec = ablation_file(tmp_path, "budget: 32\nvariants: {full: {}}\n")
-    one_line_error(capsys, ["ablate", "--config", str(spec), "--backend", "ray", "--cpus-per-run", "inf"],
+    one_line_error(["ablate", "--config", str(spec), "--backend", "ray", "--cpus-per-run", "inf"],
                    "--cpus-per-run must be a number in (0, 1024]")
     afile = tmp_path / "afile"
     afile.write_text("")
-    one_line_error(capsys, ["ablate", "--config", str(spec), "--out", str(afile)], f"ablation folder {afile}",
+    one_line_error(["ablate", "--config", str(spec), "--out", str(afile)], f"ablation folder {afile}",
                    "is not a folder")
 
 
@@ -251,7 +251,7 @@ def test_ablate_does_not_reuse_a_trained_folder_without_its_config(run_copy, tmp
     shutil.copytree(run_copy, folder)
     (folder / "config.yaml").unlink()
     spec = ablation_file(tmp_path, "budget: 16\nseeds: 1\nvariants: {full: {}}\n")
-    one_line_error(capsys, ["ablate", "--config", str(spec), "--out", str(out)],
+    one_line_error(["ablate", "--config", str(spec), "--out", str(out)],
                    f"run folder {folder} holds a trained run but no config.yaml")
 
 
@@ -265,7 +265,7 @@ def test_fractional_synapse_counts_are_refused(tmp_path, capsys):
     lines[1] = ",".join(first)
     (out / "connections.csv").write_text("\n".join(lines) + "\n")
     capsys.readouterr()
-    one_line_error(capsys, ["connectome", "summary", "--source", str(out)], "2.5 is not a whole number")
+    one_line_error(["connectome", "summary", "--source", str(out)], "2.5 is not a whole number")
 
 
 # -- checkpoints ----------------------------------------------------------------------------------------
@@ -296,14 +296,14 @@ def _first_actor_tensor(payload) -> str:
 ])
 def test_evaluate_names_what_is_wrong_with_a_checkpoint(run_copy, change, expected, capsys):
     path = damaged(run_copy, change)
-    one_line_error(capsys, ["evaluate", str(run_copy), "--checkpoint", str(path), "--episodes", "1"],
+    one_line_error(["evaluate", str(run_copy), "--checkpoint", str(path), "--episodes", "1"],
                    f"checkpoint {path}", expected)
     assert not (run_copy / "eval").exists()  # nothing written
 
 
 def test_evaluate_refuses_another_runs_checkpoint(run_copy, trained, capsys):
     other = trained / "checkpoints" / "model_2.pt"
-    one_line_error(capsys, ["evaluate", str(run_copy), "--checkpoint", str(other), "--episodes", "1"],
+    one_line_error(["evaluate", str(run_copy), "--checkpoint", str(other), "--episodes", "1"],
                    f"checkpoint {other} is not in run folder {run_copy}")
 
 
@@ -313,7 +313,7 @@ def test_resume_refuses_a_stripped_checkpoint(run_copy, capsys):
     for path in (run_copy / "checkpoints").glob("model_*.pt"):
         strip_checkpoint(path, path)
     config = (run_copy / "config.yaml").read_bytes()
-    one_line_error(capsys, ["train", "--run-dir", str(run_copy), "--resume", "--set", "run.iterations=3"],
+    one_line_error(["train", "--run-dir", str(run_copy), "--resume", "--set", "run.iterations=3"],
                    "is stripped", "start a new run with --run-dir")
     assert (run_copy / "config.yaml").read_bytes() == config
 
@@ -325,7 +325,7 @@ def test_resume_refuses_a_newest_checkpoint_of_another_controller(run_copy, caps
 
     damaged(run_copy, other_controller)
     (run_copy / "config.yaml").unlink()
-    one_line_error(capsys, ["train", "--run-dir", str(run_copy), "--resume", "--set", "run.iterations=4"],
+    one_line_error(["train", "--run-dir", str(run_copy), "--resume", "--set", "run.iterations=4"],
                    "holds a `mlp_per_joint` controller", "`decentral` run (its first checkpoint model_1.pt)")
 
 
@@ -333,7 +333,7 @@ def test_resume_refuses_a_garbage_metrics_row_before_writing(run_copy, capsys):
     with (run_copy / "metrics.csv").open("a") as f:
         f.write("garbage,row\n")
     before = snapshot(run_copy)
-    one_line_error(capsys, ["train", "--run-dir", str(run_copy), "--resume", "--set", "run.iterations=3"],
+    one_line_error(["train", "--run-dir", str(run_copy), "--resume", "--set", "run.iterations=3"],
                    "metrics.csv line 4 is not a metrics row")
     after = snapshot(run_copy)
     after.pop(".lock", None), before.pop(".lock", None)
@@ -344,20 +344,20 @@ def test_resume_refuses_a_garbage_metrics_row_before_writing(run_copy, capsys):
 
 
 def test_evaluate_seed_must_be_valid(run_copy, capsys):
-    one_line_error(capsys, ["evaluate", str(run_copy), "--seed", "-1"], "--seed must be in [0, 2**32 - 1]")
-    one_line_error(capsys, ["evaluate", str(run_copy), "--seed", str(2**32 - 1), "--episodes", "2"], "--seed")
+    one_line_error(["evaluate", str(run_copy), "--seed", "-1"], "--seed must be in [0, 2**32 - 1]")
+    one_line_error(["evaluate", str(run_copy), "--seed", str(2**32 - 1), "--episodes", "2"], "--seed")
 
 
 def test_evaluate_out_that_cannot_be_written(run_copy, tmp_path, capsys):
     afile = tmp_path / "afile"
     afile.write_text("")
-    one_line_error(capsys, ["evaluate", str(run_copy), "--out", str(afile)], f"evaluation folder {afile}")
-    one_line_error(capsys, ["evaluate", str(run_copy), "--out", "/proc/decentral-eval"],
+    one_line_error(["evaluate", str(run_copy), "--out", str(afile)], f"evaluation folder {afile}")
+    one_line_error(["evaluate", str(run_copy), "--out", "/proc/decentral-eval"],
                    "evaluation folder /proc/decentral-eval")
 
 
 def test_inspect_with_a_file_named_inspect(run_copy, capsys):
     (run_copy / "inspect").write_text("not a folder")
     start = time.monotonic()
-    one_line_error(capsys, ["inspect", str(run_copy), "--episodes", "1"], f"inspection folder {run_copy / 'inspect'}")
+    one_line_error(["inspect", str(run_copy), "--episodes", "1"], f"inspection folder {run_copy / 'inspect'}")
     assert time.monotonic() - start < 20

@@ -13,8 +13,7 @@ import math
 import pandas as pd
 
 GAIT_COLUMNS = {"alternating": "eval_gait.alternating", "hip_phase": "eval_gait.hip_phase",
-                "hip_phase_R": "eval_gait.hip_phase_R", "at_limit_max": "eval_gait.at_limit.max",
-                "hip_swing_min": None}
+                "hip_phase_R": "eval_gait.hip_phase_R", "at_limit_max": "eval_gait.at_limit.max"}
 
 
 def has_evaluations(curve: pd.DataFrame) -> bool:
@@ -22,13 +21,10 @@ def has_evaluations(curve: pd.DataFrame) -> bool:
 
 
 def _gait(row: pd.Series, prefix: str) -> dict[str, float]:
-    figures = {}
-    for name, column in GAIT_COLUMNS.items():
-        if name == "hip_swing_min":
-            swings = [row.get("eval_gait.swing.hip_0", math.nan), row.get("eval_gait.swing.hip_1", math.nan)]
-            figures[f"{prefix}_{name}"] = float(min(swings))
-        else:
-            figures[f"{prefix}_{name}"] = float(row.get(column, math.nan))
+    figures = {f"{prefix}_{name}": float(row.get(column, math.nan)) for name, column in GAIT_COLUMNS.items()}
+    swings = [float(row.get(f"eval_gait.swing.{hip}", math.nan)) for hip in ("hip_0", "hip_1")]
+    # The smaller hip swing (NaN if either is missing: `min` with a NaN depends on the order).
+    figures[f"{prefix}_hip_swing_min"] = math.nan if any(map(math.isnan, swings)) else min(swings)
     return figures
 
 

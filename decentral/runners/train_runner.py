@@ -221,13 +221,11 @@ class DecentralRunner:
     def evaluate(self, iterations_done: int, env_steps: int) -> TrainingEvaluation:
         """Deterministic episodes of the policy after `iterations_done` iterations (training's RNG untouched)."""
         learning = self.schedule.learning(self.phase) if self.env.multi_agent else np.ones(len(AGENTS), bool)
-        evaluation = self.evaluator.evaluate(self.alg.get_policy(), learning, iterations_done, env_steps)
-        return evaluation
+        return self.evaluator.evaluate(self.alg.get_policy(), learning, iterations_done, env_steps)
 
     def keep_if_best(self, evaluation: TrainingEvaluation) -> None:
         """Write `best.pt` when `evaluation` beats the best so far (ties keep the earlier checkpoint)."""
-        best = self.best
-        improved = best is None or evaluation.mean_return > best["mean_return"]
+        improved = self.best is None or evaluation.mean_return > self.best["mean_return"]
         if improved:
             save_best_checkpoint(self.run_dir, self.checkpoint_payload(), evaluation.as_dict())
             self.best = evaluation.as_dict()
