@@ -116,6 +116,14 @@ def test_an_alternating_synthetic_gait_passes_and_a_limp_fails():
     assert not criteria["alternating_criteria"]["min_hip_swing_amplitude"]["passed"]
     assert not criteria["alternating_criteria"]["max_time_at_limit"]["passed"]
 
+    # Anti-phase swings around a forward and a backward mean: the front leg stays in front (the gait-reward runs).
+    front = gait.episode_gait(_angles(_sine(40, amplitude=0.4) + 0.5, _sine(40, phase=np.pi, amplitude=0.4) - 0.5),
+                              contacts)
+    criteria = gait.is_alternating(front)["alternating_criteria"]
+    assert front["hip_crossings_hz"] == 0.0 and not criteria["hip_crossings_hz"]["passed"]
+    assert [name for name, c in criteria.items() if not c["passed"]] == ["hip_crossings_hz"]
+    assert walking["hip_crossings_hz"] == pytest.approx(2 * FPS / 40, rel=0.1)  # two crossings per stride
+
     summary = gait.summarise_gait([walking, limp])
     assert summary["alternating_episodes"] == 1
     assert summary["joints"]["hip_1"]["time_at_limit"] == pytest.approx(0.5)

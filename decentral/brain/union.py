@@ -40,10 +40,17 @@ class BrainRNNUnion(nn.Module):
             largest synapse count over all members and delayed edges.
         seed: seeds the delayed-edge weights.
         backend: ``"auto"``, ``"dense"`` or ``"sparse"`` for the whole union.
+        delayed_ties: per delayed edge, the index of the edge whose weight it uses (itself for an untied one; a
+            representative must use its own). A bilateral controller ties each leg-1 edge to its leg-0 mirror,
+            so both legs read one trained weight. Default: no ties.
+
+    A member network may appear more than once in `nets` (the same module object): its slots then share every
+    parameter, while each slot keeps its own state columns. `untie` gives every slot and edge its own copy.
     """
 
     def __init__(self, nets: list[BrainRNN], delayed_edges: list[DelayedEdge] | None = None, *,
-                 init: str | None = None, seed: int = 0, backend: str = "auto") -> None:
+                 init: str | None = None, seed: int = 0, backend: str = "auto",
+                 delayed_ties: list[int] | None = None) -> None:
         super().__init__()
         nets = list(nets)
         if not nets:
@@ -71,6 +78,7 @@ class BrainRNNUnion(nn.Module):
         offsets = np.asarray(self.node_offsets)
         g_src, g_dst = offsets[src_net] + src_node, offsets[dst_net] + dst_node
 
+        self._set_ties(delayed_ties, len(counts))
         self._init_delayed_weights(src_net, src_node, g_dst, counts)
         self._build_core(g_src, g_dst, backend)
         self._cache_key: tuple | None = None
@@ -104,10 +112,21 @@ class BrainRNNUnion(nn.Module):
             weight[sel] = w
             if s is not None:
                 sign[sel] = s
+        if self.tied:  # a tied edge starts at (and keeps) its representative's weight
+            weight, sign = weight[self.delayed_tie], sign[self.delayed_tie]
         like = nets[0].edge_weight  # same dtype and device as the members
         self.delayed_weight = nn.Parameter(weight.to(like))
         self.register_buffer("delayed_sign", sign.to(like), persistent=False)
         self._any_dale = bool((sign != 0).any())
+
+    def _set_ties(self, ties: list[int] | None, n_edges: int) -> None:
+        tie = np.arange(n_edges) if ties is None or len(ties) == 0 else np.asarray(ties, dtype=np.int64).reshape(-1)
+        if tie.shape != (n_edges,):
+            raise ValueError(f"delayed_ties needs one entry per delayed edge ({n_edges}), got {tie.size}")
+        if n_edges and (tie.min() < 0 or tie.max() >= n_edges or (tie[tie] != tie).any()):
+            raise ValueError("delayed_ties must name, per edge, an edge in range that uses its own weight")
+        self.register_buffer("delayed_tie", torch.as_tensor(tie), persistent=False)
+        self.tied = bool((tie != np.arange(n_edges)).any())
 
     def _build_core(self, g_src, g_dst, backend: str) -> None:
         """One layered core over all members (union layer k = every member's layer k) plus the delayed edges."""
@@ -140,10 +159,35 @@ class BrainRNNUnion(nn.Module):
 
     # ----------------------------------------------------------------------------------------------------
     def delayed_weights(self) -> torch.Tensor:
-        """Effective delayed-edge weights (Dale-signed ones are sign * |magnitude|)."""
+        """Effective delayed-edge weights (Dale-signed ones are sign * |magnitude|; a tied edge reads its
+        representative's)."""
+        weight = self.delayed_weight[self.delayed_tie] if self.tied else self.delayed_weight
         if not self._any_dale:
-            return self.delayed_weight
-        return torch.where(self.delayed_sign != 0, self.delayed_sign * self.delayed_weight.abs(), self.delayed_weight)
+            return weight
+        return torch.where(self.delayed_sign != 0, self.delayed_sign * weight.abs(), weight)
+
+    @property
+    def shares_networks(self) -> bool:
+        """Whether a member network fills more than one slot (bilateral weight sharing)."""
+        return len({id(net) for net in self.nets._modules.values()}) < len(self.nets)
+
+    def untie(self) -> None:
+        """Give every slot its own copy of its network and every delayed edge its own weight, with the values
+        they have now: the same function, but a change to one slot (a lesion, silencing) no longer reaches its
+        twin. Evaluation unties a bilateral controller for that reason."""
+        import copy
+
+        seen: set[int] = set()
+        for k, net in enumerate(list(self.nets)):
+            if id(net) in seen:
+                self.nets[k] = copy.deepcopy(net)
+            seen.add(id(net))
+        if self.tied:
+            with torch.no_grad():
+                self.delayed_weight.copy_(self.delayed_weight[self.delayed_tie])
+            self.delayed_tie = torch.arange(len(self.delayed_edges), device=self.delayed_tie.device)
+            self.tied = False
+        self._cache_key = self._cache = None
 
     def values(self) -> torch.Tensor:
         return torch.cat([net.values() for net in self.nets] + [self.delayed_weights()])
@@ -196,13 +240,15 @@ class BrainRNNUnion(nn.Module):
 
     def wiring(self) -> dict[str, Any]:
         return {"nets": [net.wiring() for net in self.nets], "delayed_edges": [list(e) for e in self.delayed_edges],
-                "init": self.init, "seed": self.seed, "backend": self.core.backend}
+                "init": self.init, "seed": self.seed, "backend": self.core.backend,
+                "delayed_ties": self.delayed_tie.tolist() if self.tied else []}
 
     @classmethod
     def from_wiring(cls, wiring: dict[str, Any]) -> "BrainRNNUnion":
         nets = [BrainRNN.from_wiring(w) for w in wiring["nets"]]
         return cls(nets, [tuple(e) for e in wiring["delayed_edges"]], init=wiring.get("init"),
-                   seed=wiring.get("seed", 0), backend=wiring.get("backend", "auto"))
+                   seed=wiring.get("seed", 0), backend=wiring.get("backend", "auto"),
+                   delayed_ties=wiring.get("delayed_ties") or None)
 
     def extra_repr(self) -> str:
         return f"hidden_size={self.hidden_size}, delayed_edges={len(self.delayed_edges)}, backend={self.core.backend}"

@@ -47,6 +47,12 @@ class BrainConfig:
     `connectome` (the real inter-leg subgraph), `none` (independent legs), `rewired` / `random` (the
     coordination pathway degree-preserving rewired / randomised per block), `rewired_internal` /
     `random_internal` (its internal edges only), `rewired_all` (every network and edge, degree-preserving)."""
+    bilateral: bool = False
+    """One hip and one knee network shared by both legs (each leg feeds its own observation and keeps its own
+    state), their observation normalisers shared and each leg-1 interface edge tied to its leg-0 mirror: the
+    controller is then exactly leg-swap symmetric, as the fly's mirrored legs. Needs both legs wired alike
+    (`connectome.mirror: true` with both legs on one neuropil; `configs/bilateral.yaml`) and a schedule that
+    treats both legs alike."""
     init: str = "pytorch"  # a name registered in decentral.brain.init.INIT_REGISTRY (checked in `validate`)
     """Weight initialisation: report 3.1.4 (synapse-count scaled), PyTorch uniform, Dale's law signs, or the
     count-scaled schemes (|w| proportional to the synapse count, scaled per network to the PyTorch init's mean

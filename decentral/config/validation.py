@@ -71,6 +71,33 @@ def validate(config: Config, source: str) -> None:
     resolve_phase_starts(phases, config.env.num_envs * config.ppo.num_steps_per_env, config.run.iterations, source)
     check_registered_names(config, source)
     check_schedule_fits_controller(config, source)
+    check_bilateral(config, source)
+
+
+def _leg_swapped(name: str) -> str:
+    joint, _, leg = name.rpartition("_")
+    return f"{joint}_{1 - int(leg)}" if leg in ("0", "1") else name
+
+
+def check_bilateral(config: Config, source: str) -> None:
+    """`brain.bilateral` shares one network between the legs: it needs BrainRNN joint networks, and a schedule
+    that freezes, learns and weights both legs alike (a shared network cannot learn for one leg only)."""
+    if not config.brain.bilateral:
+        return
+    if config.brain.controller != "decentral":
+        raise UserError(f"`brain.bilateral: true` in {source} shares BrainRNN joint networks between the legs; it "
+                        f"needs `brain.controller: decentral`, got {config.brain.controller!r}")
+    for i, phase in enumerate(config.schedule.phases):
+        for name in phase.learn:
+            if _leg_swapped(name) not in phase.learn:
+                raise UserError(f"`schedule.phases[{i}].learn` in {source} names {name} without "
+                                f"{_leg_swapped(name)}: with `brain.bilateral: true` both legs share one network, "
+                                f"so they learn together")
+        for name, weights in phase.weights.items():
+            if phase.weights.get(_leg_swapped(name)) != weights:
+                raise UserError(f"`schedule.phases[{i}].weights.{name}` in {source} differs from "
+                                f"{_leg_swapped(name)}'s: with `brain.bilateral: true` both legs share one network, "
+                                f"so they get the same reward weights")
 
 
 def check_schedule_fits_controller(config: Config, source: str) -> None:

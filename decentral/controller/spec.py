@@ -52,6 +52,11 @@ class BrainRNNControllerSpec(ControllerSpec):
     """(src_net, src_node, dst_net, dst_node, synapse count): one-tick delayed edges between networks."""
     coordination: str = "connectome"
     """The `brain.coordination` variant the wiring was built with."""
+    shared_nets: list[int] = field(default_factory=list)
+    """Per union slot, the slot whose network (parameters) it uses; empty: every slot has its own. A bilateral
+    controller (`brain.bilateral`) maps leg 1's hip and knee slots to leg 0's."""
+    delayed_ties: list[int] = field(default_factory=list)
+    """Per delayed edge, the edge whose weight it uses (`BrainRNNUnion`); empty: none tied."""
 
 
 @dataclass(frozen=True)

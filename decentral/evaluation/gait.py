@@ -41,11 +41,13 @@ LEGS = ("leg_0", "leg_1")
 HIPS = (AGENTS.index("hip_0"), AGENTS.index("hip_1"))
 KNEES = (AGENTS.index("knee_0"), AGENTS.index("knee_1"))
 
-# Issue 21's goal: both hips swing, in anti-phase, consistently, and no joint leans on its limit.
+# Issue 21's goal: both hips swing, in anti-phase, consistently, and no joint leans on its limit; and (found by
+# the gait-reward runs, whose front leg stayed in front) the legs pass each other.
 MIN_HIP_SWING = 0.5  # rad
 PHASE_TARGET, PHASE_TOLERANCE = math.pi, math.pi / 4
 MIN_PHASE_RESULTANT = 0.6
 MAX_TIME_AT_LIMIT = 0.2
+MIN_HIP_CROSSINGS_HZ = 0.5  # the hips pass each other at least once every two seconds
 
 GAIT_KIND = (
     "over each episode's steady part (its first 20% of steps dropped as the start-up transient): per joint "
@@ -201,12 +203,14 @@ def summarise_gait(per_episode: list[dict]) -> dict:
 def is_alternating(gait: dict) -> dict:
     """Issue 21's alternating gait, checked on one episode's or a summary's measures: both hips swing >= 0.5 rad,
     the hip-hip phase difference is within pi +- pi/4 with a resultant >= 0.6, and no joint is within 0.05 rad of
-    a limit for more than 20% of the steps. Returns `{"alternating": bool, "alternating_criteria": {name: {
+    a limit for more than 20% of the steps, and the legs pass each other at least `MIN_HIP_CROSSINGS_HZ` times per
+    second (anti-phase swings with one leg always in front are not a walk). Returns `{"alternating": bool, "alternating_criteria": {name: {
     "value", "threshold", "passed"}}}`; a missing phase fails its criteria."""
     hips = [gait["joints"][AGENTS[k]]["swing_amplitude"] for k in HIPS]
     phase, resultant = gait["hip_phase_difference"], gait["hip_phase_resultant"]
     distance = None if phase is None else abs(math.remainder(phase - PHASE_TARGET, 2 * math.pi))
     at_limit = max(gait["joints"][a]["time_at_limit"] for a in AGENTS)
+    crossings = gait.get("hip_crossings_hz", math.nan)
     criteria = {
         "min_hip_swing_amplitude": {"value": min(hips), "threshold": f">= {MIN_HIP_SWING}",
                                     "passed": min(hips) >= MIN_HIP_SWING},
@@ -216,6 +220,8 @@ def is_alternating(gait: dict) -> dict:
                                 "passed": resultant is not None and resultant >= MIN_PHASE_RESULTANT},
         "max_time_at_limit": {"value": at_limit, "threshold": f"<= {MAX_TIME_AT_LIMIT}",
                               "passed": at_limit <= MAX_TIME_AT_LIMIT},
+        "hip_crossings_hz": {"value": crossings, "threshold": f">= {MIN_HIP_CROSSINGS_HZ}",
+                             "passed": crossings >= MIN_HIP_CROSSINGS_HZ},  # NaN (older summaries) fails
     }
     return {"alternating": all(c["passed"] for c in criteria.values()), "alternating_criteria": criteria}
 

@@ -87,6 +87,8 @@ def load_trained_policy(run_dir: Path | None, checkpoint: Path | str | None = No
     check_state_dict(path, actor, payload["algorithm"]["actor_state_dict"], "actor_state_dict")
     actor.load_state_dict(payload["algorithm"]["actor_state_dict"])
     actor.eval()
+    if hasattr(actor, "untie"):  # a bilateral controller: lesions and silencing must reach one leg only
+        actor.untie()
     schedule = RewardSchedule.for_config(config)
     phase = payload.get("phase")
     if phase is not None and (isinstance(phase, bool) or not isinstance(phase, int)

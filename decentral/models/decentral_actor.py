@@ -51,7 +51,16 @@ class DecentralActor(PerAgentActor):
             raise ValueError(f"one action per agent expected: {len(self.agents)} agents, {output_dim} actions")
 
         nets = [BrainRNN.from_wiring(w) for w in controller.networks]
-        self.union = BrainRNNUnion(nets, delayed_edges=[tuple(e) for e in controller.delayed_edges])
+        shared = list(controller.shared_nets) or list(range(len(nets)))
+        nets = [nets[k] for k in shared]  # a bilateral controller's leg-1 slots hold leg 0's modules
+        self.union = BrainRNNUnion(nets, delayed_edges=[tuple(e) for e in controller.delayed_edges],
+                                   delayed_ties=list(controller.delayed_ties) or None)
+        if controller.shared_nets and self.obs_normalization:
+            # Twins read their observations through one normaliser (statistics pooled over both legs), so that
+            # swapping the legs' observations swaps the actions exactly.
+            by_net = {net: agent for agent, net in reversed(list(enumerate(controller.agent_net)))}
+            for agent, net in enumerate(controller.agent_net):
+                self.normalizers[agent] = self.normalizers[by_net[shared[net]]]
         self.agent_net: list[int] = list(controller.agent_net)
         self.num_nets = len(nets)
         for agent, net in zip(self.agents, self.agent_net):
@@ -59,6 +68,19 @@ class DecentralActor(PerAgentActor):
                 raise ValueError(f"network for {agent} has {nets[net].n_inputs} inputs / {nets[net].n_outputs} "
                                  f"outputs; expected {obs[agent].shape[-1]} / 1")
         self.hidden_state: torch.Tensor | None = None
+
+    def untie(self) -> None:
+        """Give each slot of a bilateral controller its own copy of its network, edges and normaliser, with the
+        values they have now (the same function; see `BrainRNNUnion.untie`). Evaluation does this so that a
+        lesion or silencing of one leg's network leaves its twin alone."""
+        import copy
+
+        self.union.untie()
+        seen: set[int] = set()
+        for k, norm in enumerate(list(self.normalizers)):
+            if id(norm) in seen:
+                self.normalizers[k] = copy.deepcopy(norm)
+            seen.add(id(norm))
 
     # -- core ---------------------------------------------------------------------------------------
 
