@@ -230,6 +230,14 @@ class PPOConfig:
     """Initial action standard deviation."""
     obs_normalization: bool = True
     """Running mean/std normalisation of observations (actor and critic)."""
+    symmetry: Literal["none", "augmentation", "mirror_loss"] = "none"
+    """Leg-swap symmetry for the single-agent MLP baseline (`brain.controller: mlp`), through rsl_rl's `Symmetry`
+    extension (Mittal et al., ICRA 2024): `augmentation` adds every mini-batch's leg-swapped copy (observations and
+    actions, same advantages and returns), `mirror_loss` adds `mirror_loss_coef` x the MSE between the policy's
+    mean on the swapped observation and the swapped mean. rsl_rl refuses recurrent policies; a BrainRNN controller
+    is made exactly symmetric with `brain.bilateral` instead."""
+    mirror_loss_coef: float = 1.0
+    """Weight of the mirror loss (`ppo.symmetry: mirror_loss`)."""
 
 
 @dataclass

@@ -72,6 +72,20 @@ def validate(config: Config, source: str) -> None:
     check_registered_names(config, source)
     check_schedule_fits_controller(config, source)
     check_bilateral(config, source)
+    check_symmetry(config, source)
+
+
+def check_symmetry(config: Config, source: str) -> None:
+    """`ppo.symmetry` is rsl_rl's extension for feed-forward policies on the whole walker observation."""
+    if config.ppo.symmetry == "none":
+        return
+    if config.brain.controller != "mlp":
+        raise UserError(f"`ppo.symmetry: {config.ppo.symmetry}` in {source} needs the single-agent MLP "
+                        f"(`brain.controller: mlp`; rsl_rl's Symmetry refuses recurrent policies), got "
+                        f"{config.brain.controller!r}; for a BrainRNN controller use `brain.bilateral: true`")
+    if config.env.include_phase_in_state:
+        raise UserError(f"`ppo.symmetry` in {source} needs `env.include_phase_in_state: false` (the reference "
+                        f"gait's phase has no leg-swap image)")
 
 
 def _leg_swapped(name: str) -> str:
@@ -141,6 +155,7 @@ RANGES: dict[str, tuple[typing.Callable[[float], bool], str]] = {
     "ppo.init_noise_std": (lambda v: 0 < v < math.inf, "a finite number > 0"),
     "reward.limit": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a penalty weight)"),
     "reward.alternation": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a bonus weight)"),
+    "ppo.mirror_loss_coef": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
 }
 
 

@@ -90,6 +90,11 @@ def rsl_train_cfg(config: Config, controller_spec: ControllerSpec | None) -> dic
                  "obs_normalization": ppo.obs_normalization, "distribution_cfg": distribution}
         algorithm["class_name"] = "decentral.algorithms.baseline_ppo:BaselinePPO"
         obs_groups = {"actor": ["state"], "critic": ["state"]}
+        if ppo.symmetry != "none":  # rsl_rl's Symmetry extension with the walker's leg swap
+            algorithm["symmetry_cfg"] = {
+                "data_augmentation_func": "decentral.algorithms.symmetry:mirror_walker",
+                "use_data_augmentation": ppo.symmetry == "augmentation",
+                "use_mirror_loss": ppo.symmetry == "mirror_loss", "mirror_loss_coeff": ppo.mirror_loss_coef}
     else:
         actor = {"class_name": controller_spec.actor_class,
                  "controller": controller_spec, "obs_normalization": ppo.obs_normalization,
