@@ -29,7 +29,7 @@ demo: install
 	@echo "== 3. a short fresh training run ($(DEMO_ITERATIONS) iterations): far too short to walk; a fresh run needs ~1M env steps"
 	$(BIN)/decentral train --config configs/default.yaml --run-dir $(DEMO_RUN) --set run.iterations=$(DEMO_ITERATIONS)
 	$(BIN)/decentral evaluate $(DEMO_RUN) --episodes 3
-	@echo "== the shipped controller walking: runs/pretrained-default/eval/episode.gif; the short run: $(DEMO_RUN)/eval/"
+	@echo "== the shipped controller walking: runs/pretrained-default/eval/episode.gif, its gait (footfall diagram and hip-hip phase): runs/pretrained-default/eval/gait_diagram.png, hip_phase.png; the short run: $(DEMO_RUN)/eval/"
 
 # Two pytest-xdist workers, one per core; loadgroup keeps an xdist_group on one worker and, without the reorder,
 # hands tests out in collection order (tests/conftest.py collects the slowest first).

@@ -119,7 +119,7 @@ def bilateral_ties(mirror: dict[str, str], agents: list[str], n_nets: int,
                             f"{_slot_name(a, agents)}[{src}] -> {_slot_name(b, agents)}[{dst}] has no mirror image "
                             f"with the same synapse count; use `connectome.mirror: true` with a coordination variant "
                             f"that keeps the interface edges (`connectome` or `none`)")
-        ties.append(i)  # an edge and its image share the weight of the first of the two
+        ties.append(min(i, image))  # an edge and its image share the weight of the first of the two
     return shared, ties
 
 
