@@ -1,5 +1,6 @@
 """Test-time lesions (decentral/evaluation/lesions.py) and `decentral robustness` (the suite, its tables, figure)."""
 
+import shutil
 import numpy as np
 import pandas as pd
 import pytest
@@ -132,6 +133,23 @@ def test_robustness_writes_its_tables_and_figure_and_reuses_finished_runs(tiny_r
     again = run_cli(*args)
     assert again.returncode == 0 and again.stdout.count("reused") == 2
     assert pd.read_csv(out / "robustness.csv").equals(table)
+    # The cache is keyed by the policy, not the file: a copy of the run folder (new path, new times) reuses it,
+    # its rows naming the folder as asked; a different policy does not.
+    copy = tmp_path / "copied" / "seed_0"
+    shutil.copytree(tiny_run, copy)
+    moved = run_cli(*[copy if a == tiny_run else a for a in args])
+    assert moved.returncode == 0 and moved.stdout.count("reused") == 2
+    assert set(pd.read_csv(out / "robustness.csv").run) == {str(copy), str(mlp_run)}
+    changed = tmp_path / "changed" / "seed_0"
+    shutil.copytree(tiny_run, changed)
+    best = changed / "checkpoints" / "best.pt"
+    payload = torch.load(best, weights_only=False)
+    weights = payload["algorithm"]["actor_state_dict"]
+    name = next(iter(weights))
+    weights[name] = weights[name] + 1e-3
+    torch.save(payload, best)
+    other = run_cli("robustness", changed, *args[3:])
+    assert other.returncode == 0 and other.stdout.count("reused") == 0
 
 
 @pytest.mark.parametrize("args, named", [

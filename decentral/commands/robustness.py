@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     from decentral.evaluation.checkpoint_choice import choose_checkpoint
     from decentral.evaluation.lesions import LESIONS
     from decentral.evaluation.policy import load_trained_policy
-    from decentral.evaluation.robustness import RunTarget, evaluate_target, file_key, label_of, write_outputs
+    from decentral.evaluation.robustness import RunTarget, evaluate_target, label_of, policy_key, write_outputs
     from decentral.evaluation.robustness_suite import SUITE
     from decentral.io import check_writable_folder, prepare_output_folder
     from decentral.pretrained import pretrained_run_dir
@@ -87,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
         seed = chosen.payload.get("config", {}).get("run", {}).get("seed")
         targets.append(RunTarget(label=label, seed=seed, source=str(run_dir),
                                  load=lambda d=run_dir: load_trained_policy(d, args.checkpoint),
-                                 cache_key=f"{file_key(chosen.path)}:{args.checkpoint}"))
+                                 cache_key=policy_key(chosen.payload)))
     check_writable_folder(args.out, "robustness folder")
     prepare_output_folder(args.out, "robustness folder")
     import pandas as pd

@@ -3,8 +3,8 @@
 Per run: every case of the suite (`robustness_suite.SUITE`) for `episodes` deterministic episodes (episode i on
 terrain seed `SUITE_SEED + i` and the case's body i), then each lesion (`lesions.LESIONS`) that applies to the
 run's controller on the lesion cases. One row per episode (`robustness.csv`); per-run results are cached in
-`OUT/per_run/` (keyed by the checkpoint file, its size and time, the cases, lesions and episodes), so a stopped
-command continues and new runs add to the same tables.
+`OUT/per_run/` (keyed by the policy's content, `policy_key`, and the cases, lesions and episodes), so a stopped
+command continues, new runs add to the same tables, and a copy of a run folder reuses its episodes.
 
 Tables:
 - `robustness.md` / `robustness_summary.csv`: per label (the variant: the run folder's parent for `seed_*`
@@ -59,11 +59,19 @@ def label_of(run_dir: Path) -> str:
     return run_dir.parent.name if re.fullmatch(r"seed_\d+", run_dir.name) else run_dir.name
 
 
-def file_key(path: Path | None) -> str:
-    if path is None:
-        return "none"
-    stat = path.stat()
-    return f"{path.resolve()}:{stat.st_size}:{stat.st_mtime_ns}"
+def policy_key(payload: dict) -> str:
+    """What a checkpoint's policy is, by content: its actor weights, controller spec, config and schedule phase.
+
+    Not the file's path or time, so a copied, cloned or stripped run folder (`--keep-runs`) reuses the episodes
+    cached for the same policy, and another checkout of the shipped controller does too."""
+    digest = hashlib.sha256()
+    for name, tensor in sorted(payload["algorithm"]["actor_state_dict"].items()):
+        digest.update(name.encode())
+        digest.update(str(tuple(tensor.shape)).encode())
+        digest.update(tensor.detach().cpu().contiguous().numpy().tobytes())
+    digest.update(json.dumps([payload.get("config"), payload.get("controller_spec"), payload.get("phase")],
+                             sort_keys=True, default=str).encode())
+    return digest.hexdigest()[:32]
 
 
 def episode_rows(policy: TrainedPolicy, target: RunTarget, lesion: str, case: Case, episodes: int) -> list[dict]:
@@ -90,8 +98,11 @@ def evaluate_target(target: RunTarget, cases: list[str], lesions: list[str] | No
     key = hashlib.sha256(json.dumps([SUITE_VERSION, target.cache_key, cases, lesions, lesion_cases, episodes]
                                     ).encode()).hexdigest()[:16]
     cached = cache_dir / f"{re.sub(r'[^A-Za-z0-9_.-]', '_', target.label)}_seed{target.seed}_{key}.csv"
+    if not cached.exists():  # the same policy evaluated under another label (a copied run folder)
+        cached = next(iter(sorted(cache_dir.glob(f"*_{key}.csv"))), cached) if cache_dir.is_dir() else cached
     if cached.exists():
         table = pd.read_csv(cached)
+        table["label"], table["run"] = target.label, target.source  # as asked now (the folder may have moved)
         progress(f"{target.label} seed {target.seed} ({target.source}): reused {len(table)} episodes ({cached.name})")
         return table
     started = time.perf_counter()
