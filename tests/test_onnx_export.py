@@ -79,9 +79,14 @@ def test_decentral_policy_onnx_matches_pytorch_on_a_recorded_episode(tiny_run):
     assert [o.name for o in session.get_outputs()] == ["actions", "hidden_out"]
     assert session.get_inputs()[0].shape == ["batch", sum(meta["obs_dims"])]
 
+    check_replays_episode(run, session, meta["hidden_size"])
+
+
+def check_replays_episode(run: Path, session, hidden_size: int) -> None:
+    """onnxruntime, fed the observations of a recorded episode, gives the PyTorch actor's actions and states."""
     observations, means, hidden = record_episode(run)
     assert len(observations) > 20  # a real episode, not a single step
-    h = np.zeros((1, meta["hidden_size"]), dtype=np.float32)
+    h = np.zeros((1, hidden_size), dtype=np.float32)
     onnx_actions, onnx_hidden = [], []
     for step in observations:
         obs = np.concatenate([step[a] for a in AGENTS], axis=1).astype(np.float32)
@@ -91,6 +96,17 @@ def test_decentral_policy_onnx_matches_pytorch_on_a_recorded_episode(tiny_run):
     np.testing.assert_allclose(np.array(onnx_actions), means, atol=1e-5, rtol=0)
     np.testing.assert_allclose(np.array(onnx_hidden), hidden, atol=1e-5, rtol=0)
     assert np.abs(np.diff(means, axis=0)).max() > 1e-3  # the actions vary, so the check means something
+
+
+def test_bilateral_policy_onnx_matches_pytorch(tmp_path):
+    """The export of a bilateral controller (shared networks, tied edges) against its untied evaluation copy."""
+    run = tmp_path / "bilateral"
+    result = run_cli("train", "--config", "configs/bilateral.yaml", "--run-dir", run, *TINY,
+                     "--set", "run.iterations=2", "--set", "run.export=true")
+    assert result.returncode == 0, result.stderr
+    session = ort.InferenceSession(str(run / "exported" / "policy.onnx"), providers=["CPUExecutionProvider"])
+    meta = {p.key: parse(p.value) for p in onnx.load(str(run / "exported" / "policy.onnx")).metadata_props}
+    check_replays_episode(run, session, meta["hidden_size"])
 
 
 def test_mlp_baseline_policy_onnx_matches_pytorch(tmp_path):
