@@ -148,8 +148,9 @@ def test_robustness_writes_its_tables_and_figure_and_reuses_finished_runs(tiny_r
     name = next(iter(weights))
     weights[name] = weights[name] + 1e-3
     torch.save(payload, best)
-    other = run_cli("robustness", changed, *args[3:])
+    other = run_cli("robustness", f"edited={changed}", *args[3:])
     assert other.returncode == 0 and other.stdout.count("reused") == 0
+    assert set(pd.read_csv(out / "robustness.csv").label) == {"edited"}  # LABEL=RUN names the run's row
 
 
 @pytest.mark.parametrize("args, named", [
@@ -162,6 +163,11 @@ def test_bad_suite_and_lesion_names_are_one_line_errors(tiny_run, tmp_path, args
     result = run_cli("robustness", tiny_run, *args, "--out", tmp_path / "out")
     assert named in one_line_error(result)
     assert not (tmp_path / "out").exists()
+
+
+def test_a_bad_run_label_is_a_one_line_error(tiny_run, tmp_path):
+    result = run_cli("robustness", f"two words={tiny_run}", "--out", tmp_path / "out")
+    assert "run label 'two words'" in one_line_error(result)
 
 
 def test_a_missing_run_folder_is_a_one_line_error(tmp_path):

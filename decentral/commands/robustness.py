@@ -28,9 +28,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "falls), lesions.md and lesions.csv (paired differences, Wilcoxon and paired t across runs), "
             "robustness.png (return vs strength per family, a line per run); per-run results are cached in "
             "OUT/per_run/ so a stopped command continues. A run's label is its folder's parent for seed_N "
-            "folders (ablate's layout), else its folder name."),
+            "folders (ablate's layout), else its folder name; LABEL=RUN gives it another (to tell apart two "
+            "studies' variants of one name)."),
     )
-    parser.add_argument("run_dirs", type=Path, nargs="*", metavar="RUN", help="run folders")
+    parser.add_argument("run_dirs", nargs="*", metavar="[LABEL=]RUN", help="run folders, optionally labelled")
     parser.add_argument("--pretrained", action="append", default=[], metavar="NAME",
                         help="also evaluate a controller shipped with the package (repeatable)")
     parser.add_argument("--episodes", type=int, default=5, help="episodes per case (default 5)")
@@ -47,6 +48,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--out", type=Path, default=Path("runs/robustness"), metavar="DIR",
                         help="output folder (default runs/robustness)")
     parser.set_defaults(func=run)
+
+
+def labelled_run(text: str) -> tuple[Path, str | None]:
+    """`RUN` or `LABEL=RUN` (a path that exists as written is a path, even with a `=` in it)."""
+    label, sep, path = text.partition("=")
+    if not sep or Path(text).exists():
+        return Path(text), None
+    if not label or not all(c.isalnum() or c in "_-." for c in label):
+        raise UserError(f"run label {label!r} in {text!r}: expected LABEL=RUN with a label of letters, digits, "
+                        f"'_', '-' or '.'")
+    return Path(path), label
 
 
 def _names(text: str, known, what: str) -> list[str]:
@@ -80,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
         lesions = _names(args.lesions, LESIONS, "--lesions")
 
     targets = []
-    sources = [(run_dir, label_of(run_dir)) for run_dir in args.run_dirs]
+    sources = [(run_dir, label or label_of(run_dir)) for run_dir, label in map(labelled_run, args.run_dirs)]
     sources += [(pretrained_run_dir(name), f"pretrained:{name}") for name in args.pretrained]
     for run_dir, label in sources:
         chosen = choose_checkpoint(run_dir, args.checkpoint)  # a missing or foreign checkpoint fails here, first
