@@ -65,13 +65,14 @@ def train_settings(settings: list[str], seeds: int, budget: int, out: Path, jobs
 
 def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dict:
     """`decentral evaluate`'s figures of `which` (best / latest) on seeds seed..seed+episodes-1, cached in
-    RUN/fresh_eval/ (keyed by the checkpoint's iteration and the seeds)."""
-    from decentral.evaluation.gait import flat_gait, is_alternating
+    RUN/fresh_eval/ (keyed by the checkpoint's iteration, the seeds and the gait criteria's version)."""
+    from decentral.evaluation.gait import GAIT_CRITERIA_VERSION, flat_gait, is_alternating
     from decentral.evaluation.policy import load_trained_policy
     from decentral.evaluation.rollout import run_episode, summarise
 
     policy = load_trained_policy(run_dir, which)
-    cache = run_dir / "fresh_eval" / f"{policy.checkpoint.stem}_{policy.iteration}_{seed}_{episodes}.json"
+    cache = run_dir / "fresh_eval" / (f"{policy.checkpoint.stem}_{policy.iteration}_{seed}_{episodes}"
+                                      f"_gait{GAIT_CRITERIA_VERSION}.json")  # older criteria: evaluated again
     if cache.is_file():
         return json.loads(cache.read_text())
     summary = summarise([run_episode(policy, seed=seed + i) for i in range(episodes)])
@@ -106,7 +107,7 @@ def per_run(label: str, run_dir: Path, at: list[int], threshold: float, fresh_ep
             row.update({f"fresh_{which}.{key}": value for key, value in fresh.items()
                         if key in ("iteration", "mean_return", "std_return", "falls", "mean_distance",
                                    "alternating", "alternating_episodes", "swing.hip_0", "swing.hip_1", "hip_phase",
-                                   "hip_phase_R", "at_limit.max", "episodes", "seed")})
+                                   "hip_phase_R", "at_limit.max", "hip_cross_hz", "episodes", "seed")})
     return row
 
 
@@ -138,7 +139,8 @@ def evaluation_markdown(table: pd.DataFrame, threshold: float) -> str:
             f"env steps to an evaluation >= {threshold:g}"]
     if fresh:
         head += ["best.pt, fresh: return ± sd (falls)", "end, fresh: return ± sd (falls)",
-                 "best.pt, fresh: hip swings / phase (R) / at limit", "best.pt, fresh: alternating (episodes)"]
+                 "best.pt, fresh: hip swings / phase (R) / at limit / hips pass (Hz)",
+                 "best.pt, fresh: alternating (episodes)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for _, r in table.iterrows():
         if r["best_eval_return"] != r["best_eval_return"]:  # trained without evaluations (run.eval_interval 0)
@@ -154,7 +156,7 @@ def evaluation_markdown(table: pd.DataFrame, threshold: float) -> str:
                              f"({int(r[f'fresh_{which}.falls'])}/{int(r[f'fresh_{which}.episodes'])})")
             cells.append(f"{_cell(r['fresh_best.swing.hip_0'], 2)}, {_cell(r['fresh_best.swing.hip_1'], 2)} rad / "
                          f"{_cell(r['fresh_best.hip_phase'], 2)} ({_cell(r['fresh_best.hip_phase_R'], 2)}) / "
-                         f"{_cell(r['fresh_best.at_limit.max'], 2)}")
+                         f"{_cell(r['fresh_best.at_limit.max'], 2)} / {_cell(r.get('fresh_best.hip_cross_hz', math.nan), 2)}")
             cells.append(f"{'yes' if r['fresh_best.alternating'] else 'no'} "
                          f"({int(r['fresh_best.alternating_episodes'])}/{int(r['fresh_best.episodes'])})")
         lines.append("| " + " | ".join(cells) + " |")
@@ -167,9 +169,11 @@ def evaluation_markdown(table: pd.DataFrame, threshold: float) -> str:
         text += (f" Fresh: {int(r['fresh_best.episodes'])} deterministic episodes on other seeds "
                  f"({int(r['fresh_best.seed'])} + i), mean ± sample std, (falls/episodes); gait on those episodes: "
                  "5-95% swing range of each hip, hip-hip phase difference (circular mean, rad; pi = alternating) "
-                 "and its resultant R, and the largest fraction of steps any joint spends within 0.05 rad of a limit; "
-                 "alternating: the summary meets issue 21's criteria (both hips swing >= 0.5 rad, phase within "
-                 "pi +- pi/4 with R >= 0.6, no joint at a limit > 20% of steps), and in how many episodes alone.")
+                 "and its resultant R, the largest fraction of steps any joint spends within 0.05 rad of a limit, "
+                 "and how often per second the hips pass each other; alternating: the summary meets issue 21's "
+                 "criteria (both hips swing >= 0.5 rad, phase within pi +- pi/4 with R >= 0.6, no joint at a limit "
+                 "> 20% of steps, the hips pass each other >= 0.5 times per second), and in how many episodes "
+                 "alone.")
     lines.append(text)
     return "\n".join(lines)
 

@@ -124,6 +124,9 @@ def test_an_alternating_synthetic_gait_passes_and_a_limp_fails():
     assert [name for name, c in criteria.items() if not c["passed"]] == ["hip_crossings_hz"]
     assert walking["hip_crossings_hz"] == pytest.approx(2 * FPS / 40, rel=0.1)  # two crossings per stride
 
+    for episode in (walking, limp, front):  # the verdict from a table's flat columns is the same
+        assert gait.alternating_of_flat(gait.flat_gait(episode)) == gait.is_alternating(episode)["alternating"]
+
     summary = gait.summarise_gait([walking, limp])
     assert summary["alternating_episodes"] == 1
     assert summary["joints"]["hip_1"]["time_at_limit"] == pytest.approx(0.5)

@@ -201,29 +201,49 @@ def summarise_gait(per_episode: list[dict]) -> dict:
 
 
 def is_alternating(gait: dict) -> dict:
-    """Issue 21's alternating gait, checked on one episode's or a summary's measures: both hips swing >= 0.5 rad,
-    the hip-hip phase difference is within pi +- pi/4 with a resultant >= 0.6, and no joint is within 0.05 rad of
-    a limit for more than 20% of the steps, and the legs pass each other at least `MIN_HIP_CROSSINGS_HZ` times per
-    second (anti-phase swings with one leg always in front are not a walk). Returns `{"alternating": bool, "alternating_criteria": {name: {
-    "value", "threshold", "passed"}}}`; a missing phase fails its criteria."""
-    hips = [gait["joints"][AGENTS[k]]["swing_amplitude"] for k in HIPS]
+    """Issue 21's alternating gait, checked on one episode's or a summary's measures (`alternating_criteria`).
+    Returns `{"alternating": bool, "alternating_criteria": {name: {"value", "threshold", "passed"}}}`."""
     phase, resultant = gait["hip_phase_difference"], gait["hip_phase_resultant"]
+    criteria = alternating_criteria(
+        min(gait["joints"][AGENTS[k]]["swing_amplitude"] for k in HIPS), phase, resultant,
+        max(gait["joints"][a]["time_at_limit"] for a in AGENTS), gait.get("hip_crossings_hz", math.nan))
+    return {"alternating": all(c["passed"] for c in criteria.values()), "alternating_criteria": criteria}
+
+
+def alternating_criteria(min_hip_swing: float, phase: float | None, resultant: float | None, at_limit: float,
+                         crossings_hz: float) -> dict:
+    """The criteria: both hips swing >= 0.5 rad, the hip-hip phase difference is within pi +- pi/4 with a
+    resultant >= 0.6, no joint is within 0.05 rad of a limit for more than 20% of the steps, and the legs pass
+    each other at least `MIN_HIP_CROSSINGS_HZ` times per second (anti-phase swings with one leg always in front
+    are not a walk). A missing (None or NaN) measure fails its criterion."""
+    if phase is not None and math.isnan(phase):
+        phase = None
+    if resultant is not None and math.isnan(resultant):
+        resultant = None
     distance = None if phase is None else abs(math.remainder(phase - PHASE_TARGET, 2 * math.pi))
-    at_limit = max(gait["joints"][a]["time_at_limit"] for a in AGENTS)
-    crossings = gait.get("hip_crossings_hz", math.nan)
-    criteria = {
-        "min_hip_swing_amplitude": {"value": min(hips), "threshold": f">= {MIN_HIP_SWING}",
-                                    "passed": min(hips) >= MIN_HIP_SWING},
+    return {
+        "min_hip_swing_amplitude": {"value": min_hip_swing, "threshold": f">= {MIN_HIP_SWING}",
+                                    "passed": min_hip_swing >= MIN_HIP_SWING},
         "hip_phase_distance_from_pi": {"value": distance, "threshold": f"<= pi/4 ({PHASE_TOLERANCE:.4f})",
                                        "passed": distance is not None and distance <= PHASE_TOLERANCE},
         "hip_phase_resultant": {"value": resultant, "threshold": f">= {MIN_PHASE_RESULTANT}",
                                 "passed": resultant is not None and resultant >= MIN_PHASE_RESULTANT},
         "max_time_at_limit": {"value": at_limit, "threshold": f"<= {MAX_TIME_AT_LIMIT}",
                               "passed": at_limit <= MAX_TIME_AT_LIMIT},
-        "hip_crossings_hz": {"value": crossings, "threshold": f">= {MIN_HIP_CROSSINGS_HZ}",
-                             "passed": crossings >= MIN_HIP_CROSSINGS_HZ},  # NaN (older summaries) fails
+        "hip_crossings_hz": {"value": crossings_hz, "threshold": f">= {MIN_HIP_CROSSINGS_HZ}",
+                             "passed": crossings_hz >= MIN_HIP_CROSSINGS_HZ},  # NaN (older summaries) fails
     }
-    return {"alternating": all(c["passed"] for c in criteria.values()), "alternating_criteria": criteria}
+
+
+def alternating_of_flat(row) -> bool:
+    """The verdict from one flat row's columns (`flat_gait`: swings, phase, R, at_limit.max, hip_cross_hz), so
+    tables cached before a change of the criteria are judged by the current ones."""
+    criteria = alternating_criteria(min(row["swing.hip_0"], row["swing.hip_1"]), row["hip_phase"],
+                                    row["hip_phase_R"], row["at_limit.max"], row.get("hip_cross_hz", math.nan))
+    return all(c["passed"] for c in criteria.values())
+
+
+GAIT_CRITERIA_VERSION = 2  # 2: the hips must pass each other; caches of per-episode verdicts carry it
 
 
 def flat_gait(gait: dict) -> dict[str, float]:

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from decentral.evaluation.gait import episode_gait, flat_gait
+from decentral.evaluation.gait import alternating_of_flat, episode_gait, flat_gait
 from decentral.evaluation.lesions import INTACT, lesion_names, lesioned
 from decentral.evaluation.policy import TrainedPolicy
 from decentral.evaluation.robustness_suite import FAMILY_AXIS, FAMILY_NATIVE, SUITE, SUITE_SEED, Case
@@ -103,6 +103,8 @@ def evaluate_target(target: RunTarget, cases: list[str], lesions: list[str] | No
     if cached.exists():
         table = pd.read_csv(cached)
         table["label"], table["run"] = target.label, target.source  # as asked now (the folder may have moved)
+        gait = table.rename(columns=lambda c: c.removeprefix("gait."))  # judged by the current criteria
+        table["gait.alternating"] = [float(alternating_of_flat(row)) for _, row in gait.iterrows()]
         progress(f"{target.label} seed {target.seed} ({target.source}): reused {len(table)} episodes ({cached.name})")
         return table
     started = time.perf_counter()
