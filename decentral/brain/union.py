@@ -166,11 +166,6 @@ class BrainRNNUnion(nn.Module):
             return weight
         return torch.where(self.delayed_sign != 0, self.delayed_sign * weight.abs(), weight)
 
-    @property
-    def shares_networks(self) -> bool:
-        """Whether a member network fills more than one slot (bilateral weight sharing)."""
-        return len({id(net) for net in self.nets._modules.values()}) < len(self.nets)
-
     def untie(self) -> None:
         """Give every slot its own copy of its network and every delayed edge its own weight, with the values
         they have now: the same function, but a change to one slot (a lesion, silencing) no longer reaches its
