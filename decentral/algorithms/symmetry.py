@@ -12,14 +12,14 @@ from __future__ import annotations
 import torch
 from tensordict import TensorDict
 
-from envs.joint_walker.spec import AGENTS, GYM_OBS_DIM, JOINT_ANGLE, LEG_CONTACT
+from envs.joint_walker.spec import AGENTS, GYM_OBS_DIM, JOINT_ANGLE, JOINT_SPEED, LEG_CONTACT, LEG_SWAP
 
-_LEG_0 = list(range(int(JOINT_ANGLE[0]), LEG_CONTACT[0] + 1))  # 4..8
-_LEG_1 = list(range(int(JOINT_ANGLE[2]), LEG_CONTACT[1] + 1))  # 9..13
-OBS_MIRROR = list(range(GYM_OBS_DIM))
-OBS_MIRROR[_LEG_0[0]:_LEG_0[-1] + 1], OBS_MIRROR[_LEG_1[0]:_LEG_1[-1] + 1] = _LEG_1, _LEG_0
-ACTION_MIRROR = [AGENTS.index(f"{a[:-1]}{1 - int(a[-1])}") for a in AGENTS]  # hip_0 <-> hip_1, knee_0 <-> knee_1
-AGENT_MIRROR = {a: AGENTS[k] for a, k in zip(AGENTS, ACTION_MIRROR)}
+ACTION_MIRROR = list(LEG_SWAP)
+AGENT_MIRROR = {a: AGENTS[k] for a, k in zip(AGENTS, LEG_SWAP)}
+OBS_MIRROR = list(range(GYM_OBS_DIM))  # each joint's angle and speed from its twin's, the contacts exchanged
+for _i, _j in enumerate(LEG_SWAP):
+    OBS_MIRROR[JOINT_ANGLE[_i]], OBS_MIRROR[JOINT_SPEED[_i]] = int(JOINT_ANGLE[_j]), int(JOINT_SPEED[_j])
+OBS_MIRROR[LEG_CONTACT[0]], OBS_MIRROR[LEG_CONTACT[1]] = LEG_CONTACT[1], LEG_CONTACT[0]
 
 
 def mirrored_state(state: torch.Tensor) -> torch.Tensor:

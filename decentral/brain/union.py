@@ -26,6 +26,17 @@ from decentral.brain.init import INIT_REGISTRY, edge_init, transmitter_signs
 DelayedEdge = tuple[int, int, int, int, float]
 
 
+def own_copies(modules: nn.ModuleList) -> None:
+    """Replace every repeat of a module in `modules` (the same object in a later slot) by a deep copy of it."""
+    import copy
+
+    seen: set[int] = set()
+    for k, module in enumerate(list(modules)):
+        if id(module) in seen:
+            modules[k] = copy.deepcopy(module)
+        seen.add(id(module))
+
+
 class BrainRNNUnion(nn.Module):
     """One block-structured tick over several BrainRNNs, with optional one-tick-delayed edges between them.
 
@@ -170,13 +181,7 @@ class BrainRNNUnion(nn.Module):
         """Give every slot its own copy of its network and every delayed edge its own weight, with the values
         they have now: the same function, but a change to one slot (a lesion, silencing) no longer reaches its
         twin. Evaluation unties a bilateral controller for that reason."""
-        import copy
-
-        seen: set[int] = set()
-        for k, net in enumerate(list(self.nets)):
-            if id(net) in seen:
-                self.nets[k] = copy.deepcopy(net)
-            seen.add(id(net))
+        own_copies(self.nets)
         if self.tied:
             with torch.no_grad():
                 self.delayed_weight.copy_(self.delayed_weight[self.delayed_tie])

@@ -32,6 +32,7 @@ from decentral.errors import UserError
 from decentral.evaluation.network_trace import union_of
 from decentral.evaluation.policy import TrainedPolicy
 from envs.joint_walker import AGENTS
+from envs.joint_walker.spec import LEG_SWAP
 
 Lesion = Callable[[TrainedPolicy], contextlib.AbstractContextManager]
 LESIONS: dict[str, Lesion] = {}
@@ -129,7 +130,7 @@ def _joint_silenced(agent: str) -> Lesion:
 for _agent in AGENTS:
     register_lesion(f"{_agent}_silenced")(_joint_silenced(_agent))
 
-_MIRROR = [AGENTS.index(f"{a[:-1]}{1 - int(a[-1])}") for a in AGENTS]  # hip_0 <-> hip_1, knee_0 <-> knee_1
+_MIRROR = list(LEG_SWAP)  # hip_0 <-> hip_1, knee_0 <-> knee_1
 
 
 @register_lesion("legs_swapped")

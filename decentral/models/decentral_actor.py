@@ -20,6 +20,7 @@ from rsl_rl.utils import unpad_trajectories
 from tensordict import TensorDict
 
 from decentral.brain import BrainRNN, BrainRNNUnion
+from decentral.brain.union import own_copies
 from decentral.controller.spec import ControllerSpec, controller_spec_from_dict
 from decentral.models.per_agent_actor import PerAgentActor
 
@@ -58,9 +59,8 @@ class DecentralActor(PerAgentActor):
         if controller.shared_nets and self.obs_normalization:
             # Twins read their observations through one normaliser (statistics pooled over both legs), so that
             # swapping the legs' observations swaps the actions exactly.
-            by_net = {net: agent for agent, net in reversed(list(enumerate(controller.agent_net)))}
             for agent, net in enumerate(controller.agent_net):
-                self.normalizers[agent] = self.normalizers[by_net[shared[net]]]
+                self.normalizers[agent] = self.normalizers[controller.agent_net.index(shared[net])]
         self.agent_net: list[int] = list(controller.agent_net)
         self.num_nets = len(nets)
         for agent, net in zip(self.agents, self.agent_net):
@@ -73,14 +73,8 @@ class DecentralActor(PerAgentActor):
         """Give each slot of a bilateral controller its own copy of its network, edges and normaliser, with the
         values they have now (the same function; see `BrainRNNUnion.untie`). Evaluation does this so that a
         lesion or silencing of one leg's network leaves its twin alone."""
-        import copy
-
         self.union.untie()
-        seen: set[int] = set()
-        for k, norm in enumerate(list(self.normalizers)):
-            if id(norm) in seen:
-                self.normalizers[k] = copy.deepcopy(norm)
-            seen.add(id(norm))
+        own_copies(self.normalizers)
 
     # -- core ---------------------------------------------------------------------------------------
 

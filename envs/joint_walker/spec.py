@@ -38,6 +38,9 @@ JOINT_ANGLE = np.array([4, 6, 9, 11])
 JOINT_SPEED = np.array([5, 7, 10, 12])
 LEG_CONTACT = (8, 13)  # ground contact of the lower leg, per leg
 JOINT_LEG = (0, 0, 1, 1)  # which leg each agent's joint belongs to
+# The leg swap, an exact symmetry of the body (both legs hang from one hull anchor): each agent's twin on the
+# other leg, hip_0 <-> hip_1 and knee_0 <-> knee_1.
+LEG_SWAP: tuple[int, ...] = tuple(AGENTS.index(f"{a[:-1]}{1 - int(a[-1])}") for a in AGENTS)
 
 # Body graph: hip-knee inside a leg, hip-hip across the hull.
 # It is the chain knee_0 - hip_0 - hip_1 - knee_1, so k >= 3 sees every joint.
