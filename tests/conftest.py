@@ -12,7 +12,7 @@ training settings every test that trains uses.
 - `make test` runs the suite on two pytest-xdist workers (`-n 2 --dist loadgroup --no-loadscope-reorder`): the
   slowest tests are collected first (`SLOWEST_FIRST`), the tests of a module that share a module-scoped fixture
   form one `xdist_group` (one worker sets it up once), and `one_local_ray` keeps two local Rays from starting at
-  once. Session fixtures (`tiny_run`) are set up once per worker.
+  once (its tests form one group too, so that no worker waits at the lock). Session fixtures (`tiny_run`) are set up once per worker.
 """
 
 from __future__ import annotations
@@ -167,6 +167,10 @@ SLOWEST_FIRST = (
 )
 
 
+#: The xdist group of the tests that hold `one_local_ray`; it is also the group of that module's shared fixture.
+RAY_GROUP = "tests/test_ablation_backends.py"
+
+
 def _slowness_rank(nodeid: str) -> int:
     for rank, prefix in enumerate(SLOWEST_FIRST):
         if nodeid == prefix or nodeid.startswith(prefix + "::"):
@@ -187,8 +191,14 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.e2e)
         if "ray" in re.split(r"[_\[\]-]", item.name):  # test_..._ray_... or a [ray] parameter
             item.add_marker(pytest.mark.ray)
-        if _uses_a_module_fixture(item):  # one xdist worker sets it up, and the tests see each other's writes
-            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
+        module_path = item.nodeid.split("::", 1)[0]
+        if (item.get_closest_marker("local_ray") or "one_local_ray" in getattr(item, "fixturenames", ())
+                or module_path == RAY_GROUP):
+            # The tests that start a local Ray wait for one another (`one_local_ray`): on one worker they run in
+            # turn, where on two one worker would sit idle at the lock (31 s of a 313 s suite).
+            item.add_marker(pytest.mark.xdist_group(RAY_GROUP))
+        elif _uses_a_module_fixture(item):  # one xdist worker sets it up, and the tests see each other's writes
+            item.add_marker(pytest.mark.xdist_group(module_path))
     items.sort(key=lambda item: _slowness_rank(item.nodeid))  # stable: the rest keep their order
     if config.getoption("--runslow"):
         return

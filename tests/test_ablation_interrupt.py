@@ -29,7 +29,7 @@ def checkpoint_iteration(run_dir) -> int:
     return max(int(p.stem.split("_")[1]) for p in (run_dir / "checkpoints").glob("model_*.pt"))
 
 
-@pytest.mark.parametrize("backend", ["local", "ray"])
+@pytest.mark.parametrize("backend", ["local", pytest.param("ray", marks=pytest.mark.local_ray)])
 def test_one_ctrl_c_stops_the_ablation_and_the_same_command_continues_it(tmp_path, backend, request):
     if backend == "ray":
         pytest.importorskip("ray")
