@@ -6,7 +6,9 @@ All runners are built first, then their iterations are interleaved (A, B, C, A, 
 noise hits all alike; the first iteration of each is a warm-up. The decentral controller runs once per
 `--chunks` entry (`ppo.bptt_chunk_length`; 0 = whole trajectories, the pre-chunking update), and each
 `--config` file once (at the first `--chunks` value). Prints, per
-runner, the median env-steps/s and the median seconds per iteration of collection and of the update, and
+runner, the median env-steps/s and the median seconds per iteration of collection and of the update, the
+collection split into the policy's `act`, the environment's `step` and the rest, with the episodes that ended
+(a fallen walker's reset rebuilds its terrain, so a policy that falls more pays more environment time), and
 each decentral setting's ratio to the MLP baseline (target >= 0.8x, aim 0.9x).
 """
 
@@ -26,10 +28,43 @@ from decentral.config import load_config  # noqa: E402
 from decentral.runners.train_runner import DecentralRunner  # noqa: E402
 
 
-def one_iteration(runner: DecentralRunner, obs):
+class CollectionSplit:
+    """Times the policy's `act` and the environment's `step` inside the runner's own loop (wrapped in place), and
+    counts episode ends: the rest of the collection is bookkeeping (storage, time-out bootstrap, returns)."""
+
+    def __init__(self, runner: DecentralRunner) -> None:
+        self.act_s = self.env_s = 0.0
+        self.episode_ends = 0
+        act, step = runner.alg.act, runner.env.step
+
+        def timed_act(obs):
+            start = time.perf_counter()
+            actions = act(obs)
+            self.act_s += time.perf_counter() - start
+            return actions
+
+        def timed_step(actions):
+            start = time.perf_counter()
+            out = step(actions)
+            self.env_s += time.perf_counter() - start
+            self.episode_ends += int(out[2].sum())
+            return out
+
+        runner.alg.act, runner.env.step = timed_act, timed_step
+
+    def take(self) -> dict:
+        out = {"act": self.act_s, "env": self.env_s, "ends": self.episode_ends}
+        self.act_s = self.env_s = 0.0
+        self.episode_ends = 0
+        return out
+
+
+def one_iteration(runner: DecentralRunner, split: CollectionSplit, obs):
     obs, _, collect, elapsed = runner.rollout_and_update(obs)
     steps = runner.env.num_envs * runner.cfg["num_steps_per_env"]
-    return obs, {"rate": steps / elapsed, "collect": collect, "update": elapsed - collect}
+    parts = split.take()
+    return obs, {"rate": steps / elapsed, "collect": collect, "update": elapsed - collect, "act": parts["act"],
+                 "env": parts["env"], "other": collect - parts["act"] - parts["env"], "ends": parts["ends"]}
 
 
 def main() -> None:
@@ -49,27 +84,33 @@ def main() -> None:
     for path in map(Path, args.configs):
         setups[f"{path.stem} chunk={first_chunk}"] = (path, [f"ppo.bptt_chunk_length={first_chunk}"])
     setups["mlp_baseline"] = (REPO / "configs" / "mlp_baseline.yaml", [])
-    runners, obs, samples = {}, {}, {name: [] for name in setups}
+    runners, splits, obs, samples = {}, {}, {}, {name: [] for name in setups}
     with tempfile.TemporaryDirectory() as tmp:
         for i, (name, (path, extra)) in enumerate(setups.items()):
             start = time.perf_counter()
             runners[name] = DecentralRunner(load_config(path, overrides + extra), Path(tmp) / str(i))
             runners[name].alg.train_mode()
             runners[name].apply_phase(10**9)  # the last phase: every agent learns, as in most of a run
+            splits[name] = CollectionSplit(runners[name])
             obs[name] = runners[name].env.get_observations()
             print(f"{name}: built in {time.perf_counter() - start:.2f} s; "
                   f"{runners[name].env.num_envs} envs x {runners[name].cfg['num_steps_per_env']} steps/iteration")
         for it in range(args.iterations + 1):
             for name, runner in runners.items():
-                obs[name], sample = one_iteration(runner, obs[name])
+                obs[name], sample = one_iteration(runner, splits[name], obs[name])
                 if it > 0:
                     samples[name].append(sample)
-    med = {name: {k: statistics.median(s[k] for s in ss) for k in ("rate", "collect", "update")}
-           for name, ss in samples.items()}
+    keys = ("rate", "collect", "update", "act", "env", "other", "ends")
+    med = {name: {k: statistics.median(s[k] for s in ss) for k in keys} for name, ss in samples.items()}
     for name, m in med.items():
         rates = ", ".join(f"{s['rate']:.0f}" for s in samples[name])
         print(f"{name:>20}: median {m['rate']:6.0f} env-steps/s | per iteration: collect {m['collect']:.3f} s, "
               f"update {m['update']:.3f} s  (steps/s per iteration: {rates})")
+    print("collection split, median s per iteration: policy act | env step | the rest (storage, bootstrap); "
+          "episodes ended per iteration")
+    for name, m in med.items():
+        print(f"{name:>20}: act {m['act']:.3f} | env {m['env']:.3f} | rest {m['other']:.3f}; "
+              f"{m['ends']:.0f} episode ends")
     for name in setups:
         if name != "mlp_baseline":
             print(f"ratio {name} / mlp_baseline: {med[name]['rate'] / med['mlp_baseline']['rate']:.2f}x "
