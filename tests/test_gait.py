@@ -58,6 +58,15 @@ def test_legs_passing_each_other_are_counted_and_one_leg_always_ahead_is_not():
     assert gait.flat_gait(gait.summarise_gait([walking, ahead]))["hip_cross_hz"] == pytest.approx(1.25, abs=0.05)
 
 
+@pytest.mark.parametrize("n", [1, 2, 17, 64, 301])
+def test_the_analytic_signal_is_scipys_hilbert(n):
+    from scipy.signal import hilbert
+
+    x = np.random.default_rng(n).normal(size=n).cumsum()
+    np.testing.assert_allclose(gait.analytic_signal(x), hilbert(x), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(gait.analytic_signal(x).real, x, atol=1e-12)  # the real part is the signal itself
+
+
 def test_sines_in_phase_differ_by_zero():
     mean, resultant = gait.circular_mean(gait.phase_difference(_sine(40), _sine(40, amplitude=0.2, offset=-0.3)))
     assert abs(math.remainder(mean, 2 * np.pi)) < 0.02

@@ -10,9 +10,9 @@ dropped as the start-up transient (the walker drops onto the ground and gets goi
 - per leg (ground contact, BipedalWalker observation indices 8 and 13, `LEG_CONTACT`): duty factor (fraction of
   steps on the ground), touch-downs (off -> on transitions) and stepping frequency (Hz: `FPS` / the mean number
   of steps between consecutive touch-downs; 0 with fewer than two touch-downs);
-- between the legs: the hip-hip phase difference, hip_0's minus hip_1's instantaneous phase (the angle of
-  `scipy.signal.hilbert` of each hip angle minus its mean), as a circular mean in [0, 2 pi) (pi = anti-phase,
-  the alternating gait; 0 = in phase), and its consistency, the mean resultant length in [0, 1] (1 = the same
+- between the legs: the hip-hip phase difference, hip_0's minus hip_1's instantaneous phase (the angle of the
+  analytic signal of each hip angle minus its mean: `analytic_signal`, what `scipy.signal.hilbert` computes), as a
+  circular mean in [0, 2 pi) (pi = anti-phase, the alternating gait; 0 = in phase), and its consistency, the mean resultant length in [0, 1] (1 = the same
   difference at every step);
 - how often the legs pass each other: `hip_crossings_hz`, the hip_0 - hip_1 difference going from below
   -`CROSSING_BAND` (0.25 rad) to above +`CROSSING_BAND` or back, per second (the gait reward's crossing,
@@ -30,7 +30,6 @@ import math
 
 import numpy as np
 from gymnasium.envs.box2d.bipedal_walker import FPS
-from scipy.signal import hilbert
 
 from envs.joint_walker.gait_terms import CROSSING_BAND, LIMIT_MARGIN, joint_limits  # noqa: F401 (re-exported)
 from envs.joint_walker.spec import AGENTS, JOINT_ANGLE
@@ -103,10 +102,25 @@ def stepping_frequency(contact: np.ndarray, fps: float = FPS) -> float:
     return float(fps * (len(downs) - 1) / (downs[-1] - downs[0]))
 
 
+def analytic_signal(x: np.ndarray) -> np.ndarray:
+    """x + i H[x] along the last axis, by the FFT: keep the DC (and Nyquist) term, double the positive frequencies,
+    drop the negative ones. The same definition as `scipy.signal.hilbert`, with numpy's FFT: importing scipy.signal
+    costs ~1 s, and every process that evaluates (a training run, `evaluate`, `robustness`) would pay it."""
+    n = x.shape[-1]
+    weights = np.zeros(n)
+    weights[0] = 1.0
+    if n % 2 == 0:
+        weights[n // 2] = 1.0
+        weights[1:n // 2] = 2.0
+    else:
+        weights[1:(n + 1) // 2] = 2.0
+    return np.fft.ifft(np.fft.fft(x, axis=-1) * weights, axis=-1)
+
+
 def instantaneous_phase(angle: np.ndarray) -> np.ndarray:
     """The angle's phase (rad) at every step: the argument of the analytic signal of the angle minus its mean."""
     angle = np.asarray(angle, dtype=np.float64)
-    return np.angle(hilbert(angle - angle.mean()))
+    return np.angle(analytic_signal(angle - angle.mean()))
 
 
 def phase_difference(angle_a: np.ndarray, angle_b: np.ndarray) -> np.ndarray:
