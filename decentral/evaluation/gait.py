@@ -12,8 +12,8 @@ dropped as the start-up transient (the walker drops onto the ground and gets goi
   of steps between consecutive touch-downs; 0 with fewer than two touch-downs);
 - between the legs: the hip-hip phase difference, hip_0's minus hip_1's instantaneous phase (the angle of the
   analytic signal of each hip angle minus its mean: `analytic_signal`, what `scipy.signal.hilbert` computes), as a
-  circular mean in [0, 2 pi) (pi = anti-phase, the alternating gait; 0 = in phase), and its consistency, the mean resultant length in [0, 1] (1 = the same
-  difference at every step);
+  circular mean in [0, 2 pi) (pi = anti-phase, the alternating gait; 0 = in phase), and its consistency, the mean
+  resultant length in [0, 1] (1 = the same difference at every step);
 - how often the legs pass each other: `hip_crossings_hz`, the hip_0 - hip_1 difference going from below
   -`CROSSING_BAND` (0.25 rad) to above +`CROSSING_BAND` or back, per second (the gait reward's crossing,
   `envs.joint_walker.gait_terms`): a walker whose hips swing in anti-phase but with one always ahead scores 0;
