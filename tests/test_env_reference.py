@@ -177,3 +177,26 @@ def test_default_gait_prefers_the_shipped_file(tmp_path, monkeypatch):
 def test_record_gait_refuses_a_fall():
     with pytest.raises(RuntimeError, match="fell"):
         ref_mod.record_gait(lambda obs: np.array([1.0, -1.0, 1.0, -1.0]), steps=300, skip=0)
+
+
+def _hip_gait(gait, cycles: int = 4):
+    """(phase difference, resultant, hip swings, hip crossings per cycle) of a gait's cycle repeated `cycles` times."""
+    from decentral.evaluation import gait as measures
+
+    angles = np.tile(gait.joint_angles, (cycles, 1))
+    phase, resultant = measures.circular_mean(measures.phase_difference(angles[:, 0], angles[:, 2]))
+    swings = [measures.swing_amplitude(angles[:, j]) for j in (0, 2)]
+    return phase, resultant, swings, measures.hip_crossings(angles[:, 0], angles[:, 2]) / cycles
+
+
+def test_the_shipped_alternating_gait_alternates_and_the_default_one_limps():
+    from decentral.config import load_config
+    from decentral.runners.setup import load_reference
+
+    alternating = load_reference(load_config(None, ["env.reference=alternating"]))
+    assert alternating.cycle_length == 63 and alternating.mean_forward_speed > 0.4
+    phase, resultant, swings, crossings = _hip_gait(alternating)
+    assert abs(phase - np.pi) <= np.pi / 4 and resultant >= 0.6  # issue 21's criteria, on the reference itself
+    assert min(swings) >= 0.5 and crossings >= 1  # both hips swing and pass each other once or more per cycle
+    _, resultant, _, crossings = _hip_gait(default_reference_gait())
+    assert resultant < 0.6 and crossings == 0  # the default reference's legs never pass each other

@@ -126,7 +126,9 @@ class EnvConfig:
     """Give every agent the 10 lidar readings."""
     reference: str = "default"
     """Reference gait `.npz` for imitation rewards and frozen agents; `default` = the shipped one (recorded from
-    a trained default controller), `procedural` = gymnasium's scripted walker, the default of runs before it."""
+    a trained default controller; it limps), `alternating` = the shipped alternating gait (hips in anti-phase,
+    recorded from a bilateral controller), `procedural` = gymnasium's scripted walker, the default of runs before
+    it."""
     include_phase_in_state: bool = False
     """Append the reference phase to the critic's global state."""
     body: BodyConfig = field(default_factory=BodyConfig)

@@ -14,6 +14,7 @@ from envs.joint_walker import (
     WalkerOptions,
     JointWalkerVecEnv,
     RewardWeights,
+    alternating_reference_gait,
     default_reference_gait,
     procedural_gait,
     load_reference_gait,
@@ -23,6 +24,8 @@ from envs.joint_walker import (
 def load_reference(config: Config):
     if config.env.reference == "default":
         return default_reference_gait()
+    if config.env.reference == "alternating":
+        return alternating_reference_gait()
     if config.env.reference == "procedural":  # the default before the recorded gait shipped (older runs)
         return procedural_gait()
     path = Path(config.env.reference)

@@ -7,13 +7,14 @@
 - ``JointWalkerVecEnv``: the batched training path, same agent spec and rewards.
 - ``JointWalkerSpec``: which observation entries each agent sees, which action entry it drives.
 - ``RewardWeights``: per-agent weights of the native, goal and imitation rewards.
-- ``ReferenceGait`` / ``load_reference_gait`` / ``default_reference_gait`` /
+- ``ReferenceGait`` / ``load_reference_gait`` / ``default_reference_gait`` / ``alternating_reference_gait`` /
   ``convert_seed_reference``: the reference gait for the imitation and goal rewards.
 """
 
 from .parallel import JointWalkerParallelEnv, env, metadata, parallel_env, raw_env
 from .reference import (
     ReferenceGait,
+    alternating_reference_gait,
     convert_seed_reference,
     default_reference_gait,
     gait_from_trajectory,
@@ -35,6 +36,7 @@ __all__ = [
     "RewardWeights",
     "SEED_IMITATION_WEIGHTS",
     "convert_seed_reference",
+    "alternating_reference_gait",
     "default_reference_gait",
     "env",
     "gait_from_trajectory",

@@ -40,6 +40,9 @@ from .spec import HULL_VX, JOINT_ANGLE, JOINT_SPEED
 FORMAT = "joint_walker_reference_gait/1"
 #: The project's own reference gait, once one is recorded from a trained policy.
 SHIPPED_GAIT_PATH = Path(__file__).with_name("data") / "reference_gait.npz"
+#: An alternating gait (the hips swing in anti-phase and pass each other), recorded from the project's first walker
+#: that alternates (data/README.md): the reference of `env.reference: alternating`, for imitating alternation.
+ALTERNATING_GAIT_PATH = Path(__file__).with_name("data") / "reference_gait_alternating.npz"
 
 _ARRAY_FIELDS = {"joint_angles": 4, "joint_speeds": 4, "hull_velocity": 2, "actions": 4}
 
@@ -297,3 +300,9 @@ def default_reference_gait() -> ReferenceGait:
     if SHIPPED_GAIT_PATH.is_file():
         return load_reference_gait(SHIPPED_GAIT_PATH)
     return procedural_gait()
+
+
+@functools.lru_cache(maxsize=1)
+def alternating_reference_gait() -> ReferenceGait:
+    """The shipped alternating gait ``data/reference_gait_alternating.npz`` (cached)."""
+    return load_reference_gait(ALTERNATING_GAIT_PATH)
