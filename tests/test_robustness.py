@@ -11,7 +11,7 @@ from tensordict import TensorDict
 from decentral.errors import UserError
 from decentral.evaluation.lesions import LESIONS, lesion_names, lesioned
 from decentral.evaluation.policy import load_trained_policy
-from decentral.evaluation.robustness import INTACT, lesion_table
+from decentral.evaluation.robustness import ALL_CASES, INTACT, lesion_table, summary_table
 from decentral.evaluation.robustness_suite import SUITE, TRAINING_RANGES
 from envs.joint_walker import AGENTS, parallel_env
 
@@ -204,3 +204,18 @@ def test_the_lesion_table_pairs_episodes_within_runs():
     assert result.mean_difference == pytest.approx(-10.3)  # the mean of -10, -10.2, -10.4, -10.6
     assert result.runs == 4 and -10.9 < result.ci_low < -10.3 < result.ci_high < -9.7
     assert result.wilcoxon_p == pytest.approx(0.125)  # 4 runs all negative: the smallest two-sided p of n = 4
+
+
+def test_the_summary_row_over_the_whole_suite_weighs_every_case_alike():
+    rows = []
+    for run, level in (("r0", 100.0), ("r1", 140.0)):
+        for case, episodes, offset in (("native", 3, 0.0), ("iid", 1, -60.0)):  # cases of unequal episode counts
+            rows += [{"label": "full", "run": run, "case": case, "episode": e, "lesion": INTACT,
+                      "return": level + offset + e, "fell": case == "iid", "gait.alternating": 0.0}
+                     for e in range(episodes)]
+    summary = summary_table(pd.DataFrame(rows)).set_index("case")
+    assert list(summary.index) == ["native", "iid", ALL_CASES]
+    whole = summary.loc[ALL_CASES]
+    # run means over cases: r0 (101 + 40) / 2 = 70.5, r1 (141 + 80) / 2 = 110.5 (not the mean over episodes)
+    assert whole.mean_return == pytest.approx(90.5) and whole.runs == 2
+    assert whole.ci_low < 90.5 < whole.ci_high and (whole.falls, whole.episodes) == (2, 8)

@@ -9,7 +9,7 @@ command continues, new runs add to the same tables, and a copy of a run folder r
 Tables:
 - `robustness.md` / `robustness_summary.csv`: per label (the variant: the run folder's parent for `seed_*`
   folders) and case, the mean return over each run's episodes, then the mean over runs with a 95% t-interval,
-  and the falls;
+  and the falls; and per label a row `all`, each run's mean over its cases, then the same over runs;
 - `lesions.md` / `lesions.csv`: per label, lesion and case, the paired difference lesioned - intact (same run,
   same episodes), its mean over runs with a 95% t-interval, and paired tests across runs (Wilcoxon signed-rank
   and paired t on the per-run means; scipy);
@@ -139,14 +139,22 @@ def t_interval(values: np.ndarray) -> tuple[float, float, float]:
     return mean, mean - half, mean + half
 
 
+#: The summary's row over the whole suite: each run's mean over its cases, then the mean over runs.
+ALL_CASES = "all"
+
+
 def summary_table(table: pd.DataFrame) -> pd.DataFrame:
-    """Per label and case (intact): mean return per run, then mean over runs [95% t-CI], falls, gait means."""
+    """Per label and case (intact): mean return per run, then mean over runs [95% t-CI], falls, gait means; and
+    per label a row `ALL_CASES`: each run's mean over its case means (every case weighs the same), then the same."""
     intact = table[table.lesion == INTACT]
     per_run = intact.groupby(["label", "run", "case"], sort=False).agg(
         ret=("return", "mean"), falls=("fell", "sum"), episodes=("fell", "size"),
         alternating=("gait.alternating", "mean")).reset_index()
+    whole_suite = per_run.groupby(["label", "run"], sort=False).agg(
+        ret=("ret", "mean"), falls=("falls", "sum"), episodes=("episodes", "sum"),
+        alternating=("alternating", "mean")).reset_index().assign(case=ALL_CASES)
     rows = []
-    for (label, case), group in per_run.groupby(["label", "case"], sort=False):
+    for (label, case), group in pd.concat([per_run, whole_suite]).groupby(["label", "case"], sort=False):
         mean, low, high = t_interval(group.ret.to_numpy())
         rows.append({"label": label, "case": case, "runs": len(group), "mean_return": mean, "ci_low": low,
                      "ci_high": high, "falls": int(group.falls.sum()), "episodes": int(group.episodes.sum()),
@@ -187,7 +195,8 @@ def summary_markdown(summary: pd.DataFrame) -> str:
     labels = list(dict.fromkeys(summary.label))
     cases = list(dict.fromkeys(summary.case))
     lines = ["Mean return per case: each run's mean over its episodes, then the mean over runs [95% t-interval "
-             "over runs]; falls / episodes.", "",
+             f"over runs]; falls / episodes. Row `{ALL_CASES}`: each run's mean over its cases (every case weighs "
+             "the same), then the mean over runs.", "",
              "| case | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
     cell = {(r.label, r.case): r for r in summary.itertuples()}
     for case in cases:
