@@ -12,7 +12,8 @@ training settings every test that trains uses.
 - `make test` runs the suite on two pytest-xdist workers (`-n 2 --dist loadgroup --no-loadscope-reorder`): the
   slowest tests are collected first (`SLOWEST_FIRST`), the tests of a module that share a module-scoped fixture
   form one `xdist_group` (one worker sets it up once), and `one_local_ray` keeps two local Rays from starting at
-  once (its tests form one group too, so that no worker waits at the lock). Session fixtures (`tiny_run`) are set up once per worker.
+  once (its tests form one group too, so that no worker waits at the lock). Session fixtures (`tiny_run`) are set
+  up once per worker.
 """
 
 from __future__ import annotations

@@ -143,9 +143,9 @@ def t_interval(values: np.ndarray) -> tuple[float, float, float]:
 ALL_CASES = "all"
 
 
-def summary_table(table: pd.DataFrame) -> pd.DataFrame:
-    """Per label and case (intact): mean return per run, then mean over runs [95% t-CI], falls, gait means; and
-    per label a row `ALL_CASES`: each run's mean over its case means (every case weighs the same), then the same."""
+def run_case_means(table: pd.DataFrame) -> pd.DataFrame:
+    """Per label, run and case (intact episodes): mean return `ret`, falls, episodes, alternating fraction; plus per
+    label and run a row of case `ALL_CASES`: the mean over its case means (every case weighs the same)."""
     intact = table[table.lesion == INTACT]
     per_run = intact.groupby(["label", "run", "case"], sort=False).agg(
         ret=("return", "mean"), falls=("fell", "sum"), episodes=("fell", "size"),
@@ -153,8 +153,14 @@ def summary_table(table: pd.DataFrame) -> pd.DataFrame:
     whole_suite = per_run.groupby(["label", "run"], sort=False).agg(
         ret=("ret", "mean"), falls=("falls", "sum"), episodes=("episodes", "sum"),
         alternating=("alternating", "mean")).reset_index().assign(case=ALL_CASES)
+    return pd.concat([per_run, whole_suite], ignore_index=True)
+
+
+def summary_table(table: pd.DataFrame) -> pd.DataFrame:
+    """Per label and case (intact): mean return per run, then mean over runs [95% t-CI], falls, gait means; and
+    per label a row `ALL_CASES`: each run's mean over its case means (every case weighs the same), then the same."""
     rows = []
-    for (label, case), group in pd.concat([per_run, whole_suite]).groupby(["label", "case"], sort=False):
+    for (label, case), group in run_case_means(table).groupby(["label", "case"], sort=False):
         mean, low, high = t_interval(group.ret.to_numpy())
         rows.append({"label": label, "case": case, "runs": len(group), "mean_return": mean, "ci_low": low,
                      "ci_high": high, "falls": int(group.falls.sum()), "episodes": int(group.episodes.sum()),

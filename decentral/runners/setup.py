@@ -14,20 +14,14 @@ from envs.joint_walker import (
     WalkerOptions,
     JointWalkerVecEnv,
     RewardWeights,
-    alternating_reference_gait,
-    default_reference_gait,
-    procedural_gait,
+    NAMED_GAITS,
     load_reference_gait,
 )
 
 
 def load_reference(config: Config):
-    if config.env.reference == "default":
-        return default_reference_gait()
-    if config.env.reference == "alternating":
-        return alternating_reference_gait()
-    if config.env.reference == "procedural":  # the default before the recorded gait shipped (older runs)
-        return procedural_gait()
+    if config.env.reference in NAMED_GAITS:
+        return NAMED_GAITS[config.env.reference]()
     path = Path(config.env.reference)
     if not path.is_file():
         raise UserError(f"reference gait {path} (env.reference) not found")

@@ -13,6 +13,7 @@
 
 from .parallel import JointWalkerParallelEnv, env, metadata, parallel_env, raw_env
 from .reference import (
+    NAMED_GAITS,
     ReferenceGait,
     alternating_reference_gait,
     convert_seed_reference,
@@ -27,6 +28,7 @@ from .spec import AGENTS, JointWalkerSpec, WalkerOptions
 from .vector import JointWalkerVecEnv
 
 __all__ = [
+    "NAMED_GAITS",
     "AGENTS",
     "JointWalkerParallelEnv",
     "JointWalkerSpec",

@@ -306,3 +306,9 @@ def default_reference_gait() -> ReferenceGait:
 def alternating_reference_gait() -> ReferenceGait:
     """The shipped alternating gait ``data/reference_gait_alternating.npz`` (cached)."""
     return load_reference_gait(ALTERNATING_GAIT_PATH)
+
+
+#: The reference gaits `env.reference` can name instead of a file path (`procedural`: the default of runs before
+#: the recorded gait shipped).
+NAMED_GAITS = {"default": default_reference_gait, "alternating": alternating_reference_gait,
+               "procedural": procedural_gait}

@@ -12,20 +12,20 @@ from pathlib import Path
 import pandas as pd
 from scipy import stats
 
+from decentral.evaluation.robustness import run_case_means
+
 HERE = Path(__file__).resolve().parent
 PAIRS = [("full", "default"), ("mlp_baseline_body", "mlp_baseline"), ("no_coordination", "full"),
          ("mlp_per_joint", "full"), ("mlp_baseline_body", "full")]
 CASES = ["all", "native", "iid", "ood"]
 
-episodes = pd.read_csv(HERE / "robustness.csv")
-per_run = episodes[episodes.lesion == "intact"].groupby(["label", "run", "case"])["return"].mean().reset_index()
-per_run = pd.concat([per_run, per_run.groupby(["label", "run"])["return"].mean().reset_index().assign(case="all")])
+per_run = run_case_means(pd.read_csv(HERE / "robustness.csv"))  # the summary's per-run means, `all` included
 lines = ["Difference in mean return over runs (a - b) [Welch 95% interval], Welch's p; n = runs per label; 20 tests in this table.", "",
          "| case | a | b | a | b | a - b [95% CI] | p |", "|---|---|---|---|---|---|---|"]
 for case in CASES:
     for a, b in PAIRS:
-        x = per_run[(per_run.label == a) & (per_run.case == case)]["return"].to_numpy()
-        y = per_run[(per_run.label == b) & (per_run.case == case)]["return"].to_numpy()
+        x = per_run[(per_run.label == a) & (per_run.case == case)].ret.to_numpy()
+        y = per_run[(per_run.label == b) & (per_run.case == case)].ret.to_numpy()
         test = stats.ttest_ind(x, y, equal_var=False)
         ci = test.confidence_interval()
         lines.append(f"| {case} | {a} | {b} | {x.mean():.1f} (n={len(x)}) | {y.mean():.1f} (n={len(y)}) | "
