@@ -169,3 +169,47 @@ def test_metrics_of_an_older_run_gain_the_evaluation_columns(tmp_path):
     assert table.columns.tolist() == ["iteration", "mean_return", "eval_return"]
     assert table["mean_return"].tolist() == [1.5, 2.5, 3.5] and table["eval_return"].tolist()[2] == 10.0
     assert table["eval_return"].isna().tolist() == [True, True, False]
+
+
+def test_best_by_ranks_alternating_evaluations_first():
+    from decentral.runners.evaluation import best_in_metrics
+
+    metrics = pd.DataFrame({"iteration": [0, 49, 99, 149, 199],
+                            "eval_return": [float("nan"), 300.0, 250.0, 280.0, 250.0],
+                            "eval_gait.alternating": [float("nan"), 0.0, 1.0, 0.0, 1.0]})
+    assert best_in_metrics(metrics, "return") == 50
+    assert best_in_metrics(metrics, "alternating") == 100  # the better alternating one; a tie keeps the earlier
+    assert best_in_metrics(metrics.assign(**{"eval_gait.alternating": 0.0}), "alternating") == 50
+    assert best_in_metrics(metrics.iloc[:1], "return") is None
+
+
+def test_runner_keeps_the_best_alternating_evaluation(tmp_path, monkeypatch):
+    """`run.best_by: alternating` in the runner: only the evaluation after 2 iterations is made to alternate (a
+    tiny run's gait never does), so it is best.pt whatever the returns, and the rule re-applied to metrics.csv
+    agrees."""
+    import decentral.evaluation.gait as gait
+    from decentral.runners.evaluation import best_in_metrics
+
+    real, calls = gait.flat_gait, []
+
+    def first_alternates(summary):
+        row = real(summary)
+        calls.append(row)
+        row["alternating"] = 1.0 if len(calls) == 1 else 0.0
+        return row
+
+    monkeypatch.setattr(gait, "flat_gait", first_alternates)
+    run_dir = tmp_path / "run"
+    assert train(run_dir, "--set", "run.iterations=5", "--set", "run.eval_interval=2",
+                 "--set", "run.best_by=alternating") == 0
+    assert len(calls) == 3
+    record = json.loads((run_dir / "checkpoints" / "best.json").read_text())
+    assert record["iteration"] == 2 and record["gait"]["alternating"] == 1.0
+    assert best_in_metrics(pd.read_csv(run_dir / "metrics.csv"), "alternating") == 2
+
+
+def test_best_by_return_agrees_with_metrics(evaluated_run):
+    from decentral.runners.evaluation import best_in_metrics
+
+    record = json.loads((evaluated_run / "checkpoints" / "best.json").read_text())
+    assert best_in_metrics(pd.read_csv(evaluated_run / "metrics.csv"), "return") == record["iteration"]

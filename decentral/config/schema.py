@@ -259,6 +259,11 @@ class RunConfig:
     evaluation so far is kept as `checkpoints/best.pt` (`decentral.runners.evaluation`)."""
     eval_episodes: int = 3
     """Deterministic episodes per evaluation during training."""
+    best_by: Literal["return", "alternating"] = "return"
+    """What makes an evaluation the best so far (`checkpoints/best.pt`): `return`, the highest mean return;
+    `alternating`, an evaluation whose gait alternates (issue 21's criteria, `decentral.evaluation.gait`) beats
+    one whose gait does not, and the mean return decides between two of a kind (`decentral.runners.evaluation
+    .BEST_BY`). Training is the same under either; only which checkpoint becomes `best.pt` differs."""
     eval_seed: int = 1_000_000
     """Episode i of every evaluation during training uses seed eval_seed + i (training never seeds an episode
     there; `decentral evaluate` defaults to other seeds, 12345 + i, for a fresh estimate)."""

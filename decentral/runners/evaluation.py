@@ -10,6 +10,7 @@ before and restored after, so a run trains identically with evaluation on or off
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -21,6 +22,32 @@ from decentral.runners.checkpoint import rng_state, set_rng_state
 #: Gait measures of an evaluation kept in metrics.csv (`decentral.evaluation.gait.flat_gait` names), so that
 #: learning and ablation tables can show how the gait changed over training.
 EVAL_GAIT = ("swing.hip_0", "swing.hip_1", "at_limit.max", "hip_phase", "hip_phase_R", "symmetry", "alternating")
+
+#: `run.best_by`: an evaluation's ranking key from its mean return and its gait verdict (`alternating`, 1.0 when
+#: the gait alternates). The larger key is the better evaluation; a tie keeps the earlier one.
+BEST_BY: dict[str, Callable[[float, float], tuple]] = {
+    "return": lambda mean_return, alternating: (mean_return,),
+    "alternating": lambda mean_return, alternating: (alternating == 1.0, mean_return),
+}
+
+
+def best_key(evaluation: dict, by: str) -> tuple:
+    """The `run.best_by` ranking key of an evaluation's figures (`TrainingEvaluation.as_dict()`, or the
+    `evaluation` entry of a `best.pt`)."""
+    return BEST_BY[by](evaluation["mean_return"], evaluation["gait"]["alternating"])
+
+
+def best_in_metrics(metrics, by: str) -> int | None:
+    """The iteration count (checkpoint `model_N.pt`) whose evaluation `run.best_by: by` ranks first, from a run's
+    metrics.csv (a DataFrame): the same choice the runner makes for `best.pt`, made again after training, e.g.
+    for a run trained under the other rule. None when the run has no evaluation."""
+    best, best_iterations = None, None
+    for row in metrics.loc[metrics["eval_return"].notna()].to_dict("records"):
+        key = BEST_BY[by](row["eval_return"], row["eval_gait.alternating"])
+        if best is None or key > best:
+            best, best_iterations = key, int(row["iteration"]) + 1  # row N = the policy after N + 1 iterations
+    return best_iterations
+
 
 #: metrics.csv columns of an evaluation (empty in the rows of iterations without one).
 EVAL_COLUMNS = ("eval_return", "eval_return_std", "eval_falls", "eval_distance", "eval_length", "eval_s",

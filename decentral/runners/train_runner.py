@@ -48,7 +48,7 @@ from decentral.runners.checkpoint import (
     save_checkpoint,
     set_rng_state,
 )
-from decentral.runners.evaluation import EVAL_COLUMNS, TrainingEvaluation, TrainingEvaluator
+from decentral.runners.evaluation import EVAL_COLUMNS, TrainingEvaluation, TrainingEvaluator, best_key
 from decentral.runners import run_lock
 from decentral.runners.metrics import MetricsLogger
 from decentral.runners.schedule import RewardSchedule
@@ -224,8 +224,9 @@ class DecentralRunner:
         return self.evaluator.evaluate(self.alg.get_policy(), learning, iterations_done, env_steps)
 
     def keep_if_best(self, evaluation: TrainingEvaluation) -> None:
-        """Write `best.pt` when `evaluation` beats the best so far (ties keep the earlier checkpoint)."""
-        improved = self.best is None or evaluation.mean_return > self.best["mean_return"]
+        """Write `best.pt` when `evaluation` beats the best so far by `run.best_by` (ties keep the earlier one)."""
+        by = self.config.run.best_by
+        improved = self.best is None or best_key(evaluation.as_dict(), by) > best_key(self.best, by)
         if improved:
             save_best_checkpoint(self.run_dir, self.checkpoint_payload(), evaluation.as_dict())
             self.best = evaluation.as_dict()
