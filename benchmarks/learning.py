@@ -63,6 +63,10 @@ def train_settings(settings: list[str], seeds: int, budget: int, out: Path, jobs
                 for label, pairs in runs.items()}
 
 
+#: Issue 21's goal: best.pt's fresh evaluation alternates and returns at least this much.
+GOAL_RETURN = 280.0
+
+
 def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dict:
     """`decentral evaluate`'s figures of `which` (best / latest) on seeds seed..seed+episodes-1, cached in
     RUN/fresh_eval/ (keyed by the checkpoint's iteration, the seeds and the gait criteria's version)."""
@@ -188,7 +192,8 @@ def summary_markdown(table: pd.DataFrame, threshold: float) -> str:
                ("final_return", "training mean at the end")]
     columns = [(c, label) for c, label in columns if c in table]
     head = ["setting", "seeds"] + [label for _, label in columns] + [f"runs with a best.pt evaluation >= {threshold:g}",
-                                                                    "falls (fresh, best.pt / end)"]
+                                                                    "falls (fresh, best.pt / end)",
+                                                                    f"goal: best.pt alternates, fresh return >= {GOAL_RETURN:g}"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for setting, group in table.groupby("setting", sort=False):
         cells = [setting, str(len(group))]
@@ -201,10 +206,13 @@ def summary_markdown(table: pd.DataFrame, threshold: float) -> str:
             episodes = int(group["fresh_best.episodes"].sum())
             cells.append(f"{int(group['fresh_best.falls'].sum())}/{episodes} / "
                          f"{int(group['fresh_latest.falls'].sum())}/{episodes}")
+            goal = group["fresh_best.alternating"].astype(bool) & (group["fresh_best.mean_return"] >= GOAL_RETURN)
+            cells.append(f"{int(goal.sum())}/{len(group)}")
         else:
-            cells.append("n/a")
+            cells += ["n/a", "n/a"]
         lines.append("| " + " | ".join(cells) + " |")
-    lines += ["", "Mean over seeds [95% Student-t interval]."]
+    lines += ["", "Mean over seeds [95% Student-t interval]. Goal (issue 21): the fresh evaluation of best.pt "
+              f"alternates (the criteria below) and returns >= {GOAL_RETURN:g}; the goal asks for 3 of 5 seeds."]
     return "\n".join(lines) + "\n"
 
 
