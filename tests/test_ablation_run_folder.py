@@ -37,3 +37,21 @@ def test_a_folder_locked_by_a_live_process_is_an_error(tmp_path):
     finally:
         holder.communicate("")
     check_not_training(tmp_path)  # the holder has ended: its lock died with it
+
+
+def test_a_folder_differing_only_in_run_name_is_reused_and_in_a_learned_key_refused(tmp_path):
+    import dataclasses
+
+    from decentral.ablation.run import RunJob, check_same_config
+    from decentral.config import Config, save_config
+
+    wanted = Config()
+    job = RunJob("full", 0, tmp_path, wanted)
+    stored = Config()
+    stored.run = dataclasses.replace(stored.run, name="renamed", progress=False)
+    save_config(stored, tmp_path / "config.yaml")
+    check_same_config(job)  # run.name only names the default folder; run.progress is changeable on resume
+    stored.ppo = dataclasses.replace(stored.ppo, learning_rate=1e-3)
+    save_config(stored, tmp_path / "config.yaml")
+    with pytest.raises(UserError, match="`ppo.learning_rate`"):
+        check_same_config(job)

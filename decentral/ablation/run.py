@@ -35,7 +35,9 @@ from decentral.runners.resume import CHANGEABLE_ON_RESUME
 
 # May differ between the asked config and a run folder's: what `train --resume` may change (the budget, how the
 # run is logged and saved, env worker processes), nothing that changes what is learned.
-IGNORED_KEYS = set(CHANGEABLE_ON_RESUME)
+# What a run folder's config may differ in and still be reused or resumed: what `train --resume` may change, and
+# `run.name`, which only names the default run folder (an ablation always gives the folder).
+IGNORED_KEYS = set(CHANGEABLE_ON_RESUME) | {"run.name"}
 
 
 def run_dir_for(out: Path, variant: str, seed: int) -> Path:
