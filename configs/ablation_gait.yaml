@@ -1,5 +1,5 @@
 # The coordination question on the gait (issue 21, item 4): the gait-alternation run (configs/gait_alternation.yaml:
-# the default controller with the limit penalty and the crossing bonus), the same without its coordination
+# the default controller with the limit, crossing and offset terms), the same without its coordination
 # network, and per-joint MLPs; the same seeds for every variant, compared on the return and the gait measures
 # (`benchmarks/learning.py --runs ...` evaluates best.pt on fresh seeds). Run:
 #   decentral ablate --config configs/ablation_gait.yaml

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from envs.joint_walker import AGENTS, JointWalkerVecEnv, RewardWeights, parallel_env
-from envs.joint_walker.gait_terms import HipCrossingTracker, at_limit, joint_limits
+from envs.joint_walker.gait_terms import OFFSET_STEPS, HipCrossingTracker, HipOffsetTracker, at_limit, joint_limits
 from envs.joint_walker.spec import JOINT_ANGLE
 
-GAIT = RewardWeights(native=1.0, limit=0.3, alternation=2.0)
+GAIT = RewardWeights(native=1.0, limit=0.3, alternation=2.0, offset=0.5)
 
 
 def hip_rows(differences):
@@ -34,6 +34,20 @@ def test_crossings_restart_with_each_episode():
     tracker.reset(hip_rows([-0.5, -0.5]))
     tracker.reset(hip_rows([0.0, 0.0]), envs=np.array([True, False]))  # env 0 starts a new episode in the band
     assert tracker.step(hip_rows([0.5, 0.5])).tolist() == [0.0, 1.0]  # env 0 had no side yet
+
+
+def test_the_offset_is_the_gap_of_a_front_leg_that_stays_in_front_and_small_for_alternating_legs():
+    steps = np.arange(300)
+    front = 0.6 + 0.3 * np.sin(2 * np.pi * steps / 30)  # both hips swing, hip_0 always 0.6 rad ahead on average
+    alternating = 0.6 * np.sin(2 * np.pi * steps / 30)  # the hips pass each other twice a stride
+    tracker = HipOffsetTracker(2)
+    tracker.reset(hip_rows([front[0], alternating[0]]))
+    offsets = np.array([tracker.step(hip_rows([f, a])) for f, a in zip(front[1:], alternating[1:])])
+    steady = offsets[3 * OFFSET_STEPS:]
+    assert steady[:, 0] == pytest.approx(0.6, abs=0.1) and (steady[:, 1] < 0.1).all()
+    assert steady[:, 0].min() > 5 * steady[:, 1].max()
+    tracker.reset(hip_rows([0.0, 0.0]), envs=np.array([True, False]))  # env 0 starts a new episode
+    assert tracker.mean[0] == 0.0 and tracker.mean[1] != 0.0
 
 
 def test_at_limit_uses_the_walkers_limits():
@@ -73,8 +87,11 @@ def test_both_env_paths_give_the_same_gait_rewards():
     native = np.array([[[info[a]["reward_native"] for a in AGENTS] for info in step] for step in infos])
     limit = np.array([[[info[a]["reward_at_limit"] for a in AGENTS] for info in step] for step in infos])
     alternation = np.array([[info["hip_0"]["reward_alternation"] for info in step] for step in infos])
-    np.testing.assert_allclose(par, native - 0.3 * limit + 2.0 * alternation[..., None], rtol=1e-9, atol=1e-9)
+    offset = np.array([[info["hip_0"]["reward_offset"] for info in step] for step in infos])
+    expected = native - 0.3 * limit + (2.0 * alternation - 0.5 * offset)[..., None]
+    np.testing.assert_allclose(par, expected, rtol=1e-9, atol=1e-9)
     assert limit.sum() > 0 and alternation.sum() > 0  # random torques hit the limits and alternate sometimes
+    assert (offset > 0).all()
 
 
 def test_gait_terms_off_leave_the_rewards_as_they_were():

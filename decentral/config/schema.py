@@ -155,6 +155,9 @@ class RewardConfig:
     alternation: float = 0.0
     """Gait term: shared bonus each time the hips pass each other (hip_0 - hip_1 changes side by more than
     0.25 rad), which a limping walker never does."""
+    offset: float = 0.0
+    """Gait term: shared penalty per step of the hips' running offset, |moving average of hip_0 - hip_1| over
+    about a second (rad): a walk whose front leg stays in front pays it at every step, an alternating one ~0."""
 
 
 @dataclass

@@ -155,6 +155,7 @@ RANGES: dict[str, tuple[typing.Callable[[float], bool], str]] = {
     "ppo.init_noise_std": (lambda v: 0 < v < math.inf, "a finite number > 0"),
     "reward.limit": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a penalty weight)"),
     "reward.alternation": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a bonus weight)"),
+    "reward.offset": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a penalty weight)"),
     "ppo.mirror_loss_coef": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
 }
 

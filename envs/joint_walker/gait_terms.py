@@ -1,13 +1,21 @@
-"""Gait terms of the reward, off by default: a per-joint penalty for leaning on a joint limit and a shared bonus
-each time the legs pass each other.
+"""Gait terms of the reward, off by default: a per-joint penalty for leaning on a joint limit, a shared bonus
+each time the legs pass each other, and a shared penalty for the hips' running offset.
 
 Every walker this project trained on the native reward limps: one hip sits at its joint limit for the whole
 episode and the other leg does the stepping, so the legs never pass each other (the limping leg may still tap
-the ground, so alternating touch-downs would not tell the limp from a walk). These two terms price exactly
-that (`RewardWeights.limit`, `RewardWeights.alternation`)::
+the ground, so alternating touch-downs would not tell the limp from a walk). These terms price exactly
+that (`RewardWeights.limit`, `RewardWeights.alternation`, `RewardWeights.offset`)::
 
     r_i += - w_limit * 1[joint j(i) within LIMIT_MARGIN of a limit]       (per agent: its own joint)
          + w_alternation * 1[the hips passed each other at this step]    (shared)
+         - w_offset * |moving average of hip_0 - hip_1|                  (shared)
+
+The limit penalty unpins the hips, but the walkers it trained then swing both hips around a forward and a
+backward mean, the front leg always in front, and a crossing bonus is too rare an event to move them out of
+that gait (issue 21). The offset term prices the gap between the two means at every step: an exponential
+moving average of hip_0 - hip_1 over about OFFSET_STEPS steps (one second, a stride or more), whose magnitude is
+~0 for legs that swing around the same mean and the gap for a front leg that stays in front
+(`HipOffsetTracker`).
 
 The hips pass each other when hip_0 - hip_1 goes from below -CROSSING_BAND to above +CROSSING_BAND or back (the
 band keeps a jitter around equal angles from earning anything); `HipCrossingTracker` remembers each
@@ -55,6 +63,35 @@ def at_limit(angles: np.ndarray, margin: float = LIMIT_MARGIN) -> np.ndarray:
 
 
 CROSSING_BAND = 0.25  # rad
+
+
+OFFSET_STEPS = 50  # steps (1 s at the walker's 50 Hz)
+
+
+class HipOffsetTracker:
+    """Per environment: an exponential moving average of hip_0 - hip_1 (rad), smoothing factor 1 / OFFSET_STEPS,
+    started at each episode's first observation."""
+
+    def __init__(self, num_envs: int) -> None:
+        self.mean = np.zeros(num_envs, dtype=np.float64)
+
+    @staticmethod
+    def _difference(obs: np.ndarray) -> np.ndarray:
+        obs = np.asarray(obs, dtype=np.float64)
+        return obs[:, JOINT_ANGLE[0]] - obs[:, JOINT_ANGLE[2]]
+
+    def reset(self, obs: np.ndarray, envs: np.ndarray | None = None) -> None:
+        """Start new episodes from their first observations (all envs, or those where `envs` is True)."""
+        difference = self._difference(obs)
+        if envs is None:
+            self.mean[:] = difference
+        else:
+            self.mean[envs] = difference[envs]
+
+    def step(self, obs: np.ndarray) -> np.ndarray:
+        """|running mean of hip_0 - hip_1| per environment after the step to observation `obs` (rad)."""
+        self.mean += (self._difference(obs) - self.mean) / OFFSET_STEPS
+        return np.abs(self.mean)
 
 
 class HipCrossingTracker:

@@ -105,6 +105,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         self._obs = np.zeros(24, dtype=np.float32)
         self._steps = 0
         self._alternation = gait_terms.HipCrossingTracker(1)
+        self._offset = gait_terms.HipOffsetTracker(1)
         self.state_space = self.spec.state_space
         self._display_checked = False
 
@@ -155,6 +156,7 @@ class JointWalkerParallelEnv(ParallelEnv):
             _warn_if_no_display()
         self._steps = 0
         self._alternation.reset(self._obs[None])
+        self._offset.reset(self._obs[None])
         self.agents = list(self.possible_agents)
         infos = {a: {"phase": 0.0} for a in self.agents}
         if "body" in reset_info:
@@ -202,11 +204,13 @@ class JointWalkerParallelEnv(ParallelEnv):
         if self._table.gait:  # off by default: the rewards above are then exactly the native / eq. 1-2 terms
             limit = gait_terms.at_limit(obs[JOINT_ANGLE])
             alternation = self._alternation.step(obs[None])
-            gait = R.gait_rewards(self._table, limit, alternation[0])
+            offset = self._offset.step(obs[None])
+            gait = R.gait_rewards(self._table, limit, alternation[0], offset[0])
             for i, a in enumerate(AGENTS):
                 rewards[a] += float(gait[i])
                 infos[a]["reward_at_limit"] = float(limit[i])
                 infos[a]["reward_alternation"] = float(alternation[0])
+                infos[a]["reward_offset"] = float(offset[0])
         if terminated or truncated:
             self.agents = []
         return observations, rewards, terminations, truncations, infos

@@ -5,7 +5,7 @@ For agent ``i`` (its own joint ``j(i)``), at every step::
     r_i = w_native * r_native
         + w_goal * r_G
         + w_imitation * (w_pose * r_P,i + w_velocity * r_V,i)
-        - w_limit * L_i + w_alternation * A          (gait terms, off by default)
+        - w_limit * L_i + w_alternation * A - w_offset * O   (gait terms, off by default)
 
     r_native = BipedalWalker's own reward (shared, undivided: with w_native = 1
                every agent's return equals the single-agent gym return)
@@ -14,6 +14,7 @@ For agent ``i`` (its own joint ``j(i)``), at every step::
     r_V,i    = exp(-1.5 * (dth - dth_ref)^2)                               (eq. 1, joint j(i))
     L_i      = 1 if joint j(i) is within 0.05 rad of a joint limit, else 0
     A        = 1 at the step the hips pass each other (hip_0 - hip_1 changes side), else 0
+    O        = |moving average of hip_0 - hip_1| (rad): the hips' running offset
                (:mod:`envs.joint_walker.gait_terms`)
 
 All quantities are in gym observation units: ``v_x`` is observation entry 2,
@@ -55,6 +56,7 @@ class RewardWeights:
     velocity: float = 0.3
     limit: float = 0.0
     alternation: float = 0.0
+    offset: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -118,7 +120,7 @@ def resolve_weights(
 class WeightTable:
     """Per-agent weights as arrays in AGENTS order, pre-multiplied for the hot path."""
 
-    __slots__ = ("native", "goal", "pose", "velocity", "limit", "alternation", "gait", "weights", "rows")
+    __slots__ = ("native", "goal", "pose", "velocity", "limit", "alternation", "offset", "gait", "weights", "rows")
 
     def __init__(self, weights: Mapping[str, RewardWeights]):
         self.weights = dict(weights)
@@ -130,7 +132,8 @@ class WeightTable:
         self.velocity = np.array([x.imitation * x.velocity for x in w])
         self.limit = np.array([x.limit for x in w])
         self.alternation = np.array([x.alternation for x in w])
-        self.gait = bool(self.limit.any() or self.alternation.any())
+        self.offset = np.array([x.offset for x in w])
+        self.gait = bool(self.limit.any() or self.alternation.any() or self.offset.any())
         """Whether any gait term is on (off: the rewards are computed exactly as without them)."""
         # The same numbers as Python floats, one (native, goal, pose, velocity) row per agent,
         # for the single-environment path.
@@ -170,10 +173,12 @@ def combine(
     return table.native * native + table.goal * goal + table.pose * pose + table.velocity * velocity
 
 
-def gait_rewards(table: WeightTable, limit: np.ndarray, alternation: np.ndarray) -> np.ndarray:
-    """The gait terms ``(..., 4)``: ``-w_limit * L_i + w_alternation * A`` from per-joint ``limit`` ``(..., 4)`` and
-    shared ``alternation`` ``(...)`` (:mod:`envs.joint_walker.gait_terms`)."""
-    return -table.limit * limit + table.alternation * np.asarray(alternation, dtype=np.float64)[..., None]
+def gait_rewards(table: WeightTable, limit: np.ndarray, alternation: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """The gait terms ``(..., 4)``: ``-w_limit * L_i + w_alternation * A - w_offset * O`` from per-joint ``limit``
+    ``(..., 4)`` and shared ``alternation`` and ``offset`` ``(...)`` (:mod:`envs.joint_walker.gait_terms`)."""
+    shared = (table.alternation * np.asarray(alternation, dtype=np.float64)[..., None]
+              - table.offset * np.asarray(offset, dtype=np.float64)[..., None])
+    return -table.limit * limit + shared
 
 
 _JOINT_ANGLE = tuple(JOINT_ANGLE.tolist())

@@ -237,6 +237,7 @@ class JointWalkerVecEnv:
         self._table = R.WeightTable(self._weights)
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
         self._alternation = gait_terms.HipCrossingTracker(self.num_envs)
+        self._offset = gait_terms.HipOffsetTracker(self.num_envs)
         self._needs_reset = True
         self._seeded = False
         self.body_ranges = resolve_body_ranges(body)
@@ -292,6 +293,7 @@ class JointWalkerVecEnv:
         self._steps[:] = 0
         self._obs = obs
         self._alternation.reset(obs)
+        self._offset.reset(obs)
         self._needs_reset = False
         return self.spec.split_observation(obs), self.spec.build_state(obs, self.reference.phase(self._steps))
 
@@ -323,11 +325,13 @@ class JointWalkerVecEnv:
         if self._table.gait:  # off by default: the rewards are then exactly the native / eq. 1-2 terms
             limit = gait_terms.at_limit(stepped[:, JOINT_ANGLE])
             alternation = self._alternation.step(stepped)
-            rewards = rewards + R.gait_rewards(self._table, limit, alternation)
-            gait_infos = {"reward_at_limit": limit, "reward_alternation": alternation}
+            offset = self._offset.step(stepped)
+            rewards = rewards + R.gait_rewards(self._table, limit, alternation, offset)
+            gait_infos = {"reward_at_limit": limit, "reward_alternation": alternation, "reward_offset": offset}
         finished = terminated | truncated
         if finished.any():
             self._alternation.reset(next_obs, finished)
+            self._offset.reset(next_obs, finished)
         rewards = rewards.astype(np.float32)
 
         self._steps = next_steps
