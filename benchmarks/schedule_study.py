@@ -3,14 +3,16 @@
     python benchmarks/schedule_study.py [--config configs/ablation_schedule.yaml] [--runs runs/ablation_schedule]
                                         [--episodes 5] [--out benchmarks/results/ablation_schedule]
                                         [--seeds N] [--budget STEPS] [--variants NAME ...]
+                                        [--checkpoint best|latest] [--seed 12345]
 
 For the finished runs of the ablation (`decentral ablate --config CONFIG`, run folders RUNS/<variant>/seed_<s>):
 
 1. the ablation's own tables and learning-curve figure (`decentral.ablation.aggregate`, the first variant as the
    reference, dashed lines where a schedule phase starts): ablation.md / .csv / .png, on the native return that
    the training logs (mean of the last 100 training episodes);
-2. the final checkpoint of every run evaluated over `--episodes` deterministic episodes (seeds 12345 + i, as
-   `decentral evaluate`): native BipedalWalker return, distance walked, falls, and the per-joint imitation score
+2. a checkpoint of every run evaluated over `--episodes` deterministic episodes on seeds `--seed` + i (default
+   12345 + i, as `decentral evaluate`): `--checkpoint` best / latest, by default `decentral evaluate`'s (best.pt
+   where a run has one, else the final checkpoint). Native BipedalWalker return, distance walked, falls, and the per-joint imitation score
    (mean r_P and r_V of report eq. 1 per joint over each episode), and the gait measures
    (`decentral.evaluation.gait`: per-joint swing amplitude, the largest time at a joint limit, the hip-hip phase
    difference and its resultant, the symmetry index, alternating or not); per variant the mean over seeds with its
@@ -53,6 +55,7 @@ GAIT_FIGURES = {  # gait columns (decentral.evaluation.gait.flat_gait) with a li
     "at_limit.max": ("largest time at a joint limit", "welch"),
     "hip_phase_R": ("hip phase resultant", "welch"),
     "symmetry": ("symmetry index", "welch"),
+    "hip_cross_hz": ("hips pass each other (per s)", "welch"),
     "alternating": ("alternating (fraction of runs)", "permutation"),
 }
 FIGURES = {  # column -> (label, test of its p-value), as decentral.ablation.aggregate.FIGURES
@@ -65,9 +68,9 @@ FIGURES = {  # column -> (label, test of its p-value), as decentral.ablation.agg
 }
 
 
-def evaluate_run(ref: RunRef, episodes: int) -> dict:
-    policy = load_trained_policy(ref.run_dir, None)
-    summary = summarise([run_episode(policy, seed=12345 + i) for i in range(episodes)])
+def evaluate_run(ref: RunRef, episodes: int, checkpoint: str | None = None, seed: int = 12345) -> dict:
+    policy = load_trained_policy(ref.run_dir, checkpoint)
+    summary = summarise([run_episode(policy, seed=seed + i) for i in range(episodes)])
     row = {"variant": ref.variant, "seed": ref.seed, "iteration": policy.iteration,
            "eval_return": summary["mean_return"], "distance": summary["mean_distance"],
            "fall_rate": summary["falls"] / summary["episodes"], "episodes": summary["episodes"]}
@@ -89,10 +92,11 @@ def gait_markdown(variants: pd.DataFrame, per_run: pd.DataFrame) -> list[str]:
              "swing = 5th-95th percentile range of the angle; at limit = the largest fraction of steps a joint "
              "spends within 0.05 rad of a limit; hip phase = circular mean over seeds of hip_0's minus hip_1's "
              "Hilbert phase (pi = alternating), R = its mean resultant length; symmetry index 0 = symmetric; "
-             "alternating = runs meeting issue 21's goal (both hips swing >= 0.5 rad, phase within pi +- pi/4 "
-             "with R >= 0.6, no joint at a limit > 20% of the time).", "",
+             "hips pass = how often per second the hips pass each other; alternating = runs meeting issue 21's "
+             "criteria (both hips swing >= 0.5 rad, phase within pi +- pi/4 with R >= 0.6, no joint at a limit "
+             "> 20% of the time, the hips pass each other >= 0.5 times per second).", "",
              "| variant | swing hip_0 | swing hip_1 | swing knee_0 | swing knee_1 | at limit | hip phase (rad) | R | "
-             "symmetry | alternating |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "symmetry | hips pass (per s) | alternating |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for _, v in variants.iterrows():
         phases = per_run.loc[per_run["variant"] == v["variant"], "hip_phase"].dropna()
         phase = f"{circular_mean(phases.to_numpy())[0]:.2f}" if len(phases) else "n/a"
@@ -100,7 +104,7 @@ def gait_markdown(variants: pd.DataFrame, per_run: pd.DataFrame) -> list[str]:
         cells = [_cell(v[f"{c}_mean"], v[f"{c}_ci95_low"], v[f"{c}_ci95_high"], 2)
                  for c in ("swing.hip_0", "swing.hip_1", "swing.knee_0", "swing.knee_1", "at_limit.max")]
         cells += [phase] + [_cell(v[f"{c}_mean"], v[f"{c}_ci95_low"], v[f"{c}_ci95_high"], 2)
-                            for c in ("hip_phase_R", "symmetry")]
+                            for c in ("hip_phase_R", "symmetry", "hip_cross_hz")]
         lines.append(f"| {v['variant']} | " + " | ".join(cells) + f" | {int(runs.sum())} of {len(runs)} |")
     return lines
 
@@ -189,6 +193,9 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=None, help="as `decentral ablate --seeds`")
     parser.add_argument("--budget", type=int, default=None, help="as `decentral ablate --budget`")
     parser.add_argument("--variants", nargs="+", default=None, help="as `decentral ablate --variants`")
+    parser.add_argument("--checkpoint", choices=("best", "latest"), default=None,
+                        help="which checkpoint to evaluate (default: best.pt where a run has one, else the latest)")
+    parser.add_argument("--seed", type=int, default=12345, help="seed of the first evaluation episode")
     args = parser.parse_args()
     spec = load_ablation(args.config, seeds=args.seeds, budget=args.budget, variants=args.variants)
     iterations = spec.iterations(spec.config(next(iter(spec.variants)), 0))
@@ -203,7 +210,7 @@ def main() -> None:
     rows = []
     for refs in runs.values():
         for ref in refs:
-            rows.append(evaluate_run(ref, args.episodes))
+            rows.append(evaluate_run(ref, args.episodes, args.checkpoint, args.seed))
             print(f"evaluated {ref.variant} seed {ref.seed}: native return {rows[-1]['eval_return']:.1f}, "
                   f"distance {rows[-1]['distance']:.1f}, falls {rows[-1]['fall_rate']:.2f}, alternating "
                   f"{bool(rows[-1]['alternating'])}", flush=True)
@@ -213,8 +220,11 @@ def main() -> None:
     atomic_write_text(args.out / "evaluation_runs.csv", per_run.to_csv(index=False))
     atomic_write_text(args.out / "evaluation.csv", variants.to_csv(index=False))
     atomic_write_text(args.out / "evaluation_vs_reference.csv", comparisons.to_csv(index=False))
-    eval_header = (f"Final checkpoints, {args.episodes} deterministic episodes each (seeds 12345-{12345 + args.episodes - 1}); "
-                   f"made by `python benchmarks/schedule_study.py --episodes {args.episodes}`.")
+    which = {"best": "best.pt of each run", "latest": "Final checkpoints",
+             None: "best.pt where a run has one, else its final checkpoint"}[args.checkpoint]
+    command = " ".join(sys.argv[1:]) or f"--episodes {args.episodes}"
+    eval_header = (f"{which}, {args.episodes} deterministic episodes each (seeds {args.seed}-{args.seed + args.episodes - 1}); "
+                   f"made by `python benchmarks/schedule_study.py {command}`.")
     atomic_write_text(args.out / "evaluation.md", to_markdown(variants, comparisons, reference, eval_header, per_run))
     imitation_figure(variants, args.out / "imitation.png")
     shaped_return_figure(runs, args.out / "shaped_returns.png")
