@@ -78,7 +78,9 @@ def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dic
     cache = run_dir / "fresh_eval" / (f"{policy.checkpoint.stem}_{policy.iteration}_{seed}_{episodes}"
                                       f"_gait{GAIT_CRITERIA_VERSION}.json")  # older criteria: evaluated again
     if cache.is_file():
-        return json.loads(cache.read_text())
+        cached = json.loads(cache.read_text())
+        if "hip_offset" in cached:  # older caches lack the measures added since: evaluated again
+            return cached
     summary = summarise([run_episode(policy, seed=seed + i) for i in range(episodes)])
     result = {"checkpoint": policy.checkpoint.name, "iteration": policy.iteration, "seed": seed,
               "episodes": episodes, "mean_return": summary["mean_return"], "std_return": summary["std_return"],
@@ -111,7 +113,8 @@ def per_run(label: str, run_dir: Path, at: list[int], threshold: float, fresh_ep
             row.update({f"fresh_{which}.{key}": value for key, value in fresh.items()
                         if key in ("iteration", "mean_return", "std_return", "falls", "mean_distance",
                                    "alternating", "alternating_episodes", "swing.hip_0", "swing.hip_1", "hip_phase",
-                                   "hip_phase_R", "at_limit.max", "hip_cross_hz", "episodes", "seed")})
+                                   "hip_phase_R", "at_limit.max", "hip_cross_hz", "hip_offset", "episodes",
+                                   "seed")})
     return row
 
 
@@ -143,7 +146,7 @@ def evaluation_markdown(table: pd.DataFrame, threshold: float) -> str:
             f"env steps to an evaluation >= {threshold:g}"]
     if fresh:
         head += ["best.pt, fresh: return ± sd (falls)", "end, fresh: return ± sd (falls)",
-                 "best.pt, fresh: hip swings / phase (R) / at limit / hips pass (Hz)",
+                 "best.pt, fresh: hip swings / phase (R) / at limit / hips pass (Hz) / hip_0 - hip_1",
                  "best.pt, fresh: alternating (episodes)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for _, r in table.iterrows():
@@ -160,7 +163,8 @@ def evaluation_markdown(table: pd.DataFrame, threshold: float) -> str:
                              f"({int(r[f'fresh_{which}.falls'])}/{int(r[f'fresh_{which}.episodes'])})")
             cells.append(f"{_cell(r['fresh_best.swing.hip_0'], 2)}, {_cell(r['fresh_best.swing.hip_1'], 2)} rad / "
                          f"{_cell(r['fresh_best.hip_phase'], 2)} ({_cell(r['fresh_best.hip_phase_R'], 2)}) / "
-                         f"{_cell(r['fresh_best.at_limit.max'], 2)} / {_cell(r.get('fresh_best.hip_cross_hz', math.nan), 2)}")
+                         f"{_cell(r['fresh_best.at_limit.max'], 2)} / {_cell(r.get('fresh_best.hip_cross_hz', math.nan), 2)}"
+                         f" / {_cell(r.get('fresh_best.hip_offset', math.nan), 2)} rad")
             cells.append(f"{'yes' if r['fresh_best.alternating'] else 'no'} "
                          f"({int(r['fresh_best.alternating_episodes'])}/{int(r['fresh_best.episodes'])})")
         lines.append("| " + " | ".join(cells) + " |")
@@ -174,7 +178,8 @@ def evaluation_markdown(table: pd.DataFrame, threshold: float) -> str:
                  f"({int(r['fresh_best.seed'])} + i), mean ± sample std, (falls/episodes); gait on those episodes: "
                  "5-95% swing range of each hip, hip-hip phase difference (circular mean, rad; pi = alternating) "
                  "and its resultant R, the largest fraction of steps any joint spends within 0.05 rad of a limit, "
-                 "and how often per second the hips pass each other; alternating: the summary meets issue 21's "
+                 "how often per second the hips pass each other, and the mean of hip_0 - hip_1 (the gap between the "
+                 "hips' mean angles); alternating: the summary meets issue 21's "
                  "criteria (both hips swing >= 0.5 rad, phase within pi +- pi/4 with R >= 0.6, no joint at a limit "
                  "> 20% of steps, the hips pass each other >= 0.5 times per second), and in how many episodes "
                  "alone.")

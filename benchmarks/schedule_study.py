@@ -56,6 +56,7 @@ GAIT_FIGURES = {  # gait columns (decentral.evaluation.gait.flat_gait) with a li
     "hip_phase_R": ("hip phase resultant", "welch"),
     "symmetry": ("symmetry index", "welch"),
     "hip_cross_hz": ("hips pass each other (per s)", "welch"),
+    "hip_offset": ("mean hip_0 - hip_1 (rad)", "welch"),
     "alternating": ("alternating (fraction of runs)", "permutation"),
 }
 FIGURES = {  # column -> (label, test of its p-value), as decentral.ablation.aggregate.FIGURES
@@ -92,11 +93,13 @@ def gait_markdown(variants: pd.DataFrame, per_run: pd.DataFrame) -> list[str]:
              "swing = 5th-95th percentile range of the angle; at limit = the largest fraction of steps a joint "
              "spends within 0.05 rad of a limit; hip phase = circular mean over seeds of hip_0's minus hip_1's "
              "Hilbert phase (pi = alternating), R = its mean resultant length; symmetry index 0 = symmetric; "
-             "hips pass = how often per second the hips pass each other; alternating = runs meeting issue 21's "
+             "hips pass = how often per second the hips pass each other; mean hip_0 - hip_1 = the gap between "
+             "the hips' mean angles; alternating = runs meeting issue 21's "
              "criteria (both hips swing >= 0.5 rad, phase within pi +- pi/4 with R >= 0.6, no joint at a limit "
              "> 20% of the time, the hips pass each other >= 0.5 times per second).", "",
              "| variant | swing hip_0 | swing hip_1 | swing knee_0 | swing knee_1 | at limit | hip phase (rad) | R | "
-             "symmetry | hips pass (per s) | alternating |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "symmetry | hips pass (per s) | mean hip_0 - hip_1 (rad) | alternating |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for _, v in variants.iterrows():
         phases = per_run.loc[per_run["variant"] == v["variant"], "hip_phase"].dropna()
         phase = f"{circular_mean(phases.to_numpy())[0]:.2f}" if len(phases) else "n/a"
@@ -104,7 +107,7 @@ def gait_markdown(variants: pd.DataFrame, per_run: pd.DataFrame) -> list[str]:
         cells = [_cell(v[f"{c}_mean"], v[f"{c}_ci95_low"], v[f"{c}_ci95_high"], 2)
                  for c in ("swing.hip_0", "swing.hip_1", "swing.knee_0", "swing.knee_1", "at_limit.max")]
         cells += [phase] + [_cell(v[f"{c}_mean"], v[f"{c}_ci95_low"], v[f"{c}_ci95_high"], 2)
-                            for c in ("hip_phase_R", "symmetry", "hip_cross_hz")]
+                            for c in ("hip_phase_R", "symmetry", "hip_cross_hz", "hip_offset")]
         lines.append(f"| {v['variant']} | " + " | ".join(cells) + f" | {int(runs.sum())} of {len(runs)} |")
     return lines
 

@@ -56,6 +56,9 @@ def test_legs_passing_each_other_are_counted_and_one_leg_always_ahead_is_not():
     assert ahead["hip_crossings_hz"] == 0.0
     assert ahead["hip_phase_difference"] == pytest.approx(np.pi, abs=0.05)  # the phase alone cannot tell them apart
     assert gait.flat_gait(gait.summarise_gait([walking, ahead]))["hip_cross_hz"] == pytest.approx(1.25, abs=0.05)
+    # hip_offset measures that gap: 1 rad ahead, against ~0 for hips swinging around the same angle.
+    assert ahead["hip_offset"] == pytest.approx(1.0, abs=0.02) and abs(walking["hip_offset"]) < 0.02
+    assert gait.flat_gait(gait.summarise_gait([walking, ahead]))["hip_offset"] == pytest.approx(0.5, abs=0.02)
 
 
 @pytest.mark.parametrize("n", [1, 2, 17, 64, 301])

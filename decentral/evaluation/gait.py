@@ -17,6 +17,8 @@ dropped as the start-up transient (the walker drops onto the ground and gets goi
 - how often the legs pass each other: `hip_crossings_hz`, the hip_0 - hip_1 difference going from below
   -`CROSSING_BAND` (0.25 rad) to above +`CROSSING_BAND` or back, per second (the gait reward's crossing,
   `envs.joint_walker.gait_terms`): a walker whose hips swing in anti-phase but with one always ahead scores 0;
+- how far apart the hips swing: `hip_offset`, the mean of hip_0 - hip_1 (rad, signed): ~0 for legs that swing
+  around the same angle, the gap for a front leg that stays in front;
 - a left/right symmetry index per measure, |x_0 - x_1| / (|x_0| + |x_1|) in [0, 1] (0 = both legs equal, 1 =
   one leg's value is 0; 0 when both are 0), of the hip swing, the knee swing and the duty factor, and their mean.
 
@@ -57,6 +59,7 @@ GAIT_KIND = (
     "circular mean of hip_0's minus hip_1's Hilbert phase, in [0, 2 pi) rad (pi = anti-phase), "
     "hip_phase_resultant = its mean resultant length (1 = constant difference); hip_crossings_hz = times per "
     "second hip_0 - hip_1 goes from below -0.25 rad to above +0.25 rad or back (the legs passing each other); "
+    "hip_offset = mean of hip_0 - hip_1 (rad; ~0 when both hips swing around the same angle); "
     "symmetry_index = |x_0 - x_1| / "
     "(|x_0| + |x_1|) per leg pair (0 = symmetric, 1 = one leg's value is 0) for hip swing, knee swing and duty "
     "factor, and their mean. Over episodes: the mean of each measure, the circular mean of the phase differences; "
@@ -173,9 +176,10 @@ def episode_gait(joint_angles: np.ndarray, contacts: np.ndarray, fps: float = FP
     else:
         phase, resultant = None, None
     crossings_hz = hip_crossings(angles[:, HIPS[0]], angles[:, HIPS[1]]) * fps / len(angles) if len(angles) else 0.0
+    offset = float(np.mean(angles[:, HIPS[0]] - angles[:, HIPS[1]])) if len(angles) else 0.0
     return {"steady_from_step": steady.start, "steady_steps": len(angles), "joints": joints, "legs": legs,
             "hip_phase_difference": phase, "hip_phase_resultant": resultant, "hip_crossings_hz": crossings_hz,
-            "symmetry_index": _symmetry(joints, legs)}
+            "hip_offset": offset, "symmetry_index": _symmetry(joints, legs)}
 
 
 def _symmetry(joints: dict, legs: dict) -> dict[str, float]:
@@ -205,6 +209,7 @@ def summarise_gait(per_episode: list[dict]) -> dict:
         "symmetry_index": {name: mean([g["symmetry_index"][name] for g in per_episode])
                            for name in per_episode[0]["symmetry_index"]},
         "hip_crossings_hz": mean([g.get("hip_crossings_hz", math.nan) for g in per_episode]),
+        "hip_offset": mean([g.get("hip_offset", math.nan) for g in per_episode]),
     }
     phased = [g for g in per_episode if g["hip_phase_difference"] is not None]
     summary["hip_phase_difference"] = circular_mean([g["hip_phase_difference"] for g in phased])[0] if phased else None
@@ -277,6 +282,7 @@ def flat_gait(gait: dict) -> dict[str, float]:
     row["hip_phase_R"] = math.nan if gait["hip_phase_resultant"] is None else gait["hip_phase_resultant"]
     row["symmetry"] = gait["symmetry_index"]["mean"]
     row["hip_cross_hz"] = gait.get("hip_crossings_hz", math.nan)
+    row["hip_offset"] = gait.get("hip_offset", math.nan)
     row["alternating"] = float(is_alternating(gait)["alternating"])
     return row
 
