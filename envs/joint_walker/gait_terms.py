@@ -68,6 +68,20 @@ CROSSING_BAND = 0.25  # rad
 OFFSET_STEPS = 50  # steps (1 s at the walker's 50 Hz)
 
 
+def hip_difference(obs: np.ndarray) -> np.ndarray:
+    """hip_0 - hip_1 (rad) per environment, from observations with one row per env."""
+    obs = np.asarray(obs, dtype=np.float64)
+    return obs[:, JOINT_ANGLE[0]] - obs[:, JOINT_ANGLE[2]]
+
+
+def _restart(state: np.ndarray, start: np.ndarray, envs: np.ndarray | None) -> None:
+    """Set each new episode's `state` to its `start` value: all envs, or those where `envs` is True."""
+    if envs is None:
+        state[:] = start
+    else:
+        state[envs] = start[envs]
+
+
 class HipOffsetTracker:
     """Per environment: an exponential moving average of hip_0 - hip_1 (rad), smoothing factor 1 / OFFSET_STEPS,
     started at each episode's first observation."""
@@ -75,22 +89,13 @@ class HipOffsetTracker:
     def __init__(self, num_envs: int) -> None:
         self.mean = np.zeros(num_envs, dtype=np.float64)
 
-    @staticmethod
-    def _difference(obs: np.ndarray) -> np.ndarray:
-        obs = np.asarray(obs, dtype=np.float64)
-        return obs[:, JOINT_ANGLE[0]] - obs[:, JOINT_ANGLE[2]]
-
     def reset(self, obs: np.ndarray, envs: np.ndarray | None = None) -> None:
         """Start new episodes from their first observations (all envs, or those where `envs` is True)."""
-        difference = self._difference(obs)
-        if envs is None:
-            self.mean[:] = difference
-        else:
-            self.mean[envs] = difference[envs]
+        _restart(self.mean, hip_difference(obs), envs)
 
     def step(self, obs: np.ndarray) -> np.ndarray:
         """|running mean of hip_0 - hip_1| per environment after the step to observation `obs` (rad)."""
-        self.mean += (self._difference(obs) - self.mean) / OFFSET_STEPS
+        self.mean += (hip_difference(obs) - self.mean) / OFFSET_STEPS
         return np.abs(self.mean)
 
 
@@ -102,17 +107,12 @@ class HipCrossingTracker:
 
     @staticmethod
     def _side(obs: np.ndarray) -> np.ndarray:
-        obs = np.asarray(obs, dtype=np.float64)
-        difference = obs[:, JOINT_ANGLE[0]] - obs[:, JOINT_ANGLE[2]]  # hip_0 - hip_1
+        difference = hip_difference(obs)
         return np.where(difference > CROSSING_BAND, 1, np.where(difference < -CROSSING_BAND, -1, 0))
 
     def reset(self, obs: np.ndarray, envs: np.ndarray | None = None) -> None:
         """Start new episodes from their first observations (all envs, or those where `envs` is True)."""
-        side = self._side(obs)
-        if envs is None:
-            self.side[:] = side
-        else:
-            self.side[envs] = side[envs]
+        _restart(self.side, self._side(obs), envs)
 
     def step(self, obs: np.ndarray) -> np.ndarray:
         """1.0 per environment whose step (observation `obs`, one row per env) completes a crossing of the hips."""
