@@ -66,6 +66,11 @@ def train_settings(settings: list[str], seeds: int, budget: int, out: Path, jobs
 #: Issue 21's goal: best.pt's fresh evaluation alternates and returns at least this much.
 GOAL_RETURN = 280.0
 
+#: The figures of a fresh evaluation that the tables read (a cached evaluation lacking one is made again).
+FRESH_FIGURES = ("iteration", "mean_return", "std_return", "falls", "mean_distance", "alternating",
+                 "alternating_episodes", "swing.hip_0", "swing.hip_1", "hip_phase", "hip_phase_R", "at_limit.max",
+                 "hip_cross_hz", "hip_offset", "episodes", "seed")
+
 
 def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dict:
     """`decentral evaluate`'s figures of `which` (best / latest) on seeds seed..seed+episodes-1, cached in
@@ -79,7 +84,7 @@ def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dic
                                       f"_gait{GAIT_CRITERIA_VERSION}.json")  # older criteria: evaluated again
     if cache.is_file():
         cached = json.loads(cache.read_text())
-        if "hip_offset" in cached:  # older caches lack the measures added since: evaluated again
+        if set(FRESH_FIGURES) <= set(cached):  # an older cache lacks the measures added since: evaluated again
             return cached
     summary = summarise([run_episode(policy, seed=seed + i) for i in range(episodes)])
     result = {"checkpoint": policy.checkpoint.name, "iteration": policy.iteration, "seed": seed,
@@ -110,11 +115,7 @@ def per_run(label: str, run_dir: Path, at: list[int], threshold: float, fresh_ep
             if which == "best" and not (run_dir / "checkpoints" / "best.pt").is_file():
                 continue  # trained without evaluations: no best.pt to evaluate (evaluate would use the latest)
             fresh = fresh_evaluation(run_dir, which, fresh_episodes, fresh_seed)
-            row.update({f"fresh_{which}.{key}": value for key, value in fresh.items()
-                        if key in ("iteration", "mean_return", "std_return", "falls", "mean_distance",
-                                   "alternating", "alternating_episodes", "swing.hip_0", "swing.hip_1", "hip_phase",
-                                   "hip_phase_R", "at_limit.max", "hip_cross_hz", "hip_offset", "episodes",
-                                   "seed")})
+            row.update({f"fresh_{which}.{key}": fresh[key] for key in FRESH_FIGURES})
     return row
 
 

@@ -34,9 +34,8 @@ from decentral.runners.checkpoint import CHECKPOINT_RE, latest_checkpoint
 from decentral.runners.resume import CHANGEABLE_ON_RESUME
 
 # May differ between the asked config and a run folder's: what `train --resume` may change (the budget, how the
-# run is logged and saved, env worker processes), nothing that changes what is learned.
-# What a run folder's config may differ in and still be reused or resumed: what `train --resume` may change, and
-# `run.name`, which only names the default run folder (an ablation always gives the folder).
+# run is logged and saved, env worker processes), and `run.name`, which only names the default run folder (an
+# ablation always gives the folder); nothing that changes what is learned.
 IGNORED_KEYS = set(CHANGEABLE_ON_RESUME) | {"run.name"}
 
 

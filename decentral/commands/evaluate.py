@@ -76,7 +76,8 @@ def format_gait(gait: dict) -> list[str]:
     return [f"gait (steady part, mean over episodes): swing rad {swing}; time at limit {limit}; {legs}",
             f"hip-hip phase {phase(gait['hip_phase_difference'])} rad (pi = alternating), resultant "
             f"{phase(gait['hip_phase_resultant'])}, the hips pass each other {gait.get('hip_crossings_hz', 0.0):.2f} "
-            f"times/s, mean hip_0 - hip_1 {gait.get('hip_offset', math.nan):.2f} rad, symmetry index {gait['symmetry_index']['mean']:.2f} "
+            f"times/s, mean hip_0 - hip_1 {gait.get('hip_offset', math.nan):.2f} rad, symmetry index "
+            f"{gait['symmetry_index']['mean']:.2f} "
             f"(0 = symmetric); alternating: {verdict}"]
 
 

@@ -225,11 +225,11 @@ class DecentralRunner:
 
     def keep_if_best(self, evaluation: TrainingEvaluation) -> None:
         """Write `best.pt` when `evaluation` beats the best so far by `run.best_by` (ties keep the earlier one)."""
-        by = self.config.run.best_by
-        improved = self.best is None or best_key(evaluation.as_dict(), by) > best_key(self.best, by)
+        by, figures = self.config.run.best_by, evaluation.as_dict()
+        improved = self.best is None or best_key(figures, by) > best_key(self.best, by)
         if improved:
-            save_best_checkpoint(self.run_dir, self.checkpoint_payload(), evaluation.as_dict())
-            self.best = evaluation.as_dict()
+            save_best_checkpoint(self.run_dir, self.checkpoint_payload(), figures)
+            self.best = figures
         best = self.best
         tqdm.write(f"[after {evaluation.iteration} iterations] {evaluation.line()}; "
                    + ("new best (checkpoints/best.pt)" if improved else
