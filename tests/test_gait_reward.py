@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from envs.joint_walker import AGENTS, JointWalkerVecEnv, RewardWeights, parallel_env
-from envs.joint_walker.gait_terms import OFFSET_STEPS, HipCrossingTracker, HipOffsetTracker, at_limit, joint_limits
-from envs.joint_walker.spec import JOINT_ANGLE
+from envs.joint_walker.gait_terms import (OFFSET_STEPS, STRIDE_SPEED, HipCrossingTracker, HipOffsetTracker,
+                                          HipStrideTracker, at_limit, joint_limits)
+from envs.joint_walker.spec import HULL_VX, JOINT_ANGLE
 
-GAIT = RewardWeights(native=1.0, limit=0.3, alternation=2.0, offset=0.5)
+GAIT = RewardWeights(native=1.0, limit=0.3, alternation=2.0, offset=0.5, stride=0.7)
 
 
 def hip_rows(differences):
@@ -50,6 +51,35 @@ def test_the_offset_is_the_gap_of_a_front_leg_that_stays_in_front_and_small_for_
     assert tracker.mean[0] == 0.0 and tracker.mean[1] != 0.0
 
 
+def test_the_stride_pays_legs_that_take_turns_in_front_while_moving_forward():
+    steps = np.arange(400)
+    swing = 0.6 * np.sin(2 * np.pi * steps / 30)  # hip_0 - hip_1: each leg 0.6 rad in front in turn
+    signals = {  # name: (hip_0 - hip_1, forward speed in observation units)
+        "alternating": (swing, 2 * STRIDE_SPEED),  # full speed factor (capped at 1)
+        "slow": (swing, STRIDE_SPEED / 2),  # the same legs at half the speed that earns it all
+        "in place": (swing, 0.0),  # scissoring without moving forward
+        "front leg in front": (0.6 + 0.3 * np.sin(2 * np.pi * steps / 30), 2 * STRIDE_SPEED),
+        "in phase": (0.0 * swing, 2 * STRIDE_SPEED),
+    }
+    rows = []
+    for differences, speed in signals.values():
+        obs = hip_rows(differences)
+        obs[:, HULL_VX] = speed
+        rows.append(obs)
+    tracker = HipStrideTracker(len(signals))
+    tracker.reset(np.stack([r[0] for r in rows]))
+    strides = np.array([tracker.step(np.stack([r[t] for r in rows])) for t in steps[1:]])
+    steady = dict(zip(signals, strides[3 * OFFSET_STEPS:].T))
+    # Each leg's mean lead over the other for a sine of amplitude 0.6 rad is 0.6 / pi; the minimum of the two
+    # averages, each rippling with the stride, sits a little below it.
+    assert 0.8 * 0.6 / np.pi < steady["alternating"].mean() <= 0.6 / np.pi
+    assert steady["slow"] == pytest.approx(steady["alternating"] / 2)
+    assert (steady["in place"] == 0).all() and (steady["in phase"] == 0).all()
+    assert steady["front leg in front"].max() < 0.01 < steady["alternating"].min()
+    tracker.reset(np.stack([r[0] for r in rows]), envs=np.arange(len(signals)) == 0)  # env 0: a new episode
+    assert tracker.leads[0].tolist() == [0.0, 0.0] and tracker.leads[1].min() > 0
+
+
 def test_at_limit_uses_the_walkers_limits():
     lower, upper = joint_limits()
     assert lower.tolist() == pytest.approx([-0.8, -0.6, -0.8, -0.6]) and upper.tolist() == pytest.approx([1.1, 0.9, 1.1, 0.9])
@@ -88,10 +118,11 @@ def test_both_env_paths_give_the_same_gait_rewards():
     limit = np.array([[[info[a]["reward_at_limit"] for a in AGENTS] for info in step] for step in infos])
     alternation = np.array([[info["hip_0"]["reward_alternation"] for info in step] for step in infos])
     offset = np.array([[info["hip_0"]["reward_offset"] for info in step] for step in infos])
-    expected = native - 0.3 * limit + (2.0 * alternation - 0.5 * offset)[..., None]
+    stride = np.array([[info["hip_0"]["reward_stride"] for info in step] for step in infos])
+    expected = native - 0.3 * limit + (2.0 * alternation - 0.5 * offset + 0.7 * stride)[..., None]
     np.testing.assert_allclose(par, expected, rtol=1e-9, atol=1e-9)
     assert limit.sum() > 0 and alternation.sum() > 0  # random torques hit the limits and alternate sometimes
-    assert (offset > 0).all()
+    assert (offset > 0).all() and stride.sum() > 0
 
 
 def test_gait_terms_off_leave_the_rewards_as_they_were():

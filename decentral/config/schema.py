@@ -158,6 +158,11 @@ class RewardConfig:
     offset: float = 0.0
     """Gait term: shared penalty per step of the hips' running offset, |moving average of hip_0 - hip_1| over
     about a second (rad): a walk whose front leg stays in front pays it at every step, an alternating one ~0."""
+    stride: float = 0.0
+    """Gait term: shared reward per step for legs that take turns in front while the walker moves forward:
+    min(moving average of hip_0's lead over hip_1, of hip_1's lead over hip_0) over about a second (rad), times
+    the hull's forward speed as a fraction of 0.3 (observation units, capped at 1). ~0 for a front leg that stays
+    in front, for legs in phase, for standing and for legs scissored in place."""
 
 
 @dataclass

@@ -1,14 +1,16 @@
 """Gait terms of the reward, off by default: a per-joint penalty for leaning on a joint limit, a shared bonus
-each time the legs pass each other, and a shared penalty for the hips' running offset.
+each time the legs pass each other, a shared penalty for the hips' running offset, and a shared reward for legs
+that take turns in front while the walker moves forward.
 
 Every walker this project trained on the native reward limps: one hip sits at its joint limit for the whole
 episode and the other leg does the stepping, so the legs never pass each other (the limping leg may still tap
 the ground, so alternating touch-downs would not tell the limp from a walk). These terms price exactly
-that (`RewardWeights.limit`, `RewardWeights.alternation`, `RewardWeights.offset`)::
+that (`RewardWeights.limit`, `RewardWeights.alternation`, `RewardWeights.offset`, `RewardWeights.stride`)::
 
     r_i += - w_limit * 1[joint j(i) within LIMIT_MARGIN of a limit]       (per agent: its own joint)
          + w_alternation * 1[the hips passed each other at this step]    (shared)
          - w_offset * |moving average of hip_0 - hip_1|                  (shared)
+         + w_stride * min(lead_0, lead_1) * clip(v_x / STRIDE_SPEED, 0, 1)   (shared)
 
 The limit penalty unpins the hips, but the walkers it trained then swing both hips around a forward and a
 backward mean, the front leg always in front, and a crossing bonus is too rare an event to move them out of
@@ -16,6 +18,14 @@ that gait (issue 21). The offset term prices the gap between the two means at ev
 moving average of hip_0 - hip_1 over about OFFSET_STEPS steps (one second, a stride or more), whose magnitude is
 ~0 for legs that swing around the same mean and the gap for a front leg that stays in front
 (`HipOffsetTracker`).
+
+A strong offset penalty centres the legs, but the walkers it trained scissored them in place for the crossing
+bonus, or moved them into phase (no offset to pay); neither walks (issue 21). The stride term is dense where the
+crossing bonus is an event, and pays for what both lack: lead_0 and lead_1 are moving averages (over OFFSET_STEPS)
+of how far hip_0 is in front of hip_1 (max(hip_0 - hip_1, 0)) and how far hip_1 is in front of hip_0. Their
+minimum is ~0 for a front leg that stays in front, for legs in phase and for standing, and grows with the swing of
+legs that take turns in front; the factor on the hull's forward speed (observation entry 2, full from
+STRIDE_SPEED) takes it away from legs scissored in place (`HipStrideTracker`).
 
 The hips pass each other when hip_0 - hip_1 goes from below -CROSSING_BAND to above +CROSSING_BAND or back (the
 band keeps a jitter around equal angles from earning anything); `HipCrossingTracker` remembers each
@@ -28,7 +38,7 @@ import functools
 
 import numpy as np
 
-from .spec import JOINT_ANGLE, LEG_CONTACT
+from .spec import HULL_VX, JOINT_ANGLE, LEG_CONTACT
 
 LIMIT_MARGIN = 0.05  # rad
 
@@ -66,6 +76,11 @@ CROSSING_BAND = 0.25  # rad
 
 
 OFFSET_STEPS = 50  # steps (1 s at the walker's 50 Hz)
+
+# Observation entry 2 is 0.12 x the hull's speed in walker units per second: 0.3 is ~2.5 units/s, the pace of a
+# walker that covers the course (~84 units) in about two thirds of the 1,600-step limit; the walkers of this
+# project that return ~310 go at ~0.65.
+STRIDE_SPEED = 0.3
 
 
 def hip_difference(obs: np.ndarray) -> np.ndarray:
@@ -120,3 +135,26 @@ class HipCrossingTracker:
         crossed = (side != 0) & (self.side != 0) & (side != self.side)
         self.side = np.where(side != 0, side, self.side)
         return crossed.astype(np.float64)
+
+
+class HipStrideTracker:
+    """Per environment: moving averages (smoothing factor 1 / OFFSET_STEPS) of hip_0's lead over hip_1 and of
+    hip_1's lead over hip_0 (rad), started at each episode's first observation."""
+
+    def __init__(self, num_envs: int) -> None:
+        self.leads = np.zeros((num_envs, 2), dtype=np.float64)
+
+    @staticmethod
+    def _leads(obs: np.ndarray) -> np.ndarray:
+        difference = hip_difference(obs)
+        return np.stack([np.maximum(difference, 0.0), np.maximum(-difference, 0.0)], axis=1)
+
+    def reset(self, obs: np.ndarray, envs: np.ndarray | None = None) -> None:
+        """Start new episodes from their first observations (all envs, or those where `envs` is True)."""
+        _restart(self.leads, self._leads(obs), envs)
+
+    def step(self, obs: np.ndarray) -> np.ndarray:
+        """min(lead_0, lead_1) x clip(v_x / STRIDE_SPEED, 0, 1) per environment after the step to `obs` (rad)."""
+        self.leads += (self._leads(obs) - self.leads) / OFFSET_STEPS
+        forward = np.clip(np.asarray(obs, dtype=np.float64)[:, HULL_VX] / STRIDE_SPEED, 0.0, 1.0)
+        return self.leads.min(axis=1) * forward

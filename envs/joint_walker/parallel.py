@@ -106,6 +106,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         self._steps = 0
         self._alternation = gait_terms.HipCrossingTracker(1)
         self._offset = gait_terms.HipOffsetTracker(1)
+        self._stride = gait_terms.HipStrideTracker(1)
         self.state_space = self.spec.state_space
         self._display_checked = False
 
@@ -157,6 +158,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         self._steps = 0
         self._alternation.reset(self._obs[None])
         self._offset.reset(self._obs[None])
+        self._stride.reset(self._obs[None])
         self.agents = list(self.possible_agents)
         infos = {a: {"phase": 0.0} for a in self.agents}
         if "body" in reset_info:
@@ -205,12 +207,14 @@ class JointWalkerParallelEnv(ParallelEnv):
             limit = gait_terms.at_limit(obs[JOINT_ANGLE])
             alternation = self._alternation.step(obs[None])
             offset = self._offset.step(obs[None])
-            gait = R.gait_rewards(self._table, limit, alternation[0], offset[0])
+            stride = self._stride.step(obs[None])
+            gait = R.gait_rewards(self._table, limit, alternation[0], offset[0], stride[0])
             for i, a in enumerate(AGENTS):
                 rewards[a] += float(gait[i])
                 infos[a]["reward_at_limit"] = float(limit[i])
                 infos[a]["reward_alternation"] = float(alternation[0])
                 infos[a]["reward_offset"] = float(offset[0])
+                infos[a]["reward_stride"] = float(stride[0])
         if terminated or truncated:
             self.agents = []
         return observations, rewards, terminations, truncations, infos

@@ -5,7 +5,7 @@ For agent ``i`` (its own joint ``j(i)``), at every step::
     r_i = w_native * r_native
         + w_goal * r_G
         + w_imitation * (w_pose * r_P,i + w_velocity * r_V,i)
-        - w_limit * L_i + w_alternation * A - w_offset * O   (gait terms, off by default)
+        - w_limit * L_i + w_alternation * A - w_offset * O + w_stride * S   (gait terms, off by default)
 
     r_native = BipedalWalker's own reward (shared, undivided: with w_native = 1
                every agent's return equals the single-agent gym return)
@@ -16,6 +16,8 @@ For agent ``i`` (its own joint ``j(i)``), at every step::
     A        = 1 at the step the hips pass each other (hip_0 - hip_1 changes side), else 0
     O        = |moving average of hip_0 - hip_1| (rad): the hips' running offset
                (:mod:`envs.joint_walker.gait_terms`)
+    S        = min(moving average of hip_0's lead over hip_1, of hip_1's over hip_0) (rad)
+               x clip(v_x / 0.3, 0, 1): legs that take turns in front while moving forward
 
 All quantities are in gym observation units: ``v_x`` is observation entry 2,
 ``th``/``dth`` the joint's angle/speed entries (knee angles carry gym's +1
@@ -57,6 +59,7 @@ class RewardWeights:
     limit: float = 0.0
     alternation: float = 0.0
     offset: float = 0.0
+    stride: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -120,7 +123,8 @@ def resolve_weights(
 class WeightTable:
     """Per-agent weights as arrays in AGENTS order, pre-multiplied for the hot path."""
 
-    __slots__ = ("native", "goal", "pose", "velocity", "limit", "alternation", "offset", "gait", "weights", "rows")
+    __slots__ = ("native", "goal", "pose", "velocity", "limit", "alternation", "offset", "stride", "gait",
+                 "weights", "rows")
 
     def __init__(self, weights: Mapping[str, RewardWeights]):
         self.weights = dict(weights)
@@ -133,7 +137,8 @@ class WeightTable:
         self.limit = np.array([x.limit for x in w])
         self.alternation = np.array([x.alternation for x in w])
         self.offset = np.array([x.offset for x in w])
-        self.gait = bool(self.limit.any() or self.alternation.any() or self.offset.any())
+        self.stride = np.array([x.stride for x in w])
+        self.gait = bool(self.limit.any() or self.alternation.any() or self.offset.any() or self.stride.any())
         """Whether any gait term is on (off: the rewards are computed exactly as without them)."""
         # The same numbers as Python floats, one (native, goal, pose, velocity) row per agent,
         # for the single-environment path.
@@ -173,11 +178,14 @@ def combine(
     return table.native * native + table.goal * goal + table.pose * pose + table.velocity * velocity
 
 
-def gait_rewards(table: WeightTable, limit: np.ndarray, alternation: np.ndarray, offset: np.ndarray) -> np.ndarray:
-    """The gait terms ``(..., 4)``: ``-w_limit * L_i + w_alternation * A - w_offset * O`` from per-joint ``limit``
-    ``(..., 4)`` and shared ``alternation`` and ``offset`` ``(...)`` (:mod:`envs.joint_walker.gait_terms`)."""
+def gait_rewards(table: WeightTable, limit: np.ndarray, alternation: np.ndarray, offset: np.ndarray,
+                 stride: np.ndarray) -> np.ndarray:
+    """The gait terms ``(..., 4)``: ``-w_limit * L_i + w_alternation * A - w_offset * O + w_stride * S`` from
+    per-joint ``limit`` ``(..., 4)`` and shared ``alternation``, ``offset`` and ``stride`` ``(...)``
+    (:mod:`envs.joint_walker.gait_terms`)."""
     shared = (table.alternation * np.asarray(alternation, dtype=np.float64)[..., None]
-              - table.offset * np.asarray(offset, dtype=np.float64)[..., None])
+              - table.offset * np.asarray(offset, dtype=np.float64)[..., None]
+              + table.stride * np.asarray(stride, dtype=np.float64)[..., None])
     return -table.limit * limit + shared
 
 

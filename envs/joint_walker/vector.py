@@ -238,6 +238,7 @@ class JointWalkerVecEnv:
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
         self._alternation = gait_terms.HipCrossingTracker(self.num_envs)
         self._offset = gait_terms.HipOffsetTracker(self.num_envs)
+        self._stride = gait_terms.HipStrideTracker(self.num_envs)
         self._needs_reset = True
         self._seeded = False
         self.body_ranges = resolve_body_ranges(body)
@@ -294,6 +295,7 @@ class JointWalkerVecEnv:
         self._obs = obs
         self._alternation.reset(obs)
         self._offset.reset(obs)
+        self._stride.reset(obs)
         self._needs_reset = False
         return self.spec.split_observation(obs), self.spec.build_state(obs, self.reference.phase(self._steps))
 
@@ -326,12 +328,15 @@ class JointWalkerVecEnv:
             limit = gait_terms.at_limit(stepped[:, JOINT_ANGLE])
             alternation = self._alternation.step(stepped)
             offset = self._offset.step(stepped)
-            rewards = rewards + R.gait_rewards(self._table, limit, alternation, offset)
-            gait_infos = {"reward_at_limit": limit, "reward_alternation": alternation, "reward_offset": offset}
+            stride = self._stride.step(stepped)
+            rewards = rewards + R.gait_rewards(self._table, limit, alternation, offset, stride)
+            gait_infos = {"reward_at_limit": limit, "reward_alternation": alternation, "reward_offset": offset,
+                          "reward_stride": stride}
         finished = terminated | truncated
         if finished.any():
             self._alternation.reset(next_obs, finished)
             self._offset.reset(next_obs, finished)
+            self._stride.reset(next_obs, finished)
         rewards = rewards.astype(np.float32)
 
         self._steps = next_steps
