@@ -1,6 +1,7 @@
-"""The per-joint reward-schedule study: learning curves and the evaluation of every run of an ablation.
+"""An ablation's study: learning curves and the evaluation of every run, with the gait (by default the per-joint
+reward-schedule ablation, for which it was first written as schedule_study.py).
 
-    python benchmarks/schedule_study.py [--config configs/ablation_schedule.yaml] [--runs runs/ablation_schedule]
+    python benchmarks/ablation_study.py [--config configs/ablation_schedule.yaml] [--runs runs/ablation_schedule]
                                         [--episodes 5] [--out benchmarks/results/ablation_schedule]
                                         [--seeds N] [--budget STEPS] [--variants NAME ...]
                                         [--checkpoint best|latest] [--seed 12345]
@@ -227,7 +228,7 @@ def main() -> None:
              None: "best.pt where a run has one, else its final checkpoint"}[args.checkpoint]
     command = " ".join(sys.argv[1:]) or f"--episodes {args.episodes}"
     eval_header = (f"{which}, {args.episodes} deterministic episodes each (seeds {args.seed}-{args.seed + args.episodes - 1}); "
-                   f"made by `python benchmarks/schedule_study.py {command}`.")
+                   f"made by `python benchmarks/ablation_study.py {command}`.")
     atomic_write_text(args.out / "evaluation.md", to_markdown(variants, comparisons, reference, eval_header, per_run))
     imitation_figure(variants, args.out / "imitation.png")
     shaped_return_figure(runs, args.out / "shaped_returns.png")
