@@ -7,10 +7,10 @@ import pytest
 
 from envs.joint_walker import AGENTS, JointWalkerVecEnv, RewardWeights, parallel_env
 from envs.joint_walker.gait_terms import (OFFSET_STEPS, STRIDE_SPEED, HipCrossingTracker, HipOffsetTracker,
-                                          HipStrideTracker, at_limit, joint_limits)
-from envs.joint_walker.spec import HULL_VX, JOINT_ANGLE
+                                          HipStrideTracker, at_limit, in_flight, joint_limits)
+from envs.joint_walker.spec import HULL_VX, JOINT_ANGLE, LEG_CONTACT
 
-GAIT = RewardWeights(native=1.0, limit=0.3, alternation=2.0, offset=0.5, stride=0.7)
+GAIT = RewardWeights(native=1.0, limit=0.3, alternation=2.0, offset=0.5, stride=0.7, flight=0.4)
 
 
 def hip_rows(differences):
@@ -80,6 +80,14 @@ def test_the_stride_pays_legs_that_take_turns_in_front_while_moving_forward():
     assert tracker.leads[0].tolist() == [0.0, 0.0] and tracker.leads[1].min() > 0
 
 
+def test_in_flight_only_with_both_feet_off_the_ground():
+    obs = np.zeros((4, 24), dtype=np.float32)
+    obs[1, LEG_CONTACT[0]] = 1.0  # leg 0 down
+    obs[2, LEG_CONTACT[1]] = 1.0  # leg 1 down
+    obs[3, list(LEG_CONTACT)] = 1.0  # both down
+    assert in_flight(obs).tolist() == [1.0, 0.0, 0.0, 0.0]
+
+
 def test_at_limit_uses_the_walkers_limits():
     lower, upper = joint_limits()
     assert lower.tolist() == pytest.approx([-0.8, -0.6, -0.8, -0.6]) and upper.tolist() == pytest.approx([1.1, 0.9, 1.1, 0.9])
@@ -119,10 +127,11 @@ def test_both_env_paths_give_the_same_gait_rewards():
     alternation = np.array([[info["hip_0"]["reward_alternation"] for info in step] for step in infos])
     offset = np.array([[info["hip_0"]["reward_offset"] for info in step] for step in infos])
     stride = np.array([[info["hip_0"]["reward_stride"] for info in step] for step in infos])
-    expected = native - 0.3 * limit + (2.0 * alternation - 0.5 * offset + 0.7 * stride)[..., None]
+    flight = np.array([[info["hip_0"]["reward_flight"] for info in step] for step in infos])
+    expected = native - 0.3 * limit + (2.0 * alternation - 0.5 * offset + 0.7 * stride - 0.4 * flight)[..., None]
     np.testing.assert_allclose(par, expected, rtol=1e-9, atol=1e-9)
     assert limit.sum() > 0 and alternation.sum() > 0  # random torques hit the limits and alternate sometimes
-    assert (offset > 0).all() and stride.sum() > 0
+    assert (offset > 0).all() and stride.sum() > 0 and 0 < flight.sum() < flight.size
 
 
 def test_gait_terms_off_leave_the_rewards_as_they_were():

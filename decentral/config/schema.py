@@ -163,6 +163,9 @@ class RewardConfig:
     min(moving average of hip_0's lead over hip_1, of hip_1's lead over hip_0) over about a second (rad), times
     the hull's forward speed as a fraction of 0.3 (observation units, capped at 1). ~0 for a front leg that stays
     in front, for legs in phase, for standing and for legs scissored in place."""
+    flight: float = 0.0
+    """Gait term: shared penalty per step with neither lower leg on the ground (a leap; a walk always has a foot
+    down)."""
 
 
 @dataclass

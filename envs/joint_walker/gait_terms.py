@@ -1,16 +1,18 @@
 """Gait terms of the reward, off by default: a per-joint penalty for leaning on a joint limit, a shared bonus
-each time the legs pass each other, a shared penalty for the hips' running offset, and a shared reward for legs
-that take turns in front while the walker moves forward.
+each time the legs pass each other, a shared penalty for the hips' running offset, a shared reward for legs
+that take turns in front while the walker moves forward, and a shared penalty for steps with both feet off the
+ground.
 
 Every walker this project trained on the native reward limps: one hip sits at its joint limit for the whole
 episode and the other leg does the stepping, so the legs never pass each other (the limping leg may still tap
 the ground, so alternating touch-downs would not tell the limp from a walk). These terms price exactly
-that (`RewardWeights.limit`, `RewardWeights.alternation`, `RewardWeights.offset`, `RewardWeights.stride`)::
+that (`RewardWeights.limit`, `.alternation`, `.offset`, `.stride` and `.flight`)::
 
     r_i += - w_limit * 1[joint j(i) within LIMIT_MARGIN of a limit]       (per agent: its own joint)
          + w_alternation * 1[the hips passed each other at this step]    (shared)
          - w_offset * |moving average of hip_0 - hip_1|                  (shared)
          + w_stride * min(lead_0, lead_1) * clip(v_x / STRIDE_SPEED, 0, 1)   (shared)
+         - w_flight * 1[neither lower leg touches the ground]            (shared)
 
 The limit penalty unpins the hips, but the walkers it trained then swing both hips around a forward and a
 backward mean, the front leg always in front, and a crossing bonus is too rare an event to move them out of
@@ -26,6 +28,10 @@ of how far hip_0 is in front of hip_1 (max(hip_0 - hip_1, 0)) and how far hip_1 
 minimum is ~0 for a front leg that stays in front, for legs in phase and for standing, and grows with the swing of
 legs that take turns in front; the factor on the hull's forward speed (observation entry 2, full from
 STRIDE_SPEED) takes it away from legs scissored in place (`HipStrideTracker`).
+
+The first walker the stride term trained passed its legs in the air: it leapt, both feet landing together about
+once a second, each on the ground a quarter of the time. A walk, the fly's or a person's, always has a foot on
+the ground; the flight term prices the steps that have none (`in_flight`).
 
 The hips pass each other when hip_0 - hip_1 goes from below -CROSSING_BAND to above +CROSSING_BAND or back (the
 band keeps a jitter around equal angles from earning anything); `HipCrossingTracker` remembers each
@@ -95,6 +101,12 @@ def _restart(state: np.ndarray, start: np.ndarray, envs: np.ndarray | None) -> N
         state[:] = start
     else:
         state[envs] = start[envs]
+
+
+def in_flight(obs: np.ndarray) -> np.ndarray:
+    """1.0 per environment (one row of `obs` each) whose lower legs both lack ground contact, else 0.0."""
+    obs = np.asarray(obs, dtype=np.float64)
+    return ((obs[:, LEG_CONTACT[0]] <= 0.5) & (obs[:, LEG_CONTACT[1]] <= 0.5)).astype(np.float64)
 
 
 class HipOffsetTracker:

@@ -208,13 +208,15 @@ class JointWalkerParallelEnv(ParallelEnv):
             alternation = self._alternation.step(obs[None])
             offset = self._offset.step(obs[None])
             stride = self._stride.step(obs[None])
-            gait = R.gait_rewards(self._table, limit, alternation[0], offset[0], stride[0])
+            flight = gait_terms.in_flight(obs[None])
+            gait = R.gait_rewards(self._table, limit, alternation[0], offset[0], stride[0], flight[0])
             for i, a in enumerate(AGENTS):
                 rewards[a] += float(gait[i])
                 infos[a]["reward_at_limit"] = float(limit[i])
                 infos[a]["reward_alternation"] = float(alternation[0])
                 infos[a]["reward_offset"] = float(offset[0])
                 infos[a]["reward_stride"] = float(stride[0])
+                infos[a]["reward_flight"] = float(flight[0])
         if terminated or truncated:
             self.agents = []
         return observations, rewards, terminations, truncations, infos

@@ -5,7 +5,8 @@ For agent ``i`` (its own joint ``j(i)``), at every step::
     r_i = w_native * r_native
         + w_goal * r_G
         + w_imitation * (w_pose * r_P,i + w_velocity * r_V,i)
-        - w_limit * L_i + w_alternation * A - w_offset * O + w_stride * S   (gait terms, off by default)
+        - w_limit * L_i + w_alternation * A - w_offset * O + w_stride * S - w_flight * F
+                                                      (gait terms, off by default)
 
     r_native = BipedalWalker's own reward (shared, undivided: with w_native = 1
                every agent's return equals the single-agent gym return)
@@ -18,6 +19,7 @@ For agent ``i`` (its own joint ``j(i)``), at every step::
                (:mod:`envs.joint_walker.gait_terms`)
     S        = min(moving average of hip_0's lead over hip_1, of hip_1's over hip_0) (rad)
                x clip(v_x / 0.3, 0, 1): legs that take turns in front while moving forward
+    F        = 1 while neither lower leg touches the ground, else 0
 
 All quantities are in gym observation units: ``v_x`` is observation entry 2,
 ``th``/``dth`` the joint's angle/speed entries (knee angles carry gym's +1
@@ -60,6 +62,7 @@ class RewardWeights:
     alternation: float = 0.0
     offset: float = 0.0
     stride: float = 0.0
+    flight: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -123,7 +126,7 @@ def resolve_weights(
 class WeightTable:
     """Per-agent weights as arrays in AGENTS order, pre-multiplied for the hot path."""
 
-    __slots__ = ("native", "goal", "pose", "velocity", "limit", "alternation", "offset", "stride", "gait",
+    __slots__ = ("native", "goal", "pose", "velocity", "limit", "alternation", "offset", "stride", "flight", "gait",
                  "weights", "rows")
 
     def __init__(self, weights: Mapping[str, RewardWeights]):
@@ -138,7 +141,9 @@ class WeightTable:
         self.alternation = np.array([x.alternation for x in w])
         self.offset = np.array([x.offset for x in w])
         self.stride = np.array([x.stride for x in w])
-        self.gait = bool(self.limit.any() or self.alternation.any() or self.offset.any() or self.stride.any())
+        self.flight = np.array([x.flight for x in w])
+        self.gait = bool(self.limit.any() or self.alternation.any() or self.offset.any() or self.stride.any()
+                         or self.flight.any())
         """Whether any gait term is on (off: the rewards are computed exactly as without them)."""
         # The same numbers as Python floats, one (native, goal, pose, velocity) row per agent,
         # for the single-environment path.
@@ -179,13 +184,14 @@ def combine(
 
 
 def gait_rewards(table: WeightTable, limit: np.ndarray, alternation: np.ndarray, offset: np.ndarray,
-                 stride: np.ndarray) -> np.ndarray:
-    """The gait terms ``(..., 4)``: ``-w_limit * L_i + w_alternation * A - w_offset * O + w_stride * S`` from
-    per-joint ``limit`` ``(..., 4)`` and shared ``alternation``, ``offset`` and ``stride`` ``(...)``
-    (:mod:`envs.joint_walker.gait_terms`)."""
+                 stride: np.ndarray, flight: np.ndarray) -> np.ndarray:
+    """The gait terms ``(..., 4)``: ``-w_limit * L_i + w_alternation * A - w_offset * O + w_stride * S - w_flight
+    * F`` from per-joint ``limit`` ``(..., 4)`` and shared ``alternation``, ``offset``, ``stride`` and ``flight``
+    ``(...)`` (:mod:`envs.joint_walker.gait_terms`)."""
     shared = (table.alternation * np.asarray(alternation, dtype=np.float64)[..., None]
               - table.offset * np.asarray(offset, dtype=np.float64)[..., None]
-              + table.stride * np.asarray(stride, dtype=np.float64)[..., None])
+              + table.stride * np.asarray(stride, dtype=np.float64)[..., None]
+              - table.flight * np.asarray(flight, dtype=np.float64)[..., None])
     return -table.limit * limit + shared
 
 

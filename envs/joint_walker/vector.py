@@ -329,9 +329,10 @@ class JointWalkerVecEnv:
             alternation = self._alternation.step(stepped)
             offset = self._offset.step(stepped)
             stride = self._stride.step(stepped)
-            rewards = rewards + R.gait_rewards(self._table, limit, alternation, offset, stride)
+            flight = gait_terms.in_flight(stepped)
+            rewards = rewards + R.gait_rewards(self._table, limit, alternation, offset, stride, flight)
             gait_infos = {"reward_at_limit": limit, "reward_alternation": alternation, "reward_offset": offset,
-                          "reward_stride": stride}
+                          "reward_stride": stride, "reward_flight": flight}
         finished = terminated | truncated
         if finished.any():
             self._alternation.reset(next_obs, finished)
