@@ -36,6 +36,9 @@ the ground; the flight term prices the steps that have none (`in_flight`).
 The hips pass each other when hip_0 - hip_1 goes from below -CROSSING_BAND to above +CROSSING_BAND or back (the
 band keeps a jitter around equal angles from earning anything); `HipCrossingTracker` remembers each
 environment's last side and starts each episode from its first observation.
+
+Both env paths compute the five signals through one `GaitSignals` (a batch of environments; the single-env path
+is a batch of one), and `rewards.gait_rewards` weighs them.
 """
 
 from __future__ import annotations
@@ -170,3 +173,26 @@ class HipStrideTracker:
         self.leads += (self._leads(obs) - self.leads) / OFFSET_STEPS
         forward = np.clip(np.asarray(obs, dtype=np.float64)[:, HULL_VX] / STRIDE_SPEED, 0.0, 1.0)
         return self.leads.min(axis=1) * forward
+
+
+class GaitSignals:
+    """The gait terms' signals for a batch of environments, from each step's observations: the joints at a limit
+    and in flight, read off the observation, and the trackers of the crossings, the offset and the stride, which
+    restart with each episode."""
+
+    def __init__(self, num_envs: int) -> None:
+        self._trackers = {"alternation": HipCrossingTracker(num_envs), "offset": HipOffsetTracker(num_envs),
+                          "stride": HipStrideTracker(num_envs)}
+
+    def reset(self, obs: np.ndarray, envs: np.ndarray | None = None) -> None:
+        """Start new episodes from their first observations (all envs, or those where `envs` is True)."""
+        for tracker in self._trackers.values():
+            tracker.reset(obs, envs)
+
+    def step(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        """The signals after the step to observation `obs` (one row per env): ``at_limit`` ``(n, 4)`` per joint,
+        ``alternation``, ``offset``, ``stride`` and ``flight`` ``(n,)`` shared (the module docstring's terms)."""
+        signals = {"at_limit": at_limit(np.asarray(obs)[:, JOINT_ANGLE])}
+        signals.update((name, tracker.step(obs)) for name, tracker in self._trackers.items())
+        signals["flight"] = in_flight(obs)
+        return signals

@@ -17,7 +17,7 @@ from . import gait_terms
 from . import rewards as R
 from .body import Body, BodyRanges, PerturbedWalker, make_walker, resolve_body_ranges
 from .reference import ReferenceGait, default_reference_gait, load_reference_gait
-from .spec import AGENTS, JOINT_ANGLE, JointWalkerSpec, WalkerOptions
+from .spec import AGENTS, JointWalkerSpec, WalkerOptions
 
 metadata = {
     "render_modes": ["human", "rgb_array"],
@@ -104,9 +104,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         self._action_items = tuple(self.spec.action_index.items())
         self._obs = np.zeros(24, dtype=np.float32)
         self._steps = 0
-        self._alternation = gait_terms.HipCrossingTracker(1)
-        self._offset = gait_terms.HipOffsetTracker(1)
-        self._stride = gait_terms.HipStrideTracker(1)
+        self._gait = gait_terms.GaitSignals(1)
         self.state_space = self.spec.state_space
         self._display_checked = False
 
@@ -156,9 +154,7 @@ class JointWalkerParallelEnv(ParallelEnv):
             self._display_checked = True
             _warn_if_no_display()
         self._steps = 0
-        self._alternation.reset(self._obs[None])
-        self._offset.reset(self._obs[None])
-        self._stride.reset(self._obs[None])
+        self._gait.reset(self._obs[None])
         self.agents = list(self.possible_agents)
         infos = {a: {"phase": 0.0} for a in self.agents}
         if "body" in reset_info:
@@ -204,19 +200,12 @@ class JointWalkerParallelEnv(ParallelEnv):
             for i, a in enumerate(AGENTS)
         }
         if self._table.gait:  # off by default: the rewards above are then exactly the native / eq. 1-2 terms
-            limit = gait_terms.at_limit(obs[JOINT_ANGLE])
-            alternation = self._alternation.step(obs[None])
-            offset = self._offset.step(obs[None])
-            stride = self._stride.step(obs[None])
-            flight = gait_terms.in_flight(obs[None])
-            gait = R.gait_rewards(self._table, limit, alternation[0], offset[0], stride[0], flight[0])
+            signals = {name: value[0] for name, value in self._gait.step(obs[None]).items()}
+            gait = R.gait_rewards(self._table, {name: value[None] for name, value in signals.items()})[0]
             for i, a in enumerate(AGENTS):
                 rewards[a] += float(gait[i])
-                infos[a]["reward_at_limit"] = float(limit[i])
-                infos[a]["reward_alternation"] = float(alternation[0])
-                infos[a]["reward_offset"] = float(offset[0])
-                infos[a]["reward_stride"] = float(stride[0])
-                infos[a]["reward_flight"] = float(flight[0])
+                for name, value in signals.items():  # at_limit is per joint, the other signals are shared
+                    infos[a][f"reward_{name}"] = float(value[i] if value.ndim else value)
         if terminated or truncated:
             self.agents = []
         return observations, rewards, terminations, truncations, infos

@@ -183,16 +183,15 @@ def combine(
     return table.native * native + table.goal * goal + table.pose * pose + table.velocity * velocity
 
 
-def gait_rewards(table: WeightTable, limit: np.ndarray, alternation: np.ndarray, offset: np.ndarray,
-                 stride: np.ndarray, flight: np.ndarray) -> np.ndarray:
-    """The gait terms ``(..., 4)``: ``-w_limit * L_i + w_alternation * A - w_offset * O + w_stride * S - w_flight
-    * F`` from per-joint ``limit`` ``(..., 4)`` and shared ``alternation``, ``offset``, ``stride`` and ``flight``
-    ``(...)`` (:mod:`envs.joint_walker.gait_terms`)."""
-    shared = (table.alternation * np.asarray(alternation, dtype=np.float64)[..., None]
-              - table.offset * np.asarray(offset, dtype=np.float64)[..., None]
-              + table.stride * np.asarray(stride, dtype=np.float64)[..., None]
-              - table.flight * np.asarray(flight, dtype=np.float64)[..., None])
-    return -table.limit * limit + shared
+def gait_rewards(table: WeightTable, signals: Mapping[str, np.ndarray]) -> np.ndarray:
+    """The gait terms ``(n, 4)``: ``-w_limit * L_i + w_alternation * A - w_offset * O + w_stride * S - w_flight
+    * F`` from the signals of :class:`envs.joint_walker.gait_terms.GaitSignals` (per-joint ``at_limit`` ``(n, 4)``,
+    shared ``alternation``, ``offset``, ``stride`` and ``flight`` ``(n,)``)."""
+    def shared(name: str) -> np.ndarray:
+        return np.asarray(signals[name], dtype=np.float64)[:, None]
+
+    return (-table.limit * signals["at_limit"] + table.alternation * shared("alternation")
+            - table.offset * shared("offset") + table.stride * shared("stride") - table.flight * shared("flight"))
 
 
 _JOINT_ANGLE = tuple(JOINT_ANGLE.tolist())

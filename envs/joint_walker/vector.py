@@ -236,9 +236,7 @@ class JointWalkerVecEnv:
         self._weights = R.resolve_weights(reward_weights)
         self._table = R.WeightTable(self._weights)
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
-        self._alternation = gait_terms.HipCrossingTracker(self.num_envs)
-        self._offset = gait_terms.HipOffsetTracker(self.num_envs)
-        self._stride = gait_terms.HipStrideTracker(self.num_envs)
+        self._gait = gait_terms.GaitSignals(self.num_envs)
         self._needs_reset = True
         self._seeded = False
         self.body_ranges = resolve_body_ranges(body)
@@ -293,9 +291,7 @@ class JointWalkerVecEnv:
             obs = np.concatenate(self._on_workers("reset", seeds))
         self._steps[:] = 0
         self._obs = obs
-        self._alternation.reset(obs)
-        self._offset.reset(obs)
-        self._stride.reset(obs)
+        self._gait.reset(obs)
         self._needs_reset = False
         return self.spec.split_observation(obs), self.spec.build_state(obs, self.reference.phase(self._steps))
 
@@ -325,19 +321,12 @@ class JointWalkerVecEnv:
         rewards = R.combine(self._table, native, goal, pose, vel)
         gait_infos = {}
         if self._table.gait:  # off by default: the rewards are then exactly the native / eq. 1-2 terms
-            limit = gait_terms.at_limit(stepped[:, JOINT_ANGLE])
-            alternation = self._alternation.step(stepped)
-            offset = self._offset.step(stepped)
-            stride = self._stride.step(stepped)
-            flight = gait_terms.in_flight(stepped)
-            rewards = rewards + R.gait_rewards(self._table, limit, alternation, offset, stride, flight)
-            gait_infos = {"reward_at_limit": limit, "reward_alternation": alternation, "reward_offset": offset,
-                          "reward_stride": stride, "reward_flight": flight}
+            signals = self._gait.step(stepped)
+            rewards = rewards + R.gait_rewards(self._table, signals)
+            gait_infos = {f"reward_{name}": value for name, value in signals.items()}
         finished = terminated | truncated
         if finished.any():
-            self._alternation.reset(next_obs, finished)
-            self._offset.reset(next_obs, finished)
-            self._stride.reset(next_obs, finished)
+            self._gait.reset(next_obs, finished)
         rewards = rewards.astype(np.float32)
 
         self._steps = next_steps
