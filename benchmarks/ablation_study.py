@@ -88,6 +88,11 @@ def _cell(mean: float, low: float, high: float, digits: int) -> str:
     return f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
 
 
+def _variant_cell(variant: pd.Series, column: str, digits: int) -> str:
+    """A variant's mean of `column` over seeds with its 95% interval (variant_table's columns)."""
+    return _cell(variant[f"{column}_mean"], variant[f"{column}_ci95_low"], variant[f"{column}_ci95_high"], digits)
+
+
 def gait_markdown(variants: pd.DataFrame, per_run: pd.DataFrame) -> list[str]:
     """The gait table: per variant the mean over seeds [95% interval] and the runs that alternate."""
     lines = ["", "Gait (`decentral.evaluation.gait`, each run's mean over its evaluation episodes' steady part): "
@@ -105,10 +110,9 @@ def gait_markdown(variants: pd.DataFrame, per_run: pd.DataFrame) -> list[str]:
         phases = per_run.loc[per_run["variant"] == v["variant"], "hip_phase"].dropna()
         phase = f"{circular_mean(phases.to_numpy())[0]:.2f}" if len(phases) else "n/a"
         runs = per_run.loc[per_run["variant"] == v["variant"], "alternating"]
-        cells = [_cell(v[f"{c}_mean"], v[f"{c}_ci95_low"], v[f"{c}_ci95_high"], 2)
+        cells = [_variant_cell(v, c, 2)
                  for c in ("swing.hip_0", "swing.hip_1", "swing.knee_0", "swing.knee_1", "at_limit.max")]
-        cells += [phase] + [_cell(v[f"{c}_mean"], v[f"{c}_ci95_low"], v[f"{c}_ci95_high"], 2)
-                            for c in ("hip_phase_R", "symmetry", "hip_cross_hz", "hip_offset")]
+        cells += [phase] + [_variant_cell(v, c, 2) for c in ("hip_phase_R", "symmetry", "hip_cross_hz", "hip_offset")]
         lines.append(f"| {v['variant']} | " + " | ".join(cells) + f" | {int(runs.sum())} of {len(runs)} |")
     return lines
 
@@ -120,7 +124,7 @@ def to_markdown(variants: pd.DataFrame, comparisons: pd.DataFrame, reference: st
     for _, v in variants.iterrows():
         pose = ", ".join(f"{v[f'pose.{a}_mean']:.2f}" for a in AGENTS)
         lines.append(f"| {v['variant']} | {v['seeds']} | "
-                     + " | ".join(_cell(v[f"{c}_mean"], v[f"{c}_ci95_low"], v[f"{c}_ci95_high"], d)
+                     + " | ".join(_variant_cell(v, c, d)
                                   for c, d in (("eval_return", 1), ("distance", 1), ("fall_rate", 2)))
                      + f" | {pose} |")
     lines += ["", "Mean over seeds [95% Student-t interval]; each seed's value is the mean over its evaluation "

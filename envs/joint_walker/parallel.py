@@ -200,12 +200,12 @@ class JointWalkerParallelEnv(ParallelEnv):
             for i, a in enumerate(AGENTS)
         }
         if self._table.gait:  # off by default: the rewards above are then exactly the native / eq. 1-2 terms
-            signals = {name: value[0] for name, value in self._gait.step(obs[None]).items()}
-            gait = R.gait_rewards(self._table, {name: value[None] for name, value in signals.items()})[0]
+            signals = self._gait.step(obs[None])  # a batch of one environment
+            gait = R.gait_rewards(self._table, signals)[0]
             for i, a in enumerate(AGENTS):
                 rewards[a] += float(gait[i])
                 for name, value in signals.items():  # at_limit is per joint, the other signals are shared
-                    infos[a][f"reward_{name}"] = float(value[i] if value.ndim else value)
+                    infos[a][f"reward_{name}"] = float(value[0, i] if value.ndim == 2 else value[0])
         if terminated or truncated:
             self.agents = []
         return observations, rewards, terminations, truncations, infos
