@@ -44,8 +44,9 @@ def run_record(args: argparse.Namespace) -> int:
     from envs.joint_walker.reference import record_gait
 
     policy = load_trained_policy(args.run_dir, args.checkpoint)
-    if policy.config.env.include_phase_in_state:
-        raise UserError("reference record: runs trained with env.include_phase_in_state are not supported")
+    for key in ("include_phase_in_state", "include_phase_in_obs"):
+        if getattr(policy.config.env, key):
+            raise UserError(f"reference record: runs trained with env.{key} are not supported")
     spec = walker_options(policy.config).spec()
     policy.reset()
     zeros = np.zeros(4, dtype=np.float32)

@@ -131,6 +131,9 @@ class EnvConfig:
     it."""
     include_phase_in_state: bool = False
     """Append the reference phase to the critic's global state."""
+    include_phase_in_obs: bool = False
+    """Append the reference phase (sin, cos) to every agent's observation: a clock the actors share, so that they
+    can follow the reference in time (imitation)."""
     body: BodyConfig = field(default_factory=BodyConfig)
     """Body perturbations, off by default (see the `env.body.*` keys)."""
 

@@ -83,9 +83,10 @@ def check_symmetry(config: Config, source: str) -> None:
         raise UserError(f"`ppo.symmetry: {config.ppo.symmetry}` in {source} needs the single-agent MLP "
                         f"(`brain.controller: mlp`; rsl_rl's Symmetry refuses recurrent policies), got "
                         f"{config.brain.controller!r}; for a BrainRNN controller use `brain.bilateral: true`")
-    if config.env.include_phase_in_state:
-        raise UserError(f"`ppo.symmetry` in {source} needs `env.include_phase_in_state: false` (the reference "
-                        f"gait's phase has no leg-swap image)")
+    for key in ("include_phase_in_state", "include_phase_in_obs"):
+        if getattr(config.env, key):
+            raise UserError(f"`ppo.symmetry` in {source} needs `env.{key}: false` (the reference gait's phase "
+                            f"has no leg-swap image)")
 
 
 def _leg_swapped(name: str) -> str:

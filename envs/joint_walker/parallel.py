@@ -59,6 +59,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         reward_weights: one RewardWeights for all agents or ``{agent: RewardWeights}``.
         reference: reference gait (ReferenceGait or ``.npz`` path); None = the default gait.
         include_phase_in_state: append the reference phase (sin, cos) to ``state()``.
+        include_phase_in_obs: append it to every agent's observation too (a clock the actors share).
         body: ranges the body is drawn from at every reset (`envs.joint_walker.body.BodyRanges`, or a mapping of
             config keys); None or native ranges: the native walker, unchanged.
         render_mode: None, ``"human"`` (a pygame window, drawn at every reset and step and paced at
@@ -78,6 +79,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         reward_weights: R.RewardWeights | Mapping | None = None,
         reference: ReferenceGait | str | os.PathLike | None = None,
         include_phase_in_state: bool = False,
+        include_phase_in_obs: bool = False,
         body: BodyRanges | Mapping | None = None,
         render_mode: str | None = None,
     ):
@@ -85,7 +87,7 @@ class JointWalkerParallelEnv(ParallelEnv):
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         if int(max_cycles) < 1:
             raise ValueError(f"max_cycles must be >= 1, got {max_cycles}")
-        self.spec = JointWalkerSpec(neighbourhood_k, lidar, include_phase_in_state)
+        self.spec = JointWalkerSpec(neighbourhood_k, lidar, include_phase_in_state, include_phase_in_obs)
         self.hardcore = bool(hardcore)
         self.max_cycles = int(max_cycles)  # public: pettingzoo's parallel_api_test sets it
         self.render_mode = render_mode
@@ -211,7 +213,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         return observations, rewards, terminations, truncations, infos
 
     def _observe(self) -> dict[str, np.ndarray]:
-        return self.spec.split_observation(self._obs)
+        return self.spec.split_observation(self._obs, self.reference.phase(self._steps))
 
     def state(self) -> np.ndarray:
         """The full 24-dim gym observation (+ sin/cos of the reference phase) for a shared critic."""

@@ -117,11 +117,15 @@ class JointWalkerSpec:
         lidar: append the 10 lidar fractions to every agent's observation.
         include_phase_in_state: append ``sin(2 pi phase), cos(2 pi phase)`` of the
             reference gait to the global state (``state_dim`` 26 instead of 24).
+        include_phase_in_obs: append the same two entries to every agent's observation: a clock that the
+            decentral actors share (a rhythm command from outside the leg circuits, as a descending drive),
+            so that a policy can follow a reference gait in time, as DeepMimic-style imitation does.
     """
 
     neighbourhood_k: int = 1
     lidar: bool = False
     include_phase_in_state: bool = False
+    include_phase_in_obs: bool = False
     agents: tuple[str, ...] = field(default=AGENTS, init=False)
     obs_indices: dict[str, np.ndarray] = field(init=False, repr=False, compare=False)
     action_index: dict[str, int] = field(init=False, repr=False, compare=False)
@@ -135,18 +139,19 @@ class JointWalkerSpec:
         if self.neighbourhood_k < 0:
             raise ValueError(f"neighbourhood_k must be >= 0, got {self.neighbourhood_k}")
         obs_indices = {a: _agent_obs_indices(a, int(self.neighbourhood_k), bool(self.lidar)) for a in AGENTS}
+        if self.include_phase_in_obs:  # entries 24, 25 of the gym observation with the phase features appended
+            obs_indices = {a: np.concatenate([idx, [GYM_OBS_DIM, GYM_OBS_DIM + 1]]) for a, idx in obs_indices.items()}
         for idx in obs_indices.values():
             idx.setflags(write=False)  # shared by every env built on this spec
         # frozen dataclass: derived fields are set once, here.
         object.__setattr__(self, "obs_indices", obs_indices)
         object.__setattr__(self, "action_index", {a: i for i, a in enumerate(AGENTS)})
+        low = np.concatenate([GYM_OBS_LOW, -np.ones(2, np.float32)])  # bounds of the entries indexed above
+        high = np.concatenate([GYM_OBS_HIGH, np.ones(2, np.float32)])
         object.__setattr__(
             self,
             "_obs_spaces",
-            {
-                a: spaces.Box(GYM_OBS_LOW[idx], GYM_OBS_HIGH[idx], dtype=np.float32)
-                for a, idx in obs_indices.items()
-            },
+            {a: spaces.Box(low[idx], high[idx], dtype=np.float32) for a, idx in obs_indices.items()},
         )
         one = np.ones(1, dtype=np.float32)
         object.__setattr__(self, "_act_spaces", {a: spaces.Box(-one, one, dtype=np.float32) for a in AGENTS})
@@ -175,8 +180,13 @@ class JointWalkerSpec:
     def state_space(self) -> spaces.Box:
         return self._state_space
 
-    def split_observation(self, obs: np.ndarray) -> dict[str, np.ndarray]:
-        """Per-agent observations (new arrays) from gym observations of shape ``(24,)`` or ``(N, 24)``."""
+    def split_observation(self, obs: np.ndarray, phase: np.ndarray | float | None = None) -> dict[str, np.ndarray]:
+        """Per-agent observations (new arrays) from gym observations of shape ``(24,)`` or ``(N, 24)``; ``phase``
+        (the reference phase, in [0, 1)) is needed with ``include_phase_in_obs``."""
+        if self.include_phase_in_obs:
+            if phase is None:
+                raise ValueError("split_observation needs the reference phase: the spec has include_phase_in_obs")
+            obs = np.concatenate([obs, _phase_features(phase, obs.ndim)], axis=-1)
         if obs.ndim == 1:
             return {a: obs[idx] for a, idx in self.obs_indices.items()}
         # take() is about twice as fast as fancy indexing on (N, 24) batches.
@@ -186,9 +196,17 @@ class JointWalkerSpec:
         """Global state for the shared critic: the gym observation (+ reference phase)."""
         if not self.include_phase_in_state:
             return obs
-        angle = 2.0 * np.pi * np.asarray(phase, dtype=np.float64)
-        extra = np.stack([np.sin(angle), np.cos(angle)], axis=-1).astype(np.float32)
-        return np.concatenate([obs, extra], axis=-1)
+        return np.concatenate([obs, _phase_features(phase, obs.ndim)], axis=-1)
+
+
+def _phase_features(phase: np.ndarray | float, ndim: int) -> np.ndarray:
+    """``sin(2 pi phase), cos(2 pi phase)`` as float32: ``(2,)`` for one observation (a scalar phase), ``(N, 2)``
+    for a batch (phases ``(N,)``)."""
+    angle = 2.0 * np.pi * np.asarray(phase, dtype=np.float64)
+    extra = np.stack([np.sin(angle), np.cos(angle)], axis=-1).astype(np.float32)
+    if extra.ndim != ndim:
+        raise ValueError(f"phase of shape {np.shape(phase)} does not match observations with {ndim} dimension(s)")
+    return extra
 
 
 @dataclass(frozen=True)
@@ -201,11 +219,13 @@ class WalkerOptions:
     neighbourhood_k: int = 1
     lidar: bool = False
     include_phase_in_state: bool = False
+    include_phase_in_obs: bool = False
     body: object = None  # envs.joint_walker.body.BodyRanges, or None: the native walker
 
     def spec(self) -> JointWalkerSpec:
-        return JointWalkerSpec(self.neighbourhood_k, self.lidar, self.include_phase_in_state)
+        return JointWalkerSpec(self.neighbourhood_k, self.lidar, self.include_phase_in_state, self.include_phase_in_obs)
 
     def as_kwargs(self) -> dict:
         return {"hardcore": self.hardcore, "max_cycles": self.max_cycles, "neighbourhood_k": self.neighbourhood_k,
-                "lidar": self.lidar, "include_phase_in_state": self.include_phase_in_state, "body": self.body}
+                "lidar": self.lidar, "include_phase_in_state": self.include_phase_in_state,
+                "include_phase_in_obs": self.include_phase_in_obs, "body": self.body}

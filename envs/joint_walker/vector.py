@@ -182,6 +182,7 @@ class JointWalkerVecEnv:
         reward_weights: as for ``parallel_env``.
         reference: as for ``parallel_env``.
         include_phase_in_state: as for ``parallel_env``.
+        include_phase_in_obs: as for ``parallel_env``.
         body: as for ``parallel_env``: env ``j``'s bodies are the ones ``parallel_env(body=...)`` draws after
             ``reset(seed=seed + j)`` and the resets that follow.
 
@@ -216,6 +217,7 @@ class JointWalkerVecEnv:
         reward_weights: R.RewardWeights | Mapping | None = None,
         reference: ReferenceGait | str | os.PathLike | None = None,
         include_phase_in_state: bool = False,
+        include_phase_in_obs: bool = False,
         body: BodyRanges | Mapping | None = None,
         start_method: str | None = None,
     ):
@@ -227,7 +229,7 @@ class JointWalkerVecEnv:
             raise ValueError(f"max_cycles must be >= 1, got {max_cycles}")
         self.num_envs = int(num_envs)
         self.seed = seed
-        self.spec = JointWalkerSpec(neighbourhood_k, lidar, include_phase_in_state)
+        self.spec = JointWalkerSpec(neighbourhood_k, lidar, include_phase_in_state, include_phase_in_obs)
         self.agents = AGENTS
         self._max_cycles = int(max_cycles)
         self.reference = resolve_reference(reference)
@@ -293,7 +295,8 @@ class JointWalkerVecEnv:
         self._obs = obs
         self._gait.reset(obs)
         self._needs_reset = False
-        return self.spec.split_observation(obs), self.spec.build_state(obs, self.reference.phase(self._steps))
+        phase = self.reference.phase(self._steps)
+        return self.spec.split_observation(obs, phase), self.spec.build_state(obs, phase)
 
     def step(self, actions: np.ndarray):
         """Apply ``actions`` ``(num_envs, 4)`` (columns in AGENTS order, i.e. spec.action_index)."""
@@ -333,14 +336,15 @@ class JointWalkerVecEnv:
         self._obs = next_obs
         spec = self.spec
         phase = self.reference.phase(next_steps)
-        obs = spec.split_observation(next_obs)
+        obs = spec.split_observation(next_obs, phase)
         state = spec.build_state(next_obs, phase)
         if next_obs is stepped:
             # No env finished: the final observation is the returned one (same arrays, not copies).
             final_obs, final_state = obs, state
         else:
-            final_obs = spec.split_observation(stepped)
-            final_state = spec.build_state(stepped, p / self.reference.cycle_length)
+            final_phase = p / self.reference.cycle_length
+            final_obs = spec.split_observation(stepped, final_phase)
+            final_state = spec.build_state(stepped, final_phase)
         infos = {
             "reward_native": native,
             "reward_goal": goal,
