@@ -25,6 +25,7 @@ def test_parallel_api():
     [
         {"neighbourhood_k": 0, "lidar": True},
         {"neighbourhood_k": 3, "include_phase_in_state": True, "reward_weights": SEED_IMITATION_WEIGHTS},
+        {"include_phase_in_obs": True, "reward_weights": SEED_IMITATION_WEIGHTS},
         {"hardcore": True},
     ],
 )

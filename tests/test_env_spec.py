@@ -73,6 +73,28 @@ def test_spaces_are_cached_objects_and_state_dim():
         JointWalkerSpec(neighbourhood_k=1.5)
 
 
+def test_phase_in_obs_appends_the_clock_to_every_agent():
+    plain, clocked = JointWalkerSpec(), JointWalkerSpec(include_phase_in_obs=True)
+    obs = np.random.default_rng(0).uniform(0, 1, (3, 24)).astype(np.float32)  # inside every entry's bounds
+    phase = np.array([0.0, 0.25, 0.5])
+    split, split_clocked = plain.split_observation(obs), clocked.split_observation(obs, phase)
+    for agent in AGENTS:
+        assert clocked.obs_dim(agent) == plain.obs_dim(agent) + 2
+        np.testing.assert_array_equal(split_clocked[agent][:, :-2], split[agent])
+        np.testing.assert_allclose(split_clocked[agent][:, -2:], [[0, 1], [1, 0], [0, -1]], atol=1e-6)
+        space = clocked.observation_space(agent)
+        assert space.shape == (clocked.obs_dim(agent),)
+        assert space.low[-2:].tolist() == [-1, -1] and space.high[-2:].tolist() == [1, 1]
+        assert space.contains(split_clocked[agent][1])
+    one = clocked.split_observation(obs[1], 0.25)["hip_0"]
+    np.testing.assert_array_equal(one, split_clocked["hip_0"][1])
+    assert clocked.state_dim == 24  # the critic's state is include_phase_in_state's business
+    with pytest.raises(ValueError, match="needs the reference phase"):
+        clocked.split_observation(obs)
+    with pytest.raises(ValueError, match="does not match"):
+        clocked.split_observation(obs, 0.25)
+
+
 def test_parallel_env_and_vec_env_share_the_spec_definition():
     par = parallel_env(neighbourhood_k=2, lidar=True)
     vec = JointWalkerVecEnv(1, neighbourhood_k=2, lidar=True)

@@ -13,7 +13,8 @@ WEIGHTS = {
     "hip_1": RewardWeights(native=0.5, goal=0.0, imitation=1.0, pose=1.0, velocity=0.0),
     "knee_1": RewardWeights(native=0.1, goal=0.9, imitation=0.1),
 }
-OPTIONS = dict(max_cycles=90, neighbourhood_k=2, lidar=True, reward_weights=WEIGHTS, include_phase_in_state=True)
+OPTIONS = dict(max_cycles=90, neighbourhood_k=2, lidar=True, reward_weights=WEIGHTS, include_phase_in_state=True,
+               include_phase_in_obs=True)
 
 
 def _actions(steps, num_envs, seed=0):

@@ -78,6 +78,7 @@ def test_the_batch_is_followed_by_its_mirror():
     (["brain.controller=decentral", "schedule.phases=[{start_iteration: 0, learn: [all]}]"],
      "needs the single-agent MLP"),
     (["env.include_phase_in_state=true"], "needs `env.include_phase_in_state: false`"),
+    (["env.include_phase_in_obs=true"], "needs `env.include_phase_in_obs: false`"),
     (["ppo.symmetry=mirror"], "ppo.symmetry"),
     (["ppo.symmetry=mirror_loss", "ppo.mirror_loss_coef=-1"], "ppo.mirror_loss_coef"),
 ])
