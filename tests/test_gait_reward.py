@@ -7,10 +7,10 @@ import pytest
 
 from envs.joint_walker import AGENTS, JointWalkerVecEnv, RewardWeights, parallel_env
 from envs.joint_walker.gait_terms import (OFFSET_STEPS, STRIDE_SPEED, HipCrossingTracker, HipOffsetTracker,
-                                          HipStrideTracker, at_limit, in_flight, joint_limits)
+                                          HipStrideTracker, at_limit, footfall, in_flight, joint_limits)
 from envs.joint_walker.spec import HULL_VX, JOINT_ANGLE, LEG_CONTACT
 
-GAIT = RewardWeights(native=1.0, limit=0.3, alternation=2.0, offset=0.5, stride=0.7, flight=0.4)
+GAIT = RewardWeights(native=1.0, limit=0.3, alternation=2.0, offset=0.5, stride=0.7, flight=0.4, footfall=0.6)
 
 
 def hip_rows(differences):
@@ -88,6 +88,21 @@ def test_in_flight_only_with_both_feet_off_the_ground():
     assert in_flight(obs).tolist() == [1.0, 0.0, 0.0, 0.0]
 
 
+def test_footfall_pays_the_foot_the_clock_asks_for_while_moving_forward():
+    # Rows: leg 0 alone down, leg 1 alone down, both down, neither; at phase 0.25 (leg 0's half, sin = 1), 0.75
+    # (leg 1's half, sin = -1) and 0.5 (the switch, sin = 0); forward at STRIDE_SPEED or faster.
+    contacts = np.array([[1, 0], [0, 1], [1, 1], [0, 0]], dtype=np.float32)
+    obs = np.zeros((4, 24), dtype=np.float32)
+    obs[:, list(LEG_CONTACT)] = contacts
+    obs[:, HULL_VX] = 2 * STRIDE_SPEED
+    for phase, expected in [(0.25, [1, -1, 0, 0]), (0.75, [-1, 1, 0, 0]), (0.5, [0, 0, 0, 0])]:
+        np.testing.assert_allclose(footfall(obs, np.full(4, phase)), expected, atol=1e-12)
+    obs[:, HULL_VX] = STRIDE_SPEED / 4  # slow: a quarter of it; standing or going back: nothing
+    np.testing.assert_allclose(footfall(obs, np.full(4, 0.25)), [0.25, -0.25, 0, 0])
+    obs[:, HULL_VX] = -0.1
+    assert (footfall(obs, np.full(4, 0.25)) == 0).all()
+
+
 def test_at_limit_uses_the_walkers_limits():
     lower, upper = joint_limits()
     assert lower.tolist() == pytest.approx([-0.8, -0.6, -0.8, -0.6]) and upper.tolist() == pytest.approx([1.1, 0.9, 1.1, 0.9])
@@ -128,10 +143,13 @@ def test_both_env_paths_give_the_same_gait_rewards():
     offset = np.array([[info["hip_0"]["reward_offset"] for info in step] for step in infos])
     stride = np.array([[info["hip_0"]["reward_stride"] for info in step] for step in infos])
     flight = np.array([[info["hip_0"]["reward_flight"] for info in step] for step in infos])
-    expected = native - 0.3 * limit + (2.0 * alternation - 0.5 * offset + 0.7 * stride - 0.4 * flight)[..., None]
+    footfalls = np.array([[info["hip_0"]["reward_footfall"] for info in step] for step in infos])
+    expected = native - 0.3 * limit + (2.0 * alternation - 0.5 * offset + 0.7 * stride - 0.4 * flight
+                                       + 0.6 * footfalls)[..., None]
     np.testing.assert_allclose(par, expected, rtol=1e-9, atol=1e-9)
     assert limit.sum() > 0 and alternation.sum() > 0  # random torques hit the limits and alternate sometimes
     assert (offset > 0).all() and stride.sum() > 0 and 0 < flight.sum() < flight.size
+    assert (footfalls != 0).any()
 
 
 def test_gait_terms_off_leave_the_rewards_as_they_were():

@@ -169,6 +169,11 @@ class RewardConfig:
     flight: float = 0.0
     """Gait term: shared penalty per step with neither lower leg on the ground (a leap; a walk always has a foot
     down)."""
+    footfall: float = 0.0
+    """Gait term: shared reward per step for feet that take turns on the ground in time with the reference phase
+    (leg 0 in the first half of each cycle, leg 1 in the second): sin(2 pi phase) x (contact_0 - contact_1) x the
+    hull's forward speed as a fraction of 0.3 (capped at 1). Pair it with `env.include_phase_in_obs: true`, so
+    that the agents see the clock."""
 
 
 @dataclass

@@ -1,18 +1,19 @@
 """Gait terms of the reward, off by default: a per-joint penalty for leaning on a joint limit, a shared bonus
 each time the legs pass each other, a shared penalty for the hips' running offset, a shared reward for legs
-that take turns in front while the walker moves forward, and a shared penalty for steps with both feet off the
-ground.
+that take turns in front while the walker moves forward, a shared penalty for steps with both feet off the
+ground, and a shared reward for feet that take turns on the ground in time with the reference clock.
 
 Every walker this project trained on the native reward limps: one hip sits at its joint limit for the whole
 episode and the other leg does the stepping, so the legs never pass each other (the limping leg may still tap
 the ground, so alternating touch-downs would not tell the limp from a walk). These terms price exactly
-that (`RewardWeights.limit`, `.alternation`, `.offset`, `.stride` and `.flight`)::
+that (`RewardWeights.limit`, `.alternation`, `.offset`, `.stride`, `.flight` and `.footfall`)::
 
     r_i += - w_limit * 1[joint j(i) within LIMIT_MARGIN of a limit]       (per agent: its own joint)
          + w_alternation * 1[the hips passed each other at this step]    (shared)
          - w_offset * |moving average of hip_0 - hip_1|                  (shared)
          + w_stride * min(lead_0, lead_1) * clip(v_x / STRIDE_SPEED, 0, 1)   (shared)
          - w_flight * 1[neither lower leg touches the ground]            (shared)
+         + w_footfall * sin(2 pi phase) * (c_0 - c_1) * clip(v_x / STRIDE_SPEED, 0, 1)   (shared)
 
 The limit penalty unpins the hips, but the walkers it trained then swing both hips around a forward and a
 backward mean, the front leg always in front, and a crossing bonus is too rare an event to move them out of
@@ -33,11 +34,19 @@ The first walker the stride term trained passed its legs in the air: it leapt, b
 once a second, each on the ground a quarter of the time. A walk, the fly's or a person's, always has a foot on
 the ground; the flight term prices the steps that have none (`in_flight`).
 
+The footfall term is a periodic reward in the manner of Siekmann et al. (ICRA 2021, "Sim-to-real learning of all
+common bipedal gaits via periodic reward composition"): a clock (the reference phase, in the agents' observations
+with `include_phase_in_obs`) says which foot should be on the ground, leg 0 in the first half of each cycle and
+leg 1 in the second, and the walker earns sin(2 pi phase) * (c_0 - c_1) for following it (c_i the lower leg's
+contact, 1 or 0): up to 1 with the right foot alone on the ground, as much lost with the wrong one, 0 with both
+or neither, and 0 near the half-cycle switches, where the sine crosses zero. The forward-speed factor of the
+stride term keeps it from paying for stepping in place (`footfall`).
+
 The hips pass each other when hip_0 - hip_1 goes from below -CROSSING_BAND to above +CROSSING_BAND or back (the
 band keeps a jitter around equal angles from earning anything); `HipCrossingTracker` remembers each
 environment's last side and starts each episode from its first observation.
 
-Both env paths compute the five signals through one `GaitSignals` (a batch of environments; the single-env path
+Both env paths compute the six signals through one `GaitSignals` (a batch of environments; the single-env path
 is a batch of one), and `rewards.gait_rewards` weighs them.
 """
 
@@ -104,6 +113,15 @@ def _restart(state: np.ndarray, start: np.ndarray, envs: np.ndarray | None) -> N
         state[:] = start
     else:
         state[envs] = start[envs]
+
+
+def footfall(obs: np.ndarray, phase: np.ndarray) -> np.ndarray:
+    """Per environment: sin(2 pi phase) * (c_0 - c_1) * clip(v_x / STRIDE_SPEED, 0, 1), the feet following the
+    clock (leg 0 on the ground in the first half of a cycle, leg 1 in the second; module docstring)."""
+    obs = np.asarray(obs, dtype=np.float64)
+    contact = (obs[:, LEG_CONTACT[0]] > 0.5).astype(np.float64) - (obs[:, LEG_CONTACT[1]] > 0.5)
+    pace = np.clip(obs[:, HULL_VX] / STRIDE_SPEED, 0.0, 1.0)
+    return np.sin(2.0 * np.pi * np.asarray(phase, dtype=np.float64)) * contact * pace
 
 
 def in_flight(obs: np.ndarray) -> np.ndarray:
@@ -189,10 +207,12 @@ class GaitSignals:
         for tracker in self._trackers.values():
             tracker.reset(obs, envs)
 
-    def step(self, obs: np.ndarray) -> dict[str, np.ndarray]:
-        """The signals after the step to observation `obs` (one row per env): ``at_limit`` ``(n, 4)`` per joint,
-        ``alternation``, ``offset``, ``stride`` and ``flight`` ``(n,)`` shared (the module docstring's terms)."""
+    def step(self, obs: np.ndarray, phase: np.ndarray) -> dict[str, np.ndarray]:
+        """The signals after the step to observation `obs` (one row per env) at reference phase `phase` ``(n,)``:
+        ``at_limit`` ``(n, 4)`` per joint, ``alternation``, ``offset``, ``stride``, ``flight`` and ``footfall``
+        ``(n,)`` shared (the module docstring's terms)."""
         signals = {"at_limit": at_limit(np.asarray(obs)[:, JOINT_ANGLE])}
         signals.update((name, tracker.step(obs)) for name, tracker in self._trackers.items())
         signals["flight"] = in_flight(obs)
+        signals["footfall"] = footfall(obs, phase)
         return signals

@@ -6,7 +6,7 @@ For agent ``i`` (its own joint ``j(i)``), at every step::
         + w_goal * r_G
         + w_imitation * (w_pose * r_P,i + w_velocity * r_V,i)
         - w_limit * L_i + w_alternation * A - w_offset * O + w_stride * S - w_flight * F
-                                                      (gait terms, off by default)
+        + w_footfall * C                              (gait terms, off by default)
 
     r_native = BipedalWalker's own reward (shared, undivided: with w_native = 1
                every agent's return equals the single-agent gym return)
@@ -20,6 +20,8 @@ For agent ``i`` (its own joint ``j(i)``), at every step::
     S        = min(moving average of hip_0's lead over hip_1, of hip_1's over hip_0) (rad)
                x clip(v_x / 0.3, 0, 1): legs that take turns in front while moving forward
     F        = 1 while neither lower leg touches the ground, else 0
+    C        = sin(2 pi phase) x (c_0 - c_1) x clip(v_x / 0.3, 0, 1): the feet take turns on the ground in
+               time with the reference phase (c_i: lower leg i's contact, 1 or 0)
 
 All quantities are in gym observation units: ``v_x`` is observation entry 2,
 ``th``/``dth`` the joint's angle/speed entries (knee angles carry gym's +1
@@ -63,6 +65,7 @@ class RewardWeights:
     offset: float = 0.0
     stride: float = 0.0
     flight: float = 0.0
+    footfall: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -126,7 +129,8 @@ def resolve_weights(
 class WeightTable:
     """Per-agent weights as arrays in AGENTS order, pre-multiplied for the hot path."""
 
-    __slots__ = ("native", "goal", "pose", "velocity", "limit", "alternation", "offset", "stride", "flight", "gait",
+    __slots__ = ("native", "goal", "pose", "velocity", "limit", "alternation", "offset", "stride", "flight", "footfall",
+                 "gait",
                  "weights", "rows")
 
     def __init__(self, weights: Mapping[str, RewardWeights]):
@@ -142,8 +146,9 @@ class WeightTable:
         self.offset = np.array([x.offset for x in w])
         self.stride = np.array([x.stride for x in w])
         self.flight = np.array([x.flight for x in w])
+        self.footfall = np.array([x.footfall for x in w])
         self.gait = bool(self.limit.any() or self.alternation.any() or self.offset.any() or self.stride.any()
-                         or self.flight.any())
+                         or self.flight.any() or self.footfall.any())
         """Whether any gait term is on (off: the rewards are computed exactly as without them)."""
         # The same numbers as Python floats, one (native, goal, pose, velocity) row per agent,
         # for the single-environment path.
@@ -185,13 +190,15 @@ def combine(
 
 def gait_rewards(table: WeightTable, signals: Mapping[str, np.ndarray]) -> np.ndarray:
     """The gait terms ``(n, 4)``: ``-w_limit * L_i + w_alternation * A - w_offset * O + w_stride * S - w_flight
-    * F`` from the signals of :class:`envs.joint_walker.gait_terms.GaitSignals` (per-joint ``at_limit`` ``(n, 4)``,
-    shared ``alternation``, ``offset``, ``stride`` and ``flight`` ``(n,)``)."""
+    * F + w_footfall * C`` from the signals of :class:`envs.joint_walker.gait_terms.GaitSignals` (per-joint
+    ``at_limit`` ``(n, 4)``, shared ``alternation``, ``offset``, ``stride``, ``flight`` and ``footfall``
+    ``(n,)``)."""
     def shared(name: str) -> np.ndarray:
         return np.asarray(signals[name], dtype=np.float64)[:, None]
 
     return (-table.limit * signals["at_limit"] + table.alternation * shared("alternation")
-            - table.offset * shared("offset") + table.stride * shared("stride") - table.flight * shared("flight"))
+            - table.offset * shared("offset") + table.stride * shared("stride") - table.flight * shared("flight")
+            + table.footfall * shared("footfall"))
 
 
 _JOINT_ANGLE = tuple(JOINT_ANGLE.tolist())

@@ -324,7 +324,7 @@ class JointWalkerVecEnv:
         rewards = R.combine(self._table, native, goal, pose, vel)
         gait_infos = {}
         if self._table.gait:  # off by default: the rewards are then exactly the native / eq. 1-2 terms
-            signals = self._gait.step(stepped)
+            signals = self._gait.step(stepped, p / self.reference.cycle_length)
             rewards = rewards + R.gait_rewards(self._table, signals)
             gait_infos = {f"reward_{name}": value for name, value in signals.items()}
         finished = terminated | truncated
