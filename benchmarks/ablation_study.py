@@ -48,7 +48,7 @@ from decentral.ablation.stats import mean_ci_band  # noqa: E402
 from decentral.evaluation.gait import circular_mean, flat_gait  # noqa: E402
 from decentral.evaluation.policy import load_trained_policy  # noqa: E402
 from decentral.evaluation.rollout import run_episode, summarise  # noqa: E402
-from decentral.io import atomic_path, atomic_write_text  # noqa: E402
+from decentral.io import atomic_write_text, save_png  # noqa: E402
 from envs.joint_walker.spec import AGENTS  # noqa: E402
 
 GAIT_FIGURES = {  # gait columns (decentral.evaluation.gait.flat_gait) with a linear mean; the phase is circular
@@ -156,10 +156,7 @@ def imitation_figure(variants: pd.DataFrame, out: Path) -> Path:
                ylim=(0, 1))
     axes[0].set_ylabel("mean over steps (95% interval over seeds)")
     axes[1].legend(fontsize=8)
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return out
+    return save_png(fig, out)
 
 
 def _smoothed(curve: pd.DataFrame, column: str, grid: np.ndarray) -> np.ndarray:
@@ -186,10 +183,7 @@ def shaped_return_figure(runs: dict[str, list[RunRef]], out: Path) -> Path:
             ax.set(title=f"{agent}: training reward per episode", xlabel="env steps")
     axes[0].set_ylabel("shaped return (mean over seeds, 95% band)")
     axes[-1].legend(fontsize=8)
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, format="png", dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    return out
+    return save_png(fig, out, dpi=100)
 
 
 def main() -> None:

@@ -232,7 +232,7 @@ def plot_runs(runs: dict[str, list[Path]], out: Path, threshold: float) -> Path:
     import numpy as np
 
     from decentral.ablation.stats import mean_ci_band
-    from decentral.io import atomic_path
+    from decentral.io import save_png
 
     all_curves = {label: [pd.read_csv(d / "metrics.csv") for d in dirs] for label, dirs in runs.items()}
     evaluated = any("eval_return" in c and c["eval_return"].notna().any() for cs in all_curves.values() for c in cs)
@@ -267,10 +267,7 @@ def plot_runs(runs: dict[str, list[Path]], out: Path, threshold: float) -> Path:
         right.set(xlabel="env steps", ylabel="evaluation return (deterministic)",
                   title="evaluations during training, each seed (star: best.pt)")
         right.legend(fontsize=8)
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return out
+    return save_png(fig, out)
 
 
 def main() -> None:

@@ -43,6 +43,16 @@ def atomic_write_with(path: str | os.PathLike, writer: Callable[[Path], None]) -
         writer(tmp)
 
 
+def save_png(fig, path: str | os.PathLike, dpi: int = 110, bbox_inches: str | None = "tight") -> Path:
+    """Write a matplotlib figure as a PNG atomically (no half-written image on an error), then close it."""
+    import matplotlib.pyplot as plt
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi, bbox_inches=bbox_inches)
+    plt.close(fig)
+    return Path(path)
+
+
 def check_writable_folder(path: str | os.PathLike, what: str, hint: str = "") -> None:
     """Raise a one-line `UserError` unless `path` is a folder this process can write into, or can be created.
 

@@ -32,7 +32,7 @@ import pandas as pd  # noqa: E402
 from decentral.ablation.stats import compare, mean_ci, mean_ci_band  # noqa: E402
 from decentral.errors import UserError  # noqa: E402
 from decentral.evaluation.training_evaluations import evaluation_figures  # noqa: E402
-from decentral.io import atomic_path, atomic_write_text  # noqa: E402
+from decentral.io import atomic_write_text, save_png  # noqa: E402
 
 FIGURES = {  # name -> (label, test of its p-value)
     "mean_return": ("mean return over training", "welch"),
@@ -258,7 +258,4 @@ def learning_curves(runs: dict[str, list[RunRef]], out: Path, threshold: float |
     ax.set(xlabel="env steps", ylabel="mean return (last 100 episodes)",
            title=title + "\n(dashed: a schedule phase starts, in the variant's colour)")
     ax.legend(fontsize=8)
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return out
+    return save_png(fig, out)

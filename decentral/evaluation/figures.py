@@ -24,7 +24,7 @@ import pandas as pd  # noqa: E402
 
 from decentral.evaluation import gait  # noqa: E402
 from decentral.evaluation.rollout import EpisodeTrace  # noqa: E402
-from decentral.io import atomic_path  # noqa: E402
+from decentral.io import atomic_path, save_png  # noqa: E402
 from envs.joint_walker import AGENTS  # noqa: E402
 
 
@@ -40,10 +40,7 @@ def _first_steps(trace: EpisodeTrace) -> EpisodeTrace:
 
 def _save(fig, path: Path) -> Path:
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return save_png(fig, path)
 
 
 def _tile(reference: np.ndarray, length: int) -> np.ndarray:

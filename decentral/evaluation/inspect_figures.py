@@ -15,7 +15,7 @@ from decentral.evaluation.connectome_weights import EdgeWeights, spearman  # noq
 from decentral.evaluation.figures import PLOT_STEPS, _save  # noqa: E402
 from decentral.evaluation.gait import touch_downs  # noqa: E402
 from decentral.evaluation.network_trace import NetworkTrace  # noqa: E402
-from decentral.io import atomic_path  # noqa: E402
+from decentral.io import save_png  # noqa: E402
 from envs.joint_walker import AGENTS  # noqa: E402
 
 STEPS_PER_SECOND = 50  # BipedalWalker's FPS
@@ -86,10 +86,7 @@ def activity_raster(trace: NetworkTrace, union: BrainRNNUnion, activation: str, 
 
 def _save_plain(fig, out: Path) -> Path:
     """`_save` without tight_layout, which this gridspec layout (strips and a colour bar) does not support."""
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return out
+    return save_png(fig, out)
 
 
 def motor_readout(trace: NetworkTrace, readout: np.ndarray, out: Path) -> Path:

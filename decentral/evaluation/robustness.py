@@ -240,7 +240,7 @@ def plot_families(table: pd.DataFrame, path: Path) -> Path | None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from decentral.io import atomic_path
+    from decentral.io import save_png
 
     intact = table[table.lesion == INTACT]
     families = [f for f in FAMILY_AXIS if f in set(intact.family)]
@@ -270,10 +270,7 @@ def plot_families(table: pd.DataFrame, path: Path) -> Path | None:
     unique = dict(zip(names, handles))
     fig.legend(unique.values(), unique.keys(), loc="upper center", ncol=min(len(unique), 6), fontsize=8)
     fig.tight_layout(rect=(0, 0, 1, 0.9))
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-    return path
+    return save_png(fig, path, bbox_inches=None)
 
 
 def write_outputs(table: pd.DataFrame, out: Path) -> dict[str, Path]:
