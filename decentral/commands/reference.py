@@ -44,9 +44,8 @@ def run_record(args: argparse.Namespace) -> int:
     from envs.joint_walker.reference import record_gait
 
     policy = load_trained_policy(args.run_dir, args.checkpoint)
-    for key in ("include_phase_in_state", "include_phase_in_obs"):
-        if getattr(policy.config.env, key):
-            raise UserError(f"reference record: runs trained with env.{key} are not supported")
+    if phase_on := policy.config.env.phase_inputs():
+        raise UserError(f"reference record: runs trained with env.{phase_on[0]} are not supported")
     spec = walker_options(policy.config).spec()
     policy.reset()
     zeros = np.zeros(4, dtype=np.float32)

@@ -137,6 +137,11 @@ class EnvConfig:
     body: BodyConfig = field(default_factory=BodyConfig)
     """Body perturbations, off by default (see the `env.body.*` keys)."""
 
+    def phase_inputs(self) -> list[str]:
+        """The `include_phase_in_*` keys that are on: where the reference phase is fed to the networks (what has no
+        leg-swap image and no place in a recorded reference)."""
+        return [key for key in ("include_phase_in_state", "include_phase_in_obs") if getattr(self, key)]
+
 
 @dataclass
 class RewardConfig:

@@ -83,10 +83,9 @@ def check_symmetry(config: Config, source: str) -> None:
         raise UserError(f"`ppo.symmetry: {config.ppo.symmetry}` in {source} needs the single-agent MLP "
                         f"(`brain.controller: mlp`; rsl_rl's Symmetry refuses recurrent policies), got "
                         f"{config.brain.controller!r}; for a BrainRNN controller use `brain.bilateral: true`")
-    for key in ("include_phase_in_state", "include_phase_in_obs"):
-        if getattr(config.env, key):
-            raise UserError(f"`ppo.symmetry` in {source} needs `env.{key}: false` (the reference gait's phase "
-                            f"has no leg-swap image)")
+    if phase_on := config.env.phase_inputs():
+        raise UserError(f"`ppo.symmetry` in {source} needs `env.{phase_on[0]}: false` (the reference gait's phase "
+                        f"has no leg-swap image)")
 
 
 def _leg_swapped(name: str) -> str:

@@ -81,12 +81,7 @@ def activity_raster(trace: NetworkTrace, union: BrainRNNUnion, activation: str, 
     marks.set_ylabel("nodes by network (thick lines) and layer (thin lines, motor layers last);\n"
                      "red strip: motor neurons")
     gait.set_xlim(raster.get_xlim())
-    return _save_plain(fig, out)
-
-
-def _save_plain(fig, out: Path) -> Path:
-    """`_save` without tight_layout, which this gridspec layout (strips and a colour bar) does not support."""
-    return save_png(fig, out)
+    return save_png(fig, out)  # not `_save`: its tight_layout does not support this gridspec (strips, colour bar)
 
 
 def motor_readout(trace: NetworkTrace, readout: np.ndarray, out: Path) -> Path:

@@ -162,7 +162,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         if "body" in reset_info:
             for a in self.agents:
                 infos[a]["body"] = reset_info["body"]
-        return self._observe(), infos
+        return self._observe(0.0), infos
 
     def step(self, actions: Mapping[str, Any]):
         """Apply every agent's action, advance the physics one step (1/50 s)."""
@@ -187,7 +187,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         )
         phase = p / self.reference.cycle_length
 
-        observations = self._observe()
+        observations = self._observe(phase)
         rewards = {a: total[i] for i, a in enumerate(AGENTS)}
         terminations = dict.fromkeys(AGENTS, bool(terminated))
         truncations = dict.fromkeys(AGENTS, truncated)
@@ -212,8 +212,10 @@ class JointWalkerParallelEnv(ParallelEnv):
             self.agents = []
         return observations, rewards, terminations, truncations, infos
 
-    def _observe(self) -> dict[str, np.ndarray]:
-        return self.spec.split_observation(self._obs, self.reference.phase(self._steps))
+    def _observe(self, phase: float) -> dict[str, np.ndarray]:
+        """The agents' observations of the current gym observation, at reference phase `phase` (the step's own,
+        passed in rather than computed again on this hot path)."""
+        return self.spec.split_observation(self._obs, phase)
 
     def state(self) -> np.ndarray:
         """The full 24-dim gym observation (+ sin/cos of the reference phase) for a shared critic."""

@@ -318,13 +318,14 @@ class JointWalkerVecEnv:
 
         # Rewards of the transition, against the reference row aligned with the stepped observation.
         p = stepped_steps % self.reference.cycle_length
+        stepped_phase = p / self.reference.cycle_length
         goal = R.goal_reward(stepped[:, HULL_VX], self.reference.mean_forward_speed)
         pose = R.pose_reward(stepped[:, JOINT_ANGLE], self._ref_angles[p])
         vel = R.velocity_reward(stepped[:, JOINT_SPEED], self._ref_speeds[p])
         rewards = R.combine(self._table, native, goal, pose, vel)
         gait_infos = {}
         if self._table.gait:  # off by default: the rewards are then exactly the native / eq. 1-2 terms
-            signals = self._gait.step(stepped, p / self.reference.cycle_length)
+            signals = self._gait.step(stepped, stepped_phase)
             rewards = rewards + R.gait_rewards(self._table, signals)
             gait_infos = {f"reward_{name}": value for name, value in signals.items()}
         finished = terminated | truncated
@@ -342,9 +343,8 @@ class JointWalkerVecEnv:
             # No env finished: the final observation is the returned one (same arrays, not copies).
             final_obs, final_state = obs, state
         else:
-            final_phase = p / self.reference.cycle_length
-            final_obs = spec.split_observation(stepped, final_phase)
-            final_state = spec.build_state(stepped, final_phase)
+            final_obs = spec.split_observation(stepped, stepped_phase)
+            final_state = spec.build_state(stepped, stepped_phase)
         infos = {
             "reward_native": native,
             "reward_goal": goal,
