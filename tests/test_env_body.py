@@ -80,11 +80,12 @@ def test_heavier_hull_lower_friction_noise_and_delay():
     walker = _fixed(body)
     obs, info = walker.reset(seed=2)
     assert walker.hull.mass == pytest.approx(2.0 * native.hull.mass, rel=1e-5)
-    assert walker.terrain[0].fixtures[0].friction == pytest.approx(0.5 * native.terrain[0].fixtures[0].friction)
     assert info["body"]["hull_mass"] == 2.0 and info["body"]["action_delay"] == 2
-    assert not np.array_equal(obs, obs_native) and obs[8] == obs_native[8]  # noise, but contact flags stay 0/1
-    again, _ = _fixed(body).reset(seed=2)
-    assert np.array_equal(obs, again)  # the noise is seeded by the reset seed
+    seen = walker.seen
+    assert not np.array_equal(seen, obs) and seen[8] == obs[8]  # noise, but contact flags stay 0/1
+    again = _fixed(body)
+    again.reset(seed=2)
+    assert np.array_equal(seen, again.seen)  # the noise is seeded by the reset seed
     # The delay: the first two actions have no effect (zero actions are applied), the third acts.
     plain = _fixed(Body(hull_mass=2.0, friction=0.5))
     plain.reset(seed=2)
@@ -175,3 +176,64 @@ def test_impossible_bodies_are_refused_by_the_env_too():
         BodyRanges(length=(1.2, 0.8))
     with pytest.raises(ValueError, match="needs an env made with body ranges"):
         parallel_env().reset(seed=0, options={"body": Body(hull_mass=2.0)})
+
+
+def _foot_contacts(walker):
+    """(friction, touching) of every contact between a leg and the terrain in the walker's world."""
+    legs = walker.legs  # Box2D's proxies compare equal for one body (their ids differ per access)
+    return [(c.friction, c.touching) for c in walker.world.contacts
+            if c.fixtureA.body in legs or c.fixtureB.body in legs]
+
+
+@pytest.mark.parametrize("scale", [0.5, 0.1, 1.3])
+def test_the_foot_ground_contact_friction_is_the_native_one_times_the_scale(scale):
+    # Measured on the contacts themselves: Box2D mixes two frictions as sqrt(f_a * f_b), so scaling only the
+    # terrain's by s would scale the contact's by sqrt(s); and contacts made at reset must be mixed again.
+    native = BipedalWalker()
+    native.reset(seed=4)
+    walker = _fixed(Body(friction=scale))
+    walker.reset(seed=4)
+    at_reset = _foot_contacts(walker)
+    assert at_reset, "the legs touch the ground at reset"
+    native_friction = {round(f, 6) for f, _ in _foot_contacts(native)}
+    assert native_friction == {round(float(np.sqrt(0.2 * 2.5)), 6)}  # gymnasium's legs 0.2 x terrain 2.5
+    for friction, _ in at_reset:
+        assert friction == pytest.approx(scale * np.sqrt(0.2 * 2.5), rel=1e-6)
+    for _ in range(60):
+        walker.step(np.array([0.5, -0.5, -0.5, 0.5], dtype=np.float32))
+        for friction, _ in _foot_contacts(walker):
+            assert friction == pytest.approx(scale * np.sqrt(0.2 * 2.5), rel=1e-6)
+
+
+def test_observation_noise_reaches_the_networks_only_not_the_rewards_or_the_observation():
+    # The same seeds and actions with and without noise: the rewards (every term), the clean observation
+    # (what the evaluation's traces and gait measures read) and the episode are identical; only what the
+    # agents and the critic get differs.
+    weights = dict(native=1.0, goal=0.5, imitation=0.5, limit=0.1, alternation=1.0, offset=0.2, stride=0.3,
+                   flight=0.1, footfall=0.2)
+    noisy_ranges, clean_ranges = BodyRanges(hull_mass=(1.2, 1.2), obs_noise=0.2), BodyRanges(hull_mass=(1.2, 1.2))
+    noisy, clean = (parallel_env(body=r, reward_weights=weights) for r in (noisy_ranges, clean_ranges))
+    vecs = [JointWalkerVecEnv(num_envs=2, seed=5, body=r, reward_weights=weights) for r in (noisy_ranges, clean_ranges)]
+    obs_noisy, _ = noisy.reset(seed=5)
+    obs_clean, _ = clean.reset(seed=5)
+    vec_obs = [v.reset()[0] for v in vecs]
+    rng = np.random.default_rng(3)
+    for step in range(120):
+        assert np.array_equal(noisy.observation, clean.observation)
+        assert not np.array_equal(obs_noisy["hip_0"], obs_clean["hip_0"])
+        assert not np.array_equal(noisy.state(), clean.state())
+        assert not np.array_equal(vec_obs[0]["hip_0"], vec_obs[1]["hip_0"])
+        action = rng.uniform(-1, 1, 4).astype(np.float32)
+        obs_noisy, r_noisy, term_noisy, _, i_noisy = noisy.step({a: action[i:i + 1] for i, a in enumerate(AGENTS)})
+        obs_clean, r_clean, term_clean, _, i_clean = clean.step({a: action[i:i + 1] for i, a in enumerate(AGENTS)})
+        assert r_noisy == r_clean and i_noisy == i_clean and term_noisy == term_clean
+        out = [v.step(np.stack([action, action])) for v in vecs]
+        vec_obs = [o[0] for o in out]
+        assert np.array_equal(out[0][2], out[1][2])  # rewards
+        assert np.array_equal(out[0][5]["stepped_observation"], out[1][5]["stepped_observation"])
+        assert np.array_equal(out[0][5]["stepped_observation"][0], noisy.observation)
+        if not noisy.agents:
+            break
+    assert step > 20
+    for env in (noisy, clean, *vecs):
+        env.close()

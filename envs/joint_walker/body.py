@@ -21,8 +21,14 @@ How a body is applied, after gymnasium's own reset (which ends with one physics 
   gymnasium's reset does);
 - strength: a joint's motor torque, set by gymnasium's step as `MOTORS_TORQUE * |action|`, is multiplied by the
   scale (the joints in `walker.joints` are wrapped to do that);
-- friction: every terrain fixture's friction is multiplied (Box2D mixes it with the legs' own at contact);
+- friction: the friction of every foot-ground contact is multiplied by the scale. Box2D mixes two surfaces'
+  frictions as sqrt(f_a * f_b), so the terrain fixtures' friction is multiplied by the scale squared (the legs'
+  own is left alone), and the contacts that already exist at reset are made to mix the new value again;
 - hull mass: the hull's density is multiplied.
+
+Observation noise reaches what the networks see and nothing else: `PerturbedWalker` returns the clean observation
+(from which the rewards, the gait terms and the evaluation's traces are computed) and keeps the noisy one as
+`seen`, which both env paths give the actors and the critic.
 
 The body stream is its own generator (seeded from the reset seed), so the terrain of a seeded episode is the
 native walker's terrain for that seed whatever the body.
@@ -331,7 +337,8 @@ class PerturbedWalker:
     """A gymnasium `BipedalWalker` whose body is drawn from `ranges` at every reset (or given to `reset`).
 
     Same `reset` / `step` / `render` / `close` as the walker; `reset` adds `info["body"]` (`Body.as_dict`) and
-    `body` is the current episode's body.
+    `body` is the current episode's body. Both return the clean observation; `seen` is the same observation with
+    the body's noise (what the networks get).
     """
 
     def __init__(self, walker, ranges: BodyRanges) -> None:
@@ -342,6 +349,9 @@ class PerturbedWalker:
         self._noise_rng = np.random.default_rng()
         self._delayed: deque = deque()
         self._t = 0
+        self.seen: np.ndarray | None = None
+        """The last observation as the networks see it (with the body's observation noise); `reset` and `step`
+        return the clean one."""
 
     def reset(self, seed: int | None = None, body: Body | None = None):
         obs, info = self.walker.reset(seed=seed)
@@ -353,16 +363,21 @@ class PerturbedWalker:
         obs = self._apply(obs)
         self._delayed = deque([np.zeros(len(AGENTS), dtype=np.float32)] * self.body.action_delay)
         self._t = 0
-        return self._observe(obs), {**info, "body": self.body.as_dict()}
+        self.seen = self._observe(obs)
+        return obs, {**info, "body": self.body.as_dict()}
 
     def _apply(self, obs: np.ndarray) -> np.ndarray:
         walker, body = self.walker, self.body
         if body.resized:
             _rebuild_legs(walker, body.length, body.width)
         if body.friction != 1.0:
+            # A contact's friction is sqrt(f_terrain * f_leg) (Box2D's b2MixFriction): scaling the terrain's by
+            # the square scales the contact's by the scale itself.
             for piece in walker.terrain:
                 for fixture in piece.fixtures:
-                    fixture.friction *= body.friction
+                    fixture.friction *= body.friction ** 2
+            for contact in walker.world.contacts:  # made at reset, before the scale: mix them again
+                contact.ResetFriction()
         if body.hull_mass != 1.0:
             for fixture in walker.hull.fixtures:
                 fixture.density *= body.hull_mass
@@ -389,7 +404,8 @@ class PerturbedWalker:
             hull.ApplyLinearImpulse((self.body.push_impulse, 0.0), hull.worldCenter, True)
         self._t += 1
         obs, reward, terminated, truncated, info = self.walker.step(action)
-        return self._observe(obs), reward, terminated, truncated, info
+        self.seen = self._observe(obs)
+        return obs, reward, terminated, truncated, info
 
     def render(self):
         return self.walker.render()
@@ -403,6 +419,12 @@ class PerturbedWalker:
         return getattr(self.walker, name)
 
 
+def seen(walker, obs: np.ndarray) -> np.ndarray:
+    """What the networks see of `obs`, the clean observation `walker` just returned: its noisy copy for a
+    `PerturbedWalker` with observation noise, else `obs` itself."""
+    return walker.seen if isinstance(walker, PerturbedWalker) else obs
+
+
 def make_walker(ranges: BodyRanges, **walker_kwargs):
     """A gymnasium BipedalWalker, wrapped in a `PerturbedWalker` unless `ranges` is native (then the plain one)."""
     from gymnasium.envs.box2d.bipedal_walker import BipedalWalker
@@ -411,4 +433,5 @@ def make_walker(ranges: BodyRanges, **walker_kwargs):
     return walker if ranges.is_native else PerturbedWalker(walker, ranges)
 
 
-__all__ = ["BODY_STREAM", "Body", "BodyRanges", "PerturbedWalker", "SEGMENTS", "make_walker", "resolve_body_ranges"]
+__all__ = ["BODY_STREAM", "Body", "BodyRanges", "PerturbedWalker", "SEGMENTS", "make_walker", "resolve_body_ranges",
+           "seen"]

@@ -15,8 +15,8 @@ from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 
 from . import gait_terms
 from . import rewards as R
-from .body import Body, BodyRanges, PerturbedWalker, make_walker, resolve_body_ranges
-from .reference import ReferenceGait, default_reference_gait, load_reference_gait
+from .body import Body, BodyRanges, PerturbedWalker, make_walker, resolve_body_ranges, seen
+from .reference import NAMED_GAITS, ReferenceGait, default_reference_gait, load_reference_gait
 from .spec import AGENTS, JointWalkerSpec, WalkerOptions
 
 metadata = {
@@ -31,11 +31,14 @@ DEFAULT_MAX_CYCLES = WalkerOptions.max_cycles
 
 
 def resolve_reference(reference: ReferenceGait | str | os.PathLike | None) -> ReferenceGait:
-    """A ReferenceGait from a gait, a path to a ``.npz`` gait, or None (the default gait)."""
+    """A ReferenceGait from a gait, a name of `NAMED_GAITS` (``"default"``, ``"alternating"``, ``"procedural"``:
+    the names `env.reference` accepts), a path to a ``.npz`` gait, or None (the default gait)."""
     if reference is None:
         return default_reference_gait()
     if isinstance(reference, ReferenceGait):
         return reference
+    if isinstance(reference, str) and reference in NAMED_GAITS:
+        return NAMED_GAITS[reference]()
     if isinstance(reference, (str, os.PathLike)):
         return load_reference_gait(reference)
     raise TypeError(f"reference must be a ReferenceGait, a path or None, got {type(reference).__name__}")
@@ -57,7 +60,8 @@ class JointWalkerParallelEnv(ParallelEnv):
         neighbourhood_k: body-graph hops each agent observes (0 = local only).
         lidar: add the 10 lidar fractions to every agent's observation.
         reward_weights: one RewardWeights for all agents or ``{agent: RewardWeights}``.
-        reference: reference gait (ReferenceGait or ``.npz`` path); None = the default gait.
+        reference: reference gait (ReferenceGait, a name: ``default``, ``alternating``, ``procedural``, or a
+            ``.npz`` path); None = the default gait.
         include_phase_in_state: append the reference phase (sin, cos) to ``state()``.
         include_phase_in_obs: append it to every agent's observation too (a clock the actors share).
         body: ranges the body is drawn from at every reset (`envs.joint_walker.body.BodyRanges`, or a mapping of
@@ -104,7 +108,8 @@ class JointWalkerParallelEnv(ParallelEnv):
         self._walker = make_walker(self.body_ranges, render_mode=render_mode, hardcore=self.hardcore)
         self._action = np.zeros(len(AGENTS), dtype=np.float32)
         self._action_items = tuple(self.spec.action_index.items())
-        self._obs = np.zeros(24, dtype=np.float32)
+        self._obs = np.zeros(24, dtype=np.float32)  # the clean gym observation: rewards, gait terms, traces
+        self._seen = self._obs  # the same with the body's observation noise: what the actors and the critic get
         self._steps = 0
         self._gait = gait_terms.GaitSignals(1)
         self.state_space = self.spec.state_space
@@ -152,6 +157,7 @@ class JointWalkerParallelEnv(ParallelEnv):
             self._obs, reset_info = self._walker.reset(seed=seed, body=body)
         else:
             self._obs, reset_info = self._walker.reset(seed=seed)  # in "human" mode this draws the first frame
+        self._seen = seen(self._walker, self._obs)
         if self.render_mode == "human" and not self._display_checked:
             self._display_checked = True
             _warn_if_no_display()
@@ -176,6 +182,7 @@ class JointWalkerParallelEnv(ParallelEnv):
                 raise KeyError(f"missing action for agent {agent!r}; every live agent acts each step") from None
         obs, native, terminated, _, _ = self._walker.step(act)
         self._obs = obs
+        self._seen = seen(self._walker, obs)
         self._steps += 1
         truncated = self._steps >= self.max_cycles
 
@@ -215,11 +222,17 @@ class JointWalkerParallelEnv(ParallelEnv):
     def _observe(self, phase: float) -> dict[str, np.ndarray]:
         """The agents' observations of the current gym observation, at reference phase `phase` (the step's own,
         passed in rather than computed again on this hot path)."""
-        return self.spec.split_observation(self._obs, phase)
+        return self.spec.split_observation(self._seen, phase)
 
     def state(self) -> np.ndarray:
-        """The full 24-dim gym observation (+ sin/cos of the reference phase) for a shared critic."""
-        return self.spec.build_state(self._obs, self.reference.phase(self._steps))
+        """The full 24-dim gym observation (+ sin/cos of the reference phase) for a shared critic, as the networks
+        see it (with the body's observation noise, if any)."""
+        return self.spec.build_state(self._seen, self.reference.phase(self._steps))
+
+    @property
+    def observation(self) -> np.ndarray:
+        """The current 24-dim gym observation without observation noise (what the rewards are computed from)."""
+        return self._obs.copy()
 
     @property
     def phase(self) -> float:

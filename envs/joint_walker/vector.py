@@ -26,7 +26,7 @@ import numpy as np
 
 from . import gait_terms
 from . import rewards as R
-from .body import BodyRanges, make_walker, resolve_body_ranges
+from .body import Body, BodyRanges, make_walker, resolve_body_ranges, seen
 from .parallel import DEFAULT_MAX_CYCLES, resolve_reference
 from .reference import ReferenceGait
 from .spec import AGENTS, GYM_OBS_DIM, HULL_VX, JOINT_ANGLE, JOINT_SPEED, JointWalkerSpec
@@ -48,33 +48,51 @@ class WalkerBatch:
         self.steps = np.zeros(n, dtype=np.int64)
         self.returns = np.zeros(n, dtype=np.float64)
 
-    def reset(self, seeds: Sequence[int | None]) -> np.ndarray:
+    def reset(self, seeds: Sequence[int | None], bodies: Sequence[Body | None] | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """Reset every walker (walker j with `seeds[j]` and, with body ranges, `bodies[j]` instead of a drawn
+        body); returns the clean observations and what the networks see of them (`body.seen`)."""
         obs = np.empty((self.n, GYM_OBS_DIM), dtype=np.float32)
+        shown = obs if not self.perturbed else np.empty_like(obs)
         for j, (env, seed) in enumerate(zip(self.envs, seeds)):
-            obs[j] = env.reset(seed=seed)[0]
+            body = None if bodies is None else bodies[j]
+            obs[j] = env.reset(seed=seed)[0] if body is None else env.reset(seed=seed, body=body)[0]
+            if self.perturbed:
+                shown[j] = seen(env, obs[j])
         self.steps[:] = 0
         self.returns[:] = 0.0
-        return obs
+        return obs, shown
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, ...]:
         """Step every walker; finished ones are reset (their next reset continues their RNG).
 
         Returns ``(stepped_obs, next_obs, native, terminated, truncated, stepped_steps,
-        next_steps, episode_return, episode_length, episode_body)``: ``stepped_*`` describe the
-        observation the action led to (the final one for finished walkers),
+        next_steps, episode_return, episode_length, stepped_seen, next_seen, hull_x, fell, episode_body)``:
+        ``stepped_*`` describe the observation the action led to (the final one for finished walkers),
         ``next_*`` the observation to act on next (a new episode's first one for
-        finished walkers). Episode entries are NaN / -1 for walkers that did not finish;
-        ``episode_body`` is None, or with body ranges a list with each finished walker's body (`Body.as_dict`).
+        finished walkers); ``*_seen`` are the same observations as the networks see them (with the body's
+        observation noise; the very arrays ``*_obs`` without it); ``hull_x`` and ``fell`` (game over or off the
+        left edge) describe the stepped state, before any reset. Episode entries are NaN / -1 for walkers that
+        did not finish; ``episode_body`` is None, or with body ranges a list with each finished walker's body
+        (`Body.as_dict`).
         """
         n = self.n
         stepped = np.empty((n, GYM_OBS_DIM), dtype=np.float32)
+        stepped_seen = stepped if not self.perturbed else np.empty_like(stepped)
         native = np.empty(n, dtype=np.float64)
         terminated = np.empty(n, dtype=bool)
+        hull_x = np.empty(n, dtype=np.float64)
+        fell = np.empty(n, dtype=bool)
         for j, env in enumerate(self.envs):
             obs, reward, term, _, _ = env.step(actions[j])
             stepped[j] = obs
             native[j] = reward
             terminated[j] = term
+            x = env.hull.position.x
+            hull_x[j] = x
+            fell[j] = env.game_over or x < 0
+            if self.perturbed:
+                stepped_seen[j] = seen(env, obs)
         self.steps += 1
         self.returns += native
         stepped_steps = self.steps.copy()
@@ -82,16 +100,19 @@ class WalkerBatch:
         done = terminated | truncated
         episode_return = np.full(n, np.nan)
         episode_length = np.full(n, -1, dtype=np.int64)
-        next_obs = stepped
+        next_obs, next_seen = stepped, stepped_seen
         episode_body = None
         if done.any():
             next_obs = stepped.copy()
+            next_seen = next_obs if not self.perturbed else stepped_seen.copy()
             if self.perturbed:
                 episode_body = [self.envs[j].body.as_dict() if done[j] else None for j in range(n)]
             for j in np.flatnonzero(done):
                 episode_return[j] = self.returns[j]
                 episode_length[j] = self.steps[j]
                 next_obs[j] = self.envs[j].reset()[0]
+                if self.perturbed:
+                    next_seen[j] = seen(self.envs[j], next_obs[j])
                 self.steps[j] = 0
                 self.returns[j] = 0.0
         return (
@@ -104,6 +125,10 @@ class WalkerBatch:
             self.steps.copy(),
             episode_return,
             episode_length,
+            stepped_seen,
+            next_seen,
+            hull_x,
+            fell,
             episode_body,
         )
 
@@ -121,7 +146,8 @@ def _worker(conn, n: int, hardcore: bool, max_cycles: int, body: BodyRanges | No
             if cmd == "step":
                 conn.send(batch.step(payload))
             elif cmd == "reset":
-                conn.send(batch.reset(payload))
+                seeds, bodies = zip(*payload)
+                conn.send(batch.reset(seeds, None if all(b is None for b in bodies) else bodies))
             elif cmd == "close":
                 break
             else:
@@ -199,7 +225,9 @@ class JointWalkerVecEnv:
       its last one, for bootstrapping a truncated episode; when no env finished
       they are the very arrays returned as ``obs`` / ``state``), ``_episode`` (N,) bool:
       envs that finished, with ``episode_return`` (native gym return) and
-      ``episode_length``, NaN / -1 elsewhere; with body ranges also ``episode_body`` (per env: the finished
+      ``episode_length``, NaN / -1 elsewhere; ``stepped_observation`` (N, 24): the gym observation each action
+      led to, without observation noise; ``hull_x`` (N,) and ``fell`` (N,) bool (game over, or off the left
+      edge): of the state each action led to; with body ranges also ``episode_body`` (per env: the finished
       episode's ``Body.as_dict()``, None elsewhere).
 
     For finished envs the returned ``obs`` / ``state`` already belong to the next episode.
@@ -281,22 +309,39 @@ class JointWalkerVecEnv:
 
     # ----- stepping -----------------------------------------------------------
 
-    def reset(self, seed: int | None = None) -> tuple[dict[str, np.ndarray], np.ndarray]:
-        """Reset every env; returns ``(obs, state)``. ``seed`` seeds env ``j`` with ``seed + j``."""
+    def reset(self, seed: int | Sequence[int] | None = None, bodies: Sequence[Body | None] | None = None
+              ) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """Reset every env; returns ``(obs, state)``. ``seed`` seeds env ``j`` with ``seed + j``, or is one seed
+        per env. ``bodies`` (with body ranges only): env ``j``'s body for this episode instead of a drawn one
+        (None entries draw), as ``parallel_env.reset(options={"body": ...})``."""
         if seed is None and not self._seeded and self.seed is not None:
             seed = self.seed
-        seeds = [None] * self.num_envs if seed is None else [int(seed) + j for j in range(self.num_envs)]
+        if seed is None:
+            seeds = [None] * self.num_envs
+        elif np.ndim(seed) == 0:
+            seeds = [int(seed) + j for j in range(self.num_envs)]
+        else:
+            seeds = [int(s) for s in seed]
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"reset got {len(seeds)} seeds for {self.num_envs} envs")
+        if bodies is not None:
+            if len(bodies) != self.num_envs:
+                raise ValueError(f"reset got {len(bodies)} bodies for {self.num_envs} envs")
+            if self.body_ranges.is_native and any(b is not None for b in bodies):
+                raise ValueError("reset(bodies=...) needs an env made with body ranges (body=BodyRanges(...))")
         self._seeded = True
         if self._local is not None:
-            obs = self._local.reset(seeds)
+            obs, shown = self._local.reset(seeds, bodies)
         else:
-            obs = np.concatenate(self._on_workers("reset", seeds))
+            pairs = list(zip(seeds, bodies if bodies is not None else [None] * self.num_envs))
+            replies = self._on_workers("reset", pairs)
+            obs, shown = (np.concatenate(part) for part in zip(*replies))
         self._steps[:] = 0
         self._obs = obs
         self._gait.reset(obs)
         self._needs_reset = False
         phase = self.reference.phase(self._steps)
-        return self.spec.split_observation(obs, phase), self.spec.build_state(obs, phase)
+        return self.spec.split_observation(shown, phase), self.spec.build_state(shown, phase)
 
     def step(self, actions: np.ndarray):
         """Apply ``actions`` ``(num_envs, 4)`` (columns in AGENTS order, i.e. spec.action_index)."""
@@ -314,7 +359,7 @@ class JointWalkerVecEnv:
                    None if all(b is None for b in bodies) else
                    [row for b, r in zip(bodies, self._remotes) for row in (b if b is not None else [None] * r.n)])
         (stepped, next_obs, native, terminated, truncated, stepped_steps, next_steps, ep_return, ep_length,
-         ep_body) = out
+         stepped_seen, next_seen, hull_x, fell, ep_body) = out
 
         # Rewards of the transition, against the reference row aligned with the stepped observation.
         p = stepped_steps % self.reference.cycle_length
@@ -337,14 +382,15 @@ class JointWalkerVecEnv:
         self._obs = next_obs
         spec = self.spec
         phase = self.reference.phase(next_steps)
-        obs = spec.split_observation(next_obs, phase)
-        state = spec.build_state(next_obs, phase)
+        # The networks get what they see (observation noise included); the rewards above used the clean one.
+        obs = spec.split_observation(next_seen, phase)
+        state = spec.build_state(next_seen, phase)
         if next_obs is stepped:
             # No env finished: the final observation is the returned one (same arrays, not copies).
             final_obs, final_state = obs, state
         else:
-            final_obs = spec.split_observation(stepped, stepped_phase)
-            final_state = spec.build_state(stepped, stepped_phase)
+            final_obs = spec.split_observation(stepped_seen, stepped_phase)
+            final_state = spec.build_state(stepped_seen, stepped_phase)
         infos = {
             "reward_native": native,
             "reward_goal": goal,
@@ -356,6 +402,9 @@ class JointWalkerVecEnv:
             "_episode": terminated | truncated,
             "episode_return": ep_return,
             "episode_length": ep_length,
+            "stepped_observation": stepped,
+            "hull_x": hull_x,
+            "fell": fell,
             **gait_infos,
         }
         if ep_body is not None:
