@@ -7,8 +7,8 @@
 
 Besides the training mean (stochastic policy, last 100 episodes) every run reports its evaluations during training
 (`run.eval_interval`: deterministic episodes on the same seeds for every run; the best of them is `best.pt`, an
-optimistic pick) and, with `--fresh-episodes N` (default 10), a fresh deterministic evaluation of `best.pt` and
-of the final checkpoint on other seeds (`--fresh-seed`, default 2,000,000 + i), with falls and the gait
+optimistic pick) and, with `--fresh-episodes N` (default 100, the standard evaluation), a fresh deterministic evaluation of `best.pt` and
+of the final checkpoint on other seeds (`--fresh-seed`, default the standard evaluation's 7,000,000 + i), with falls and the gait
 measures (`decentral.evaluation.gait`); those results are kept in each run folder's `fresh_eval/` and reused.
 
 `--setting LABEL=CONFIG[:key=value,key=value]` trains (variant LABEL, seed s) as an ordinary `decentral train`
@@ -38,6 +38,7 @@ sys.path.insert(0, str(REPO))
 
 from decentral.ablation.run import RunJob, run_dir_for, train_one  # noqa: E402
 from decentral.config import load_config  # noqa: E402
+from decentral.config.seed_blocks import STANDARD_EPISODES, STANDARD_SEED  # noqa: E402
 from decentral.evaluation.training_evaluations import evaluation_figures  # noqa: E402
 from decentral.io import atomic_write_text  # noqa: E402
 
@@ -69,7 +70,10 @@ GOAL_RETURN = 280.0
 #: The figures of a fresh evaluation that the tables read (a cached evaluation lacking one is made again).
 FRESH_FIGURES = ("iteration", "mean_return", "std_return", "falls", "mean_distance", "alternating",
                  "alternating_episodes", "swing.hip_0", "swing.hip_1", "hip_phase", "hip_phase_R", "at_limit.max",
-                 "hip_cross_hz", "hip_offset", "episodes", "seed")
+                 "hip_cross_hz", "hip_offset", "episodes", "seed", "return_ci95", "fall_rate", "fall_rate_ci95",
+                 "share_300", "solved")
+#: The standard evaluation's figures (`decentral.evaluation.standard`) kept with each fresh evaluation.
+STANDARD_FIGURES = ("return_ci95", "fall_rate", "fall_rate_ci95", "share_300", "solved")
 
 
 def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dict:
@@ -77,7 +81,7 @@ def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dic
     RUN/fresh_eval/ (keyed by the checkpoint's iteration, the seeds and the gait criteria's version)."""
     from decentral.evaluation.gait import GAIT_CRITERIA_VERSION, flat_gait, is_alternating
     from decentral.evaluation.policy import load_trained_policy
-    from decentral.evaluation.rollout import run_episode, summarise
+    from decentral.evaluation.rollout import run_episodes, summarise
 
     policy = load_trained_policy(run_dir, which)
     cache = run_dir / "fresh_eval" / (f"{policy.checkpoint.stem}_{policy.iteration}_{seed}_{episodes}"
@@ -86,10 +90,11 @@ def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dic
         cached = json.loads(cache.read_text())
         if set(FRESH_FIGURES) <= set(cached):  # an older cache lacks the measures added since: evaluated again
             return cached
-    summary = summarise([run_episode(policy, seed=seed + i) for i in range(episodes)])
+    summary = summarise(run_episodes(policy, [seed + i for i in range(episodes)]))
     result = {"checkpoint": policy.checkpoint.name, "iteration": policy.iteration, "seed": seed,
               "episodes": episodes, "mean_return": summary["mean_return"], "std_return": summary["std_return"],
               "falls": summary["falls"], "mean_distance": summary["mean_distance"],
+              **{k: summary[k] for k in STANDARD_FIGURES},
               "alternating_episodes": summary["gait"]["alternating_episodes"],
               "alternating": is_alternating(summary["gait"])["alternating"], **flat_gait(summary["gait"])}
     cache.parent.mkdir(exist_ok=True)
@@ -98,7 +103,7 @@ def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dic
 
 
 def per_run(label: str, run_dir: Path, at: list[int], threshold: float, fresh_episodes: int = 0,
-            fresh_seed: int = 2_000_000) -> dict:
+            fresh_seed: int = STANDARD_SEED) -> dict:
     data = pd.read_csv(run_dir / "metrics.csv")
     config = load_config(run_dir / "config.yaml")
     row = {"setting": label, "seed": int(config.run.seed), "run": str(run_dir),
@@ -280,9 +285,10 @@ def main() -> None:
     parser.add_argument("--runs", action="append", default=[], metavar="LABEL=GLOB")
     parser.add_argument("--at", type=int, nargs="+", default=[500_000, 1_000_000], help="env steps to report at")
     parser.add_argument("--threshold", type=float, default=250.0)
-    parser.add_argument("--fresh-episodes", type=int, default=10,
+    parser.add_argument("--fresh-episodes", type=int, default=STANDARD_EPISODES,
                         help="fresh deterministic episodes of best.pt and the final checkpoint per run (0: none)")
-    parser.add_argument("--fresh-seed", type=int, default=2_000_000, help="seed of the first fresh episode")
+    parser.add_argument("--fresh-seed", type=int, default=STANDARD_SEED,
+                        help="seed of the first fresh episode (default: the standard evaluation's held-out block)")
     parser.add_argument("--keep-runs", type=Path, default=None, metavar="DIR",
                         help="also keep every run as a stripped run folder DIR/LABEL/seed_S (config, metrics, best.pt "
                              "and the final checkpoint without optimiser or critic, fresh evaluations): the study's "

@@ -42,12 +42,14 @@ def test_silencing_coordination_makes_the_joint_networks_inputs_from_it_exactly_
     policy = load_trained_policy(tiny_run)
     union, actor = policy.actor.union, policy.actor
     obs, state = _observation(policy)
-    groups = TensorDict({a: torch.as_tensor(obs[a]).reshape(1, -1) for a in AGENTS}, batch_size=[1])
+    # A loaded policy acts in float64 (decentral.evaluation.policy: batch-size invariant episodes).
+    groups = TensorDict({a: torch.as_tensor(obs[a], dtype=torch.float64).reshape(1, -1) for a in AGENTS},
+                        batch_size=[1])
     nodes = _coordination_nodes(policy)
     torch.manual_seed(0)
-    hidden = torch.randn(1, union.hidden_size) * 0.5
+    hidden = torch.randn(1, union.hidden_size, dtype=torch.float64) * 0.5
     other = hidden.clone()
-    other[:, nodes] = torch.randn(1, len(nodes))  # a different coordination state, same joint states
+    other[:, nodes] = torch.randn(1, len(nodes), dtype=torch.float64)  # a different coordination state, same joint states
     joint_nodes = [i for i in range(union.hidden_size) if i not in set(nodes)]
 
     def tick(h):
@@ -113,7 +115,7 @@ def test_a_lesion_of_a_controller_without_that_pathway_is_a_one_line_error(mlp_r
 
 def test_robustness_writes_its_tables_and_figure_and_reuses_finished_runs(tiny_run, mlp_run, tmp_path):
     out = tmp_path / "robustness"
-    args = ["robustness", tiny_run, mlp_run, "--episodes", "2", "--cases", "native,iid,weak_knee@0.5,push@10",
+    args = ["robustness", tiny_run, mlp_run, "--episodes", "2", "--cases", "native,iid,weak_knee@0.5,push@30",
             "--lesion-cases", "native", "--out", out]
     result = run_cli(*args)
     assert result.returncode == 0, result.stderr

@@ -84,6 +84,20 @@ def test_evaluation_does_not_change_training(evaluated_run, tmp_path):
     assert all(torch.equal(a[k], b[k]) for k in a)
 
 
+@pytest.mark.parametrize("controller", ["decentral", "mlp_per_joint", "mlp"])
+def test_every_controller_trains_the_same_with_evaluation_on_and_off(tmp_path, controller):
+    # The evaluator builds an actor of its own; building one draws weights from torch's RNG (the MLPs do), so it
+    # is built inside the RNG guard, like every evaluation.
+    runs = {}
+    for name, interval in (("on", "1"), ("off", "0")):
+        assert train(tmp_path / name, "--set", "run.iterations=2", "--set", f"run.eval_interval={interval}",
+                     "--set", f"brain.controller={controller}") == 0
+        runs[name] = pd.read_csv(tmp_path / name / "metrics.csv")
+    training = [c for c in runs["off"].columns if c not in EVAL_COLUMNS and c not in TIMING]
+    pd.testing.assert_frame_equal(runs["on"][training], runs["off"][training])
+    assert runs["on"]["eval_return"].notna().all()
+
+
 @pytest.mark.parametrize("choice, iteration, reason", [
     (None, "best", "the default where a run has one"),
     ("best", "best", "asked for"),
@@ -213,3 +227,11 @@ def test_best_by_return_agrees_with_metrics(evaluated_run):
 
     record = json.loads((evaluated_run / "checkpoints" / "best.json").read_text())
     assert best_in_metrics(pd.read_csv(evaluated_run / "metrics.csv"), "return") == record["iteration"]
+
+
+def test_a_best_pt_from_before_the_gait_measures_ranks_as_not_alternating():
+    from decentral.runners.evaluation import best_key
+
+    old = {"mean_return": 250.0}  # best.pt's evaluation entry before the gait columns existed
+    assert best_key(old, "alternating") == (False, 250.0) and best_key(old, "return") == (250.0,)
+    assert best_key({"mean_return": 100.0, "gait": {"alternating": 1.0}}, "alternating") > best_key(old, "alternating")

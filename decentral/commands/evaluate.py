@@ -10,6 +10,7 @@ from pathlib import Path
 
 from decentral.commands.common import add_checkpoint_option
 from decentral.errors import UserError
+from decentral.evaluation.standard import STANDARD_EPISODES, STANDARD_SEED, standard_line
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -18,8 +19,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=(
             "Run the deterministic policy of a checkpoint of RUN_DIR (--checkpoint; default: checkpoints/best.pt, "
             "the best evaluation during training, where the run has one, else the latest readable "
-            "checkpoints/model_N.pt) for N episodes and report the "
-            "mean return and its sample standard deviation over episodes, distance walked, falls, episode "
+            "checkpoints/model_N.pt) for N episodes, all at once (one batched actor step per tick), and report "
+            "the standard evaluation: by default 100 episodes on the held-out seeds 7,000,000 + i that training "
+            "and model selection never use, the mean return with its 95%% t-interval, the fall rate with its 95%% "
+            "Wilson interval, the share of episodes >= 300 and whether it is solved (Gymnasium's "
+            "reward_threshold: a mean >= 300 over 100 episodes); also the "
+            "sample standard deviation over episodes, distance walked, episode "
             "length, the per-joint imitation score (mean r_P and r_V of report eq. 1 per joint over each "
             "episode, against the run's reference gait) and the gait measures (swing amplitudes, time at joint "
             "limits, duty factors, stepping frequencies, hip-hip phase difference, symmetry, and whether the gait "
@@ -35,8 +40,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--pretrained", default=None, metavar="NAME",
                         help="evaluate a controller shipped with the package instead of RUN_DIR (`default`: the "
                              "trained default config; figures go to runs/pretrained-NAME/eval unless --out)")
-    parser.add_argument("--episodes", type=int, default=5, help="evaluation episodes (default 5)")
-    parser.add_argument("--seed", type=int, default=12345, help="seed of the first episode; episode i uses seed+i")
+    parser.add_argument("--episodes", type=int, default=STANDARD_EPISODES,
+                        help=f"evaluation episodes (default {STANDARD_EPISODES}, the standard evaluation)")
+    parser.add_argument("--seed", type=int, default=STANDARD_SEED,
+                        help=f"seed of the first episode; episode i uses seed+i (default {STANDARD_SEED:,}, the "
+                             "held-out block of the standard evaluation)")
     add_checkpoint_option(parser)
     parser.add_argument("--out", type=Path, default=None, metavar="DIR",
                         help="folder for the summary and figures (default: RUN_DIR/eval)")
@@ -110,14 +118,19 @@ def run(args: argparse.Namespace) -> int:
 
 def _evaluate(args: argparse.Namespace, policy, out: Path) -> int:
     from decentral.evaluation import figures
-    from decentral.evaluation.rollout import run_episode, summarise
+    from decentral.evaluation.rollout import run_episode, run_episodes, summarise
     from decentral.io import atomic_write_text
     from decentral.runners.setup import load_reference
 
     for note in policy.notes:
         print(f"decentral evaluate: note: {note}", file=sys.stderr)
-    episodes = [run_episode(policy, seed=args.seed + i, record_frames=args.video and i == 0, live=args.render)
-                for i in range(args.episodes)]
+    seeds = [args.seed + i for i in range(args.episodes)]
+    if args.render:  # live, one after the other in a window
+        episodes = [run_episode(policy, seed=seed, live=True) for seed in seeds]
+    else:
+        episodes = run_episodes(policy, seeds)
+        if args.video:  # the same first episode again, one at a time, for its frames
+            episodes[0] = run_episode(policy, seed=seeds[0], record_frames=True)
     summary = summarise(episodes)
     summary.update({"run_dir": str(args.run_dir), "checkpoint": str(policy.checkpoint),
                     "iteration": policy.iteration, "checkpoint_choice": policy.choice, "seed": args.seed,
@@ -143,6 +156,10 @@ def _evaluate(args: argparse.Namespace, policy, out: Path) -> int:
         print(json.dumps(summary, indent=2))
     else:
         print(f"checkpoint {policy.choice}")
+        standard = "the standard evaluation" if (args.episodes, args.seed) == (STANDARD_EPISODES, STANDARD_SEED) \
+            else "not the standard evaluation (--episodes/--seed changed)"
+        print(f"{args.episodes} deterministic episodes, seeds {seeds[0]}-{seeds[-1]} ({standard}): "
+              f"{standard_line(summary)}")
         print(f"{args.run_dir} (iteration {policy.iteration}): return {format_return(summary)}, mean distance "
               f"{summary['mean_distance']:.1f}, falls {summary['falls']} of {summary['episodes']}, mean length "
               f"{summary['mean_length']:.0f} steps")

@@ -281,8 +281,10 @@ class RunConfig:
     eval_interval: int = 50
     """Evaluate the deterministic policy every this many iterations and at the end (0: never); the best
     evaluation so far is kept as `checkpoints/best.pt` (`decentral.runners.evaluation`)."""
-    eval_episodes: int = 3
-    """Deterministic episodes per evaluation during training."""
+    eval_episodes: int = 20
+    """Deterministic episodes per evaluation during training, run at once. `best.pt` is chosen on them: on 3
+    (the default before the standard evaluation) neighbouring evaluations of one run read 317, 187, 203, 260,
+    129, ..., and the choice was mostly noise; 20 cost ~1.6x the time of 3 batched."""
     best_by: Literal["return", "alternating"] = "return"
     """What makes an evaluation the best so far (`checkpoints/best.pt`): `return`, the highest mean return;
     `alternating`, an evaluation whose gait alternates (issue 21's criteria, `decentral.evaluation.gait`) beats
@@ -290,7 +292,8 @@ class RunConfig:
     .BEST_BY`). Training is the same under either; only which checkpoint becomes `best.pt` differs."""
     eval_seed: int = 1_000_000
     """Episode i of every evaluation during training uses seed eval_seed + i (training never seeds an episode
-    there; `decentral evaluate` defaults to other seeds, 12345 + i, for a fresh estimate)."""
+    there). It may not overlap the standard evaluation's held-out block (7,000,000 + i,
+    `decentral.evaluation.standard`), where `decentral evaluate` measures what was selected here."""
     torch_threads: int = 1
     """torch intra-op threads (1 is fastest for these small networks)."""
     export: bool = True

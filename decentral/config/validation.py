@@ -15,6 +15,7 @@ from typing import Any
 
 from decentral.config.conversion import quote
 from decentral.config.schema import Config, RewardConfig, ScheduleConfig
+from decentral.config.seed_blocks import RESERVED, STANDARD_SEED
 from decentral.errors import UserError
 from decentral.registries import registered_entry, registered_names
 from decentral.schedule_phases import resolve_phase_starts
@@ -208,6 +209,11 @@ def check_ranges(config: Config, source: str) -> None:
         value = _value_at(config, key)
         if value > limit:
             raise UserError(f"`{key}` in {source} is {value:,}, above the limit of {limit:,}")
+    first, last = config.run.eval_seed, config.run.eval_seed + config.run.eval_episodes - 1
+    if first < STANDARD_SEED + RESERVED and last >= STANDARD_SEED:
+        raise UserError(f"`run.eval_seed` in {source} gives the evaluation seeds {first:,}-{last:,}, which overlap the "
+                        f"standard evaluation's held-out block {STANDARD_SEED:,}-{STANDARD_SEED + RESERVED - 1:,}: "
+                        f"model selection must not see the seeds it is measured on; choose another block")
     batch = config.env.num_envs * config.ppo.num_steps_per_env
     if batch > MAX_BATCH:
         raise UserError(f"`env.num_envs` x `ppo.num_steps_per_env` in {source} is {batch:,} transitions per "

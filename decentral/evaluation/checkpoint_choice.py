@@ -34,14 +34,26 @@ class ChosenCheckpoint:
     """What did not go as asked (unreadable newer checkpoints skipped, no best.pt), for stderr."""
 
 
+#: How each `run.best_by` rule picks best.pt, for the reason a result reports.
+BEST_BY_RULE = {"return": "the highest mean return",
+                "alternating": "an alternating gait first, then the highest mean return"}
+
+
 def describe_best(payload: dict) -> str:
-    """`the run's best evaluation during training: return 307.2 (3 episodes, seeds 1000000-1000002)`."""
+    """`the run's best evaluation during training (run.best_by: return, the highest mean return): return 307.2
+    (20 episodes, seeds 1000000-1000019; ...)`."""
+    config = payload.get("config") if isinstance(payload.get("config"), dict) else {}
+    by = (config.get("run") or {}).get("best_by", "return") if isinstance(config.get("run"), dict) else "return"
+    rule = f" (run.best_by: {by}, {BEST_BY_RULE.get(by, 'its rule')})"
     figures = payload.get("evaluation") or {}
-    if "mean_return" not in figures:
-        return "the run's best evaluation during training"
-    seeds = f"seeds {figures['seed']}-{figures['seed'] + figures['episodes'] - 1}"
-    return (f"the run's best evaluation during training: return {figures['mean_return']:.1f} "
-            f"({figures['episodes']} episodes, {seeds}; selected on those seeds, so optimistic there)")
+    if not isinstance(figures, dict) or "mean_return" not in figures:
+        return f"the run's best evaluation during training{rule}"
+    try:
+        seeds = f"seeds {figures['seed']}-{figures['seed'] + figures['episodes'] - 1}"
+        return (f"the run's best evaluation during training{rule}: return {float(figures['mean_return']):.1f} "
+                f"({figures['episodes']} episodes, {seeds}; selected on those seeds, so optimistic there)")
+    except (KeyError, TypeError, ValueError):
+        return f"the run's best evaluation during training{rule}"
 
 
 def newest_readable(run_dir: Path) -> tuple[Path, dict, list[str]]:

@@ -114,7 +114,7 @@ def _joint_silenced(agent: str) -> Lesion:
 
         def act(obs, state, reference_actions):
             actions = original(obs, state, reference_actions)
-            actions[index] = 0.0
+            actions[..., index] = 0.0  # one episode's (4,) or a batch's (N, 4)
             return actions
 
         with contextlib.ExitStack() as stack:
@@ -142,7 +142,7 @@ def legs_swapped(policy: TrainedPolicy):
 
     def act(obs, state, reference_actions):
         swapped = {agents[i]: obs[agents[_MIRROR[i]]] for i in range(len(agents))}  # leg 0's nets see leg 1
-        return original(swapped, state, reference_actions[_MIRROR])[_MIRROR]  # and drive it
+        return original(swapped, state, reference_actions[..., _MIRROR])[..., _MIRROR]  # and drive it
 
     with _patched_act(policy, act):
         yield

@@ -99,7 +99,7 @@ def record_episode(policy: TrainedPolicy, seed: int, silence: dict[int, list[int
                 hidden.append(h.reshape(-1).numpy().copy())
                 obs, _, _, _, infos = env.step({agent: action[i : i + 1] for i, agent in enumerate(AGENTS)})
                 state = env.state()
-                raw.append(state[:24])  # the gym observation the action led to
+                raw.append(env.observation)  # the gym observation the action led to (without noise)
                 actions.append(action)
                 total += infos[AGENTS[0]]["reward_native"]
         finally:

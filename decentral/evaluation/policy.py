@@ -35,15 +35,36 @@ class TrainedPolicy:
     choice: str = ""
     """Which checkpoint this is and why it was chosen (`best.pt: the run's best evaluation, ...`)."""
 
-    def reset(self) -> None:
-        self.actor.reset(hidden_state=None)
+    def __post_init__(self) -> None:
+        # The policy acts in float64 and its actions are rounded to float32 for the physics. A float32 actor's
+        # output depends on the batch size at the last bit (a different matrix kernel), and the walker's contacts
+        # make such differences grow into different episodes within a few hundred steps; in float64 they stay
+        # far below float32's resolution, so an episode is the same whether it runs alone or beside 99 others.
+        self.actor.double()
+
+    def reset(self, seeds: list[int] | None = None) -> None:
+        """A fresh recurrent state for a batch of episodes. With `brain.hidden_init: normal` episode i's initial
+        state is drawn from its own seed `seeds[i]`, so a deterministic evaluation is reproducible and one
+        episode's start does not depend on which others run beside it (None: drawn from torch's global RNG)."""
+        union = getattr(self.actor, "union", None)
+        if seeds is None or union is None or self.config.brain.hidden_init == "zeros":
+            self.actor.reset(hidden_state=None)
+            return
+        states = [union.initial_state(1, torch.Generator().manual_seed(int(seed) % 2**63)) for seed in seeds]
+        self.actor.reset(hidden_state=torch.cat(states).unsqueeze(0))
 
     @torch.no_grad()
     def act(self, obs: dict[str, np.ndarray], state: np.ndarray, reference_actions: np.ndarray) -> np.ndarray:
-        """Deterministic actions (4,) in agent order; frozen agents hold their fixed action, as in training."""
-        groups = {agent: torch.as_tensor(obs[agent], dtype=torch.float32).reshape(1, -1) for agent in AGENTS}
-        groups["state"] = torch.as_tensor(state, dtype=torch.float32).reshape(1, -1)
-        actions = self.actor(TensorDict(groups, batch_size=[1])).reshape(-1).numpy().copy()
+        """Deterministic actions in agent order, (4,) for one episode's observations (obs[agent] (d,), state (S,))
+        or (N, 4) for a batch (obs[agent] (N, d), state (N, S)); frozen agents hold their fixed action, as in
+        training."""
+        single = np.ndim(state) == 1
+        batch = 1 if single else len(state)
+        groups = {agent: torch.as_tensor(obs[agent], dtype=torch.float64).reshape(batch, -1) for agent in AGENTS}
+        groups["state"] = torch.as_tensor(state, dtype=torch.float64).reshape(batch, -1)
+        actions = self.actor(TensorDict(groups, batch_size=[batch])).reshape(batch, -1).numpy().copy()
+        if single:
+            actions = actions.reshape(-1)
         if self.multi_agent:
             actions = hold_frozen_actions(actions, self.learning, self.config.schedule.frozen_action,
                                           lambda: reference_actions)

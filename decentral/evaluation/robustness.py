@@ -34,10 +34,13 @@ from decentral.evaluation.gait import alternating_of_flat, episode_gait, flat_ga
 from decentral.evaluation.lesions import INTACT, lesion_names, lesioned
 from decentral.evaluation.policy import TrainedPolicy
 from decentral.evaluation.robustness_suite import FAMILY_AXIS, FAMILY_NATIVE, SUITE, SUITE_SEED, Case
-from decentral.evaluation.rollout import run_episode
+from decentral.evaluation.rollout import run_episodes
 from decentral.io import atomic_write_text
 
-SUITE_VERSION = 1  # bump when a case's bodies change: cached per-run results of another version are not reused
+# Bump when a case's bodies or how a body acts change: cached per-run results of another version are not reused.
+# 2: friction scales the contact's friction (it scaled the terrain fixture's, so the contact's by its square root);
+#    observation noise no longer reaches rewards and traces; stronger pushes.
+SUITE_VERSION = 2
 GAIT_COLUMNS = ("swing.hip_0", "swing.hip_1", "at_limit.max", "hip_phase", "hip_phase_R", "hip_cross_hz",
                 "alternating")
 DEFAULT_LESION_CASES = ("native", "iid", "ood")  # also the CLI's default (decentral/commands/robustness.py)
@@ -76,9 +79,9 @@ def policy_key(payload: dict) -> str:
 
 def episode_rows(policy: TrainedPolicy, target: RunTarget, lesion: str, case: Case, episodes: int) -> list[dict]:
     rows = []
-    for i in range(episodes):
-        body = case.body(i)
-        episode = run_episode(policy, SUITE_SEED + i, body=body)
+    bodies = [case.body(i) for i in range(episodes)]
+    traces = run_episodes(policy, [SUITE_SEED + i for i in range(episodes)], bodies=bodies)  # all at once
+    for i, (body, episode) in enumerate(zip(bodies, traces)):
         gait = flat_gait(episode_gait(episode.joint_angles, episode.contacts))
         rows.append({"label": target.label, "seed": target.seed, "run": target.source, "lesion": lesion,
                      "case": case.name, "family": case.family, "strength": case.strength, "episode": i,

@@ -9,7 +9,9 @@ Each case gives the body of each of its episodes (`Case.body(i)`); episode i of 
 - `ood`: bodies drawn beyond them: each value from the bands between the training range and `OOD_RANGES`.
 - families with a strength axis (for the figure): `weak_knee` (knee_0's motor at 75/50/25%), `short_leg` (both
   segments of leg 0 at 90/80/70% length), `heavy_hull` (x1.5/2/3), `low_friction` (x0.5/0.2/0.1), `push`
-  (a backward impulse on the hull at step 200 of 5/10/15/20 N s; the hull is ~5.4 kg).
+  (a backward impulse on the hull at step 200 of 20/30/40/50 N s; the hull is ~5.4 kg). Suite version 1 pushed
+  with 5-20 N s, which cost the shipped controller little; on 10 episodes of it (seeds 3,000,000 + i) a push of
+  20 / 40 / 60 N s gave 263.9 (1 fall) / 205.7 (3) / -24.1 (9), against 283.1 (1) unpushed.
 
 The named cases of issue 22 are levels of these families: weak knee = `weak_knee@0.5`, short leg = `short_leg@0.8`.
 """
@@ -62,7 +64,7 @@ def _suite() -> dict[str, Case]:
     cases += [_level("short_leg", s, Body(length=(s, s, 1.0, 1.0))) for s in (0.9, 0.8, 0.7)]
     cases += [_level("heavy_hull", s, Body(hull_mass=s)) for s in (1.5, 2.0, 3.0)]
     cases += [_level("low_friction", s, Body(friction=s)) for s in (0.5, 0.2, 0.1)]
-    cases += [_level("push", s, Body(push_step=PUSH_STEP, push_impulse=-s)) for s in (5.0, 10.0, 15.0, 20.0)]
+    cases += [_level("push", s, Body(push_step=PUSH_STEP, push_impulse=-s)) for s in (20.0, 30.0, 40.0, 50.0)]
     return {case.name: case for case in cases}
 
 

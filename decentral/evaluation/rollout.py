@@ -1,4 +1,8 @@
-"""Deterministic evaluation episodes in the PettingZoo environment, recorded step by step."""
+"""Deterministic evaluation episodes, recorded step by step: one at a time in the PettingZoo environment
+(`run_episode`: frames, a live window), or many at once in the batched walker (`run_episodes`: one batched actor
+step per tick over a vector of walkers, the same seeds, bodies and lesions; what evaluations use).
+
+Both give the same episodes: `tests/test_evaluation_batched.py` checks them episode by episode."""
 
 from __future__ import annotations
 
@@ -8,8 +12,9 @@ import numpy as np
 
 from decentral.evaluation.gait import GAIT_KIND, episode_gait, summarise_gait
 from decentral.evaluation.policy import TrainedPolicy
+from decentral.evaluation.standard import standard_figures
 from decentral.runners.setup import load_reference, walker_options
-from envs.joint_walker import AGENTS, parallel_env
+from envs.joint_walker import AGENTS, JointWalkerVecEnv, parallel_env
 from envs.joint_walker.body import Body, BodyRanges
 from envs.joint_walker.spec import JOINT_ANGLE, JOINT_SPEED, LEG_CONTACT
 
@@ -52,7 +57,7 @@ def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, m
     env = parallel_env(**options, reference=load_reference(policy.config),
                        render_mode="human" if live else "rgb_array" if record_frames else None)
     obs, reset_infos = env.reset(seed=seed)
-    policy.reset()
+    policy.reset([seed])
     walker = env.unwrapped_walker  # hull position and fall flag are not in the observation
     angles, speeds, actions, velocity, hull_x, frames = [], [], [], [], [walker.hull.position.x], []
     pose, joint_velocity, contacts = [], [], []
@@ -67,7 +72,7 @@ def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, m
             obs, rewards, terminations, truncations, infos = env.step(
                 {agent: action[i : i + 1] for i, agent in enumerate(AGENTS)})
             state = env.state()
-            raw = state[:24]  # the gym observation the action led to (state may append the phase)
+            raw = env.observation  # the gym observation the action led to, without observation noise
             angles.append(raw[JOINT_ANGLE])
             speeds.append(raw[JOINT_SPEED])
             contacts.append(raw[list(LEG_CONTACT)])
@@ -87,6 +92,85 @@ def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, m
                         body=reset_infos[AGENTS[0]].get("body"))
 
 
+#: Episodes run at once by `run_episodes` (more only cost memory: the physics is stepped one walker at a time).
+EPISODE_BATCH = 100
+
+
+def run_episodes(policy: TrainedPolicy, seeds: list[int], bodies: list[Body] | None = None,
+                 batch: int = EPISODE_BATCH) -> list[EpisodeTrace]:
+    """Deterministic episodes on `seeds` (episode i on terrain seed `seeds[i]`), `batch` at a time: the same
+    episodes as `run_episode(policy, seed)` for each seed, with one batched actor step per tick.
+
+    `bodies`: episode i's body (`Body()`: the native walker) instead of one drawn from the run's `env.body`."""
+    seeds = [int(s) for s in seeds]
+    if bodies is not None and len(bodies) != len(seeds):
+        raise ValueError(f"run_episodes got {len(bodies)} bodies for {len(seeds)} seeds")
+    episodes: list[EpisodeTrace] = []
+    for start in range(0, len(seeds), batch):
+        chunk = None if bodies is None else bodies[start:start + batch]
+        episodes += _run_batch(policy, seeds[start:start + batch], chunk)
+    return episodes
+
+
+def _run_batch(policy: TrainedPolicy, seeds: list[int], bodies: list[Body] | None) -> list[EpisodeTrace]:
+    options = walker_options(policy.config)
+    ranges = options.body
+    given = None
+    if bodies is not None:
+        given = [None if body.is_native else body for body in bodies]
+        perturbed = next((body for body in given if body is not None), None)
+        # A perturbable walker with a native body is the native walker (envs.joint_walker.body); the episodes of
+        # native bodies report no body, as `run_episode` does.
+        ranges = None if perturbed is None else BodyRanges.fixed(perturbed)
+        given = None if perturbed is None else [body or Body() for body in given]
+    n = len(seeds)
+    env = JointWalkerVecEnv(n, **{**options.as_kwargs(), "body": ranges}, reference=load_reference(policy.config))
+    walkers = env._local.envs  # in-process walkers (workers=1): the bodies drawn at reset
+    try:
+        obs, state = env.reset(seeds, given)
+        reported = [None] * n
+        if ranges is not None:
+            reported = [w.body.as_dict() if bodies is None or not bodies[j].is_native else None
+                        for j, w in enumerate(walkers)]
+        policy.reset(seeds)
+        rows = {name: [] for name in ("angles", "speeds", "contacts", "velocity", "actions", "hull_x", "pose",
+                                      "joint_velocity", "native")}
+        start_x = np.array([w.hull.position.x for w in walkers])
+        length = np.zeros(n, dtype=np.int64)
+        fell = np.zeros(n, dtype=bool)
+        running = np.ones(n, dtype=bool)
+        while running.any():
+            action = policy.act(obs, state, env.reference_actions())
+            obs, state, _, terminated, truncated, infos = env.step(action)
+            raw = infos["stepped_observation"]
+            rows["angles"].append(raw[:, JOINT_ANGLE])
+            rows["speeds"].append(raw[:, JOINT_SPEED])
+            rows["contacts"].append(raw[:, list(LEG_CONTACT)])
+            rows["velocity"].append(raw[:, 2:4])
+            rows["actions"].append(action)
+            rows["hull_x"].append(infos["hull_x"])
+            rows["pose"].append(infos["reward_pose"])
+            rows["joint_velocity"].append(infos["reward_velocity"])
+            rows["native"].append(infos["reward_native"])
+            length[running] += 1
+            fell[running] = infos["fell"][running]
+            running &= ~(terminated | truncated)
+    finally:
+        env.close()
+    arrays = {name: np.stack(values, axis=1) for name, values in rows.items()}  # (n, steps, ...)
+    traces = []
+    for j in range(n):
+        steps = length[j]
+        hull_x = np.concatenate([[start_x[j]], arrays["hull_x"][j, :steps]])
+        traces.append(EpisodeTrace(
+            joint_angles=arrays["angles"][j, :steps], joint_speeds=arrays["speeds"][j, :steps],
+            actions=arrays["actions"][j, :steps], hull_velocity=arrays["velocity"][j, :steps], hull_x=hull_x,
+            native_return=float(sum(arrays["native"][j, :steps].tolist())), length=int(steps), fell=bool(fell[j]),
+            pose_rewards=arrays["pose"][j, :steps], velocity_rewards=arrays["joint_velocity"][j, :steps],
+            contacts=arrays["contacts"][j, :steps], body=reported[j]))
+    return traces
+
+
 def imitation_score(episode: EpisodeTrace) -> dict[str, dict[str, float]]:
     """`{agent: {"pose": mean r_P, "velocity": mean r_V}}` over the episode's steps (report eq. 1, per joint)."""
     pose, velocity = episode.pose_rewards.mean(axis=0), episode.velocity_rewards.mean(axis=0)
@@ -94,7 +178,8 @@ def imitation_score(episode: EpisodeTrace) -> dict[str, dict[str, float]]:
 
 
 def summarise(episodes: list[EpisodeTrace]) -> dict:
-    """Episode statistics; `std_return` is the sample standard deviation (ddof 1), None for one episode.
+    """Episode statistics; `std_return` is the sample standard deviation (ddof 1), None for one episode; the
+    standard evaluation's interval, fall rate, share >= 300 and verdict (`decentral.evaluation.standard`).
 
     `imitation` is the per-joint imitation score: each episode's mean r_P and r_V per joint, then their mean
     over episodes (`imitation_per_episode` keeps each episode's). `gait` is the gait measures' summary over the
@@ -111,6 +196,7 @@ def summarise(episodes: list[EpisodeTrace]) -> dict:
         "std_return_kind": "sample standard deviation over episodes (ddof=1)",
         "mean_distance": float(np.mean([e.distance for e in episodes])),
         "falls": int(sum(e.fell for e in episodes)),
+        **standard_figures(returns, int(sum(e.fell for e in episodes))),
         "mean_length": float(np.mean([e.length for e in episodes])),
         "returns": returns.round(2).tolist(),
         "imitation": imitation,

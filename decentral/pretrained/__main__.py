@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+from decentral.config.seed_blocks import STANDARD_EPISODES, STANDARD_SEED
 from decentral.pretrained import PRETRAINED_DIR, ship_run
 
 
@@ -21,21 +22,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--checkpoint", default=None, metavar="best|latest|N|PATH",
                         help="default: the run's best.pt where it has one, else its latest checkpoint")
     parser.add_argument("--name", default="default")
-    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--episodes", type=int, default=STANDARD_EPISODES)
     parser.add_argument("--command", default="", help="the command that trained the run, for the provenance")
     args = parser.parse_args(argv)
 
     from decentral.evaluation.policy import load_trained_policy
-    from decentral.evaluation.rollout import run_episode, summarise
+    from decentral.evaluation.rollout import run_episodes, summarise
+    from decentral.evaluation.standard import standard_line
 
     policy = load_trained_policy(args.run_dir, args.checkpoint)
-    episodes = [run_episode(policy, seed=12345 + i) for i in range(args.episodes)]
-    summary = summarise(episodes)
+    summary = summarise(run_episodes(policy, [STANDARD_SEED + i for i in range(args.episodes)]))
     config = policy.config
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                             cwd=PRETRAINED_DIR).stdout.strip() or "unknown"
     steps = int(policy.iteration) * config.env.num_envs * config.ppo.num_steps_per_env
-    returns = ", ".join(f"{e:.1f}" for e in summary["returns"]) if "returns" in summary else ""
     provenance = f"""# Pretrained controller `{args.name}`
 
 Shipped with the package; evaluate it with `decentral evaluate --pretrained {args.name}`.
@@ -49,13 +49,14 @@ Shipped with the package; evaluate it with `decentral evaluate --pretrained {arg
 - Code: commit {commit} (shipped {time.strftime('%Y-%m-%d')})
 - Checkpoint stripped to the actor, the controller spec and the config (no critic, no optimiser state).
 
-Deterministic evaluation, {summary['episodes']} episodes (seeds 12345-{12345 + args.episodes - 1}):
-return {summary['mean_return']:.1f} ± {summary['std_return'] or 0:.1f} (mean ± sample std), falls
-{summary['falls']} of {summary['episodes']}, mean distance {summary['mean_distance']:.1f}, mean length
-{summary['mean_length']:.0f} steps.{' Returns: ' + returns + '.' if returns else ''}
+The standard evaluation (`decentral evaluate --pretrained {args.name}`): {summary['episodes']} deterministic
+episodes on the held-out seeds {STANDARD_SEED:,}-{STANDARD_SEED + args.episodes - 1:,}: {standard_line(summary)};
+sample std over episodes {summary['std_return'] or 0:.1f}, mean distance {summary['mean_distance']:.1f}, mean length
+{summary['mean_length']:.0f} steps.
 """
-    figures = {"iteration": int(policy.iteration), "env_steps": steps, "eval_seed": 12345, **{
-        k: summary[k] for k in ("episodes", "mean_return", "std_return", "falls", "mean_distance", "returns")}}
+    figures = {"iteration": int(policy.iteration), "env_steps": steps, "eval_seed": STANDARD_SEED, **{
+        k: summary[k] for k in ("episodes", "mean_return", "std_return", "falls", "mean_distance", "returns",
+                                "return_ci95", "fall_rate", "fall_rate_ci95", "share_300", "solved")}}
     folder = ship_run(Path(args.run_dir), policy.checkpoint, args.name, provenance, figures)
     print(provenance)
     print(f"wrote {folder}")

@@ -2,8 +2,8 @@
 
 Every `run.eval_interval` iterations and once at the end, the runner copies the actor's weights into an
 evaluation actor of its own (so the training actor's recurrent state is untouched) and runs
-`run.eval_episodes` deterministic episodes with `decentral evaluate`'s code (`evaluation.rollout.run_episode`)
-on seeds `run.eval_seed + i`, which training never uses. The RNG states of torch, numpy and Python are saved
+`run.eval_episodes` deterministic episodes with `decentral evaluate`'s code (`evaluation.rollout.run_episodes`,
+all at once) on seeds `run.eval_seed + i`, which training never uses. The RNG states of torch, numpy and Python are saved
 before and restored after, so a run trains identically with evaluation on or off.
 """
 
@@ -33,8 +33,10 @@ BEST_BY: dict[str, Callable[[float, float], tuple]] = {
 
 def best_key(evaluation: dict, by: str) -> tuple:
     """The `run.best_by` ranking key of an evaluation's figures (`TrainingEvaluation.as_dict()`, or the
-    `evaluation` entry of a `best.pt`)."""
-    return BEST_BY[by](evaluation["mean_return"], evaluation["gait"]["alternating"])
+    `evaluation` entry of a `best.pt`). A best.pt written before the gait measures has no `gait`: its gait
+    counts as not alternating."""
+    gait = evaluation.get("gait") or {}
+    return BEST_BY[by](evaluation["mean_return"], gait.get("alternating", 0.0))
 
 
 def best_in_metrics(metrics, by: str) -> int | None:
@@ -96,7 +98,13 @@ class TrainingEvaluator:
 
         self.config = config
         self.multi_agent = controller_spec is not None
-        self.actor = build_actor(config, controller_spec)
+        # Built inside the RNG guard too: building an actor draws its initial weights (the MLP controllers from
+        # torch's global RNG), which would otherwise make a run train differently with evaluation on and off.
+        saved = rng_state()
+        try:
+            self.actor = build_actor(config, controller_spec)
+        finally:
+            set_rng_state(saved)
         self.actor.eval()
 
     def due(self, iterations_done: int, total_iterations: int) -> bool:
@@ -107,7 +115,7 @@ class TrainingEvaluator:
                  env_steps: int) -> TrainingEvaluation:
         from decentral.evaluation.gait import flat_gait
         from decentral.evaluation.policy import TrainedPolicy
-        from decentral.evaluation.rollout import run_episode, summarise
+        from decentral.evaluation.rollout import run_episodes, summarise
 
         start = time.perf_counter()
         saved = rng_state()
@@ -116,7 +124,7 @@ class TrainingEvaluator:
             policy = TrainedPolicy(config=self.config, actor=self.actor, multi_agent=self.multi_agent,
                                    learning=np.array(learning, copy=True), iteration=iteration, checkpoint=None)
             seed = self.config.run.eval_seed
-            episodes = [run_episode(policy, seed=seed + i) for i in range(self.config.run.eval_episodes)]
+            episodes = run_episodes(policy, [seed + i for i in range(self.config.run.eval_episodes)])
         finally:
             set_rng_state(saved)
         summary = summarise(episodes)
