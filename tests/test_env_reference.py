@@ -200,3 +200,14 @@ def test_the_shipped_alternating_gait_alternates_and_the_default_one_limps():
     assert min(swings) >= 0.5 and crossings >= 1  # both hips swing and pass each other once or more per cycle
     _, resultant, _, crossings = _hip_gait(default_reference_gait())
     assert resultant < 0.6 and crossings == 0  # the default reference's legs never pass each other
+
+
+def test_parallel_env_accepts_the_named_gaits_the_config_accepts():
+    from envs.joint_walker import JointWalkerVecEnv, parallel_env
+    from envs.joint_walker.reference import NAMED_GAITS
+
+    for name, gait in NAMED_GAITS.items():
+        env = parallel_env(reference=name)
+        assert env.reference.cycle_length == gait().cycle_length
+        env.close()
+        JointWalkerVecEnv(1, reference=name).close()

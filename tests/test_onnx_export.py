@@ -74,6 +74,16 @@ def test_decentral_policy_onnx_matches_pytorch_on_a_recorded_episode(tiny_run):
     assert meta["agents"] == list(AGENTS) and meta["inputs"] == ["obs", "hidden"]
     assert meta["outputs"] == ["actions", "hidden_out"] and meta["hidden_init"] == "zeros"
 
+    layout = meta["observation_layout"]  # enough to build `obs` from plain gymnasium observations
+    assert [len(layout["agent_entries"][a]) for a in AGENTS] == meta["obs_dims"]
+    from envs.joint_walker.spec import JointWalkerSpec
+
+    spec = JointWalkerSpec(1, False)
+    gym_obs = np.random.default_rng(0).normal(size=24).astype(np.float32)
+    built = np.concatenate([gym_obs[layout["agent_entries"][a]] for a in AGENTS])
+    np.testing.assert_array_equal(built, np.concatenate([spec.split_observation(gym_obs)[a] for a in AGENTS]))
+    assert layout["phase_in_obs"] is False and layout["cycle_length"] > 1
+
     session = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
     assert [i.name for i in session.get_inputs()] == ["obs", "hidden"]
     assert [o.name for o in session.get_outputs()] == ["actions", "hidden_out"]

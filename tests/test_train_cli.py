@@ -122,3 +122,13 @@ def test_missing_resume_checkpoint_is_a_clear_error(tmp_path):
     result = train(tmp_path / "nothing", "--resume")
     assert result.returncode == 2
     assert "no checkpoint in" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_train_without_a_config_works_from_any_folder(tmp_path):
+    # The defaults come with the package (configs/default.yaml only repeats them), so `decentral train` works
+    # after `pip install` from a folder that has no configs/.
+    out = run_cli("train", "--run-dir", "fresh", *TINY, "--set", "run.iterations=1", "--set", "run.eval_interval=0",
+                  "--set", "run.export=false", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "fresh" / "checkpoints" / "model_1.pt").is_file()
+    assert (tmp_path / "fresh" / "config.yaml").is_file()

@@ -6,13 +6,11 @@ import argparse
 
 from decentral.config import Config, load_config
 
-DEFAULT_CONFIG = "configs/default.yaml"
-
-
-def add_config_options(parser: argparse.ArgumentParser, default: str | None = DEFAULT_CONFIG,
+def add_config_options(parser: argparse.ArgumentParser, default: str | None = None,
                        config_help: str | None = None) -> None:
     parser.add_argument("--config", default=default, metavar="FILE",
-                        help=config_help or f"YAML config (default: {default}); every key is documented in docs/reference/config.md")
+                        help=config_help or f"YAML config (default: {default or 'the package defaults'}); every key is "
+                             "documented in docs/reference/config.md")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                         help="override one config key, parsed with the key's type (repeatable), "
                              "e.g. --set ppo.learning_rate=1e-3")

@@ -6,7 +6,7 @@ import argparse
 import os
 from pathlib import Path
 
-from decentral.commands.common import DEFAULT_CONFIG, add_config_options
+from decentral.commands.common import add_config_options
 from decentral.config import load_config
 from decentral.errors import UserError
 
@@ -24,8 +24,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     add_config_options(parser, default=None, config_help=(
-        f"YAML config (default: {DEFAULT_CONFIG}; with --resume: the run's own config.yaml); every key is "
-        "documented in docs/reference/config.md"))
+        "YAML config (default: the package's own defaults, which configs/default.yaml repeats, so the command "
+        "works from any folder; with --resume: the run's own config.yaml); every key is documented in "
+        "docs/reference/config.md"))
     parser.add_argument("--run-dir", type=Path, default=None, metavar="DIR",
                         help="run folder (default: runs/<run.name>)")
     parser.add_argument("--resume", action="store_true",
@@ -60,9 +61,9 @@ def run(args: argparse.Namespace) -> int:
     if args.resume and args.force:
         raise UserError("--force starts a fresh run and --resume continues one: use one at a time")
     if args.resume:
-        run_dir = args.run_dir or Path("runs") / load_config(args.config or DEFAULT_CONFIG, args.overrides).run.name
+        run_dir = args.run_dir or Path("runs") / load_config(args.config, args.overrides).run.name
     else:
-        config = load_config(args.config or DEFAULT_CONFIG, args.overrides)
+        config = load_config(args.config, args.overrides)
         run_dir = args.run_dir or Path("runs") / config.run.name
     check_run_folder_writable(run_dir)
     with run_lock.locked(run_dir):  # held until training ends: a second writer fails at once

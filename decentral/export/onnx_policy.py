@@ -12,7 +12,10 @@ Graph interface (the batch size B is free):
 `actions` are the Gaussian means (the deterministic policy), not clipped: BipedalWalker clips them to
 [-1, 1]. The observation normalisers are inside the graph, so `obs` is the raw environment observation.
 The model's `metadata_props` record the controller kind, agents, observation sizes, hidden size and
-hidden init, so the file is usable without this package.
+hidden init, and the observation layout (`observation_layout`): which entries of gymnasium's 24-dim BipedalWalker
+observation each agent reads, in order, and whether and how the reference phase is appended (entries 24, 25 =
+sin, cos of 2 pi phase, phase = (step mod cycle_length) / cycle_length, step 0 at reset), so a client in plain
+gymnasium can build `obs` without this package.
 """
 
 from __future__ import annotations
@@ -35,11 +38,27 @@ OPSET = 18
 _BATCH = 2  # dummy batch > 1, so that the exporter keeps the batch dimension symbolic
 
 
+def observation_layout(spec, cycle_length: int) -> dict:
+    """How the exported `obs` is built from gymnasium's observation, for `metadata_props["observation_layout"]`:
+    per agent the gym observation entries it reads, in order (24, 25: the phase's sin and cos), for the `mlp`
+    baseline the state's entries, and the phase's definition."""
+    return {
+        "gym_observation": "gymnasium BipedalWalker-v3 observation (24 entries: hull, joints, contacts, lidar)",
+        "agent_entries": {agent: [int(i) for i in idx] for agent, idx in spec.obs_indices.items()},
+        "state_entries": list(range(spec.state_dim)),
+        "phase_in_obs": bool(spec.include_phase_in_obs), "phase_in_state": bool(spec.include_phase_in_state),
+        "phase_entries": {"24": "sin(2 pi phase)", "25": "cos(2 pi phase)"},
+        "phase": f"(step mod {int(cycle_length)}) / {int(cycle_length)}, step = steps since reset (0 at reset)",
+        "cycle_length": int(cycle_length),
+    }
+
+
 def export_policy_onnx(actor: torch.nn.Module, controller: str, controller_spec: ControllerSpec | None,
-                       target: Path) -> Path:
+                       target: Path, layout: dict | None = None) -> Path:
     """Write the deterministic policy of `actor` (the run's rsl_rl actor) to `target` as ONNX.
 
-    `controller` is the run's `brain.controller`; `controller_spec` its spec (None for the `mlp` baseline).
+    `controller` is the run's `brain.controller`; `controller_spec` its spec (None for the `mlp` baseline);
+    `layout` the run's `observation_layout`, stored in the metadata.
     """
     if controller_spec is None:  # rsl_rl's MLPModel brings its own ONNX wrapper: obs -> actions
         module = actor.as_onnx()
@@ -62,6 +81,8 @@ def export_policy_onnx(actor: torch.nn.Module, controller: str, controller_spec:
                                     dynamic_axes=dynamic, opset_version=OPSET, dynamo=True, verbose=False)
     model = program.model_proto
     metadata.update(inputs=input_names, outputs=output_names)
+    if layout is not None:
+        metadata["observation_layout"] = layout
     for key, value in metadata.items():
         prop = model.metadata_props.add()
         prop.key, prop.value = key, value if isinstance(value, str) else json.dumps(value)

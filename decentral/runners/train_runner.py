@@ -287,9 +287,11 @@ class DecentralRunner:
         """
         folder.mkdir(parents=True, exist_ok=True)
         policy = self.alg.get_policy()
-        from decentral.export.onnx_policy import export_policy_onnx
+        from decentral.export.onnx_policy import export_policy_onnx, observation_layout
+        from decentral.runners.setup import load_reference, walker_options
 
-        export_policy_onnx(policy, self.controller_kind, self.controller_spec, folder / "policy.onnx")
+        layout = observation_layout(walker_options(self.config).spec(), load_reference(self.config).cycle_length)
+        export_policy_onnx(policy, self.controller_kind, self.controller_spec, folder / "policy.onnx", layout)
         target = folder / "policy.pt"
         module = policy.as_jit().to("cpu").eval()
         if self.controller_spec is None:  # rsl_rl's MLP policy is scriptable
