@@ -9,6 +9,7 @@ so it is small enough for the repository. `ship_run` makes one from a finished r
 from __future__ import annotations
 
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -21,6 +22,19 @@ PRETRAINED_DIR = Path(__file__).resolve().parent
 KEPT_KEYS = ("iteration", "phase", "env_steps", "controller_kind", "controller_spec", "config", "evaluation")
 
 
+NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+
+
+def check_name(name: str) -> str:
+    """A pretrained controller's name is one plain folder name inside the package (letters, digits, `_.-`, not
+    starting with a dot or dash): it is joined to `PRETRAINED_DIR` and that folder is replaced, so a name that
+    could climb out (`..`, a path) or name the package folder itself (`""`) is refused."""
+    if not isinstance(name, str) or not NAME_RE.fullmatch(name) or name in (".", ".."):
+        raise UserError(f"pretrained controller name {name!r} must be a plain folder name (letters, digits, _ . -, "
+                        f"starting with a letter or digit, at most 64 characters)")
+    return name
+
+
 def available() -> list[str]:
     return sorted(p.name for p in PRETRAINED_DIR.iterdir() if (p / "checkpoints").is_dir())
 
@@ -28,7 +42,7 @@ def available() -> list[str]:
 def pretrained_run_dir(name: str) -> Path:
     """The shipped run folder `name`; a one-line error lists the available ones."""
     folder = PRETRAINED_DIR / name
-    if not (folder / "checkpoints").is_dir():
+    if not NAME_RE.fullmatch(name) or name in (".", "..") or not (folder / "checkpoints").is_dir():
         raise UserError(f"no pretrained controller {name!r}; available: {', '.join(available()) or 'none'}")
     return folder
 
@@ -80,7 +94,13 @@ def keep_run_folders(pairs) -> list[Path]:
 
 def ship_run(run_dir: Path, checkpoint: Path, name: str, provenance: str, figures: dict) -> Path:
     """Copy a finished run into the package as pretrained controller `name` (replacing an older one)."""
+    check_name(name)
     folder = PRETRAINED_DIR / name
+    if folder.exists() and not (folder / "checkpoints").is_dir():  # only an older shipped controller is replaced
+        raise UserError(f"{folder} exists and is not a shipped controller; choose another --name")
+    missing = [file for file in ("config.yaml", "metrics.csv") if not (Path(run_dir) / file).is_file()]
+    if missing:
+        raise UserError(f"{run_dir} is not a finished run folder (no {' or '.join(missing)})")
     staging = PRETRAINED_DIR / f".{name}.tmp"
     shutil.rmtree(staging, ignore_errors=True)
     (staging / "checkpoints").mkdir(parents=True)

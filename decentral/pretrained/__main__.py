@@ -12,7 +12,8 @@ import sys
 import time
 from pathlib import Path
 
-from decentral.pretrained import PRETRAINED_DIR, ship_run
+from decentral.errors import UserError, run_main
+from decentral.pretrained import PRETRAINED_DIR, check_name, ship_run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -24,6 +25,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--command", default="", help="the command that trained the run, for the provenance")
     args = parser.parse_args(argv)
+    check_name(args.name)  # before the evaluation: the name picks the folder that is replaced
+    if not 1 <= args.episodes <= 10_000:
+        raise UserError(f"--episodes must be in [1, 10000], got {args.episodes}")
 
     from decentral.evaluation.policy import load_trained_policy
     from decentral.evaluation.rollout import run_episode, summarise
@@ -63,4 +67,4 @@ return {summary['mean_return']:.1f} ± {summary['std_return'] or 0:.1f} (mean ±
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("python -m decentral.pretrained", main))
