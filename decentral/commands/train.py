@@ -40,7 +40,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 #: What a run folder holds from an earlier run; `train --force` removes these (and nothing else) before it starts.
 PREVIOUS_OUTPUTS = ("checkpoints", "tensorboard", "exported", "eval", "inspect", "metrics.csv", "config.yaml",
-                    "done.json")
+                    "done.json", "run_id")
 
 
 def refuse_multi_process() -> None:
@@ -73,10 +73,14 @@ def run(args: argparse.Namespace) -> int:
             point = resume_point(run_dir, args.config, args.overrides)
             config, resume_from = point.config, point.checkpoint
         else:
-            prepare_fresh_run_folder(run_dir, args.force)
+            check_fresh_run_folder(run_dir, args.force)
         from decentral.runners.train_runner import DecentralRunner
 
+        # Built before anything is deleted: building reads the wiring, the reference gait and starts the
+        # environments, so a config that cannot train fails here with the earlier run still whole.
         runner = DecentralRunner(config, run_dir)
+        if not args.resume and args.force:
+            remove_previous_outputs(run_dir)
         warn_unreached_phases(config)  # once everything is built: an error after it would make stderr two lines
         last = runner.train(config.run.iterations, resume_from=resume_from)
     print(f"trained {runner.current_learning_iteration} iterations ({runner.env_steps} env steps) into {run_dir}; "
@@ -93,23 +97,27 @@ def check_run_folder_writable(run_dir: Path) -> None:
             check_writable_folder(run_dir / sub, "run folder")
 
 
-def prepare_fresh_run_folder(run_dir: Path, force: bool) -> None:
+def check_fresh_run_folder(run_dir: Path, force: bool) -> None:
     """A fresh run starts in an empty folder (but for its lock): an earlier run's files are never mixed in or
-    overwritten unasked. `force` deletes the earlier run's outputs (`PREVIOUS_OUTPUTS`), nothing else."""
-    import shutil
-
+    overwritten unasked. With `force`, an earlier run's outputs are deleted, but only once the new run is built
+    (`remove_previous_outputs`), never before its config has been checked in full."""
     from decentral.runners.run_lock import LOCK_NAME
 
     existing = sorted(p.name for p in run_dir.iterdir() if p.name != LOCK_NAME) if run_dir.is_dir() else []
-    if not existing:
+    if not existing or force:
         return
-    if not force:
-        if (run_dir / "checkpoints").is_dir() and any((run_dir / "checkpoints").glob("model_*.pt")):
-            raise UserError(f"run folder {run_dir} already holds checkpoints; use --resume to continue it, "
-                            f"--run-dir to start a new one, or --force to delete it and start again")
-        shown = ", ".join(existing[:5]) + (f" and {len(existing) - 5} more" if len(existing) > 5 else "")
-        raise UserError(f"run folder {run_dir} is not empty ({shown}); a fresh run needs an empty folder: pass "
-                        f"--run-dir to start elsewhere, or --force to delete the earlier run's outputs")
+    if (run_dir / "checkpoints").is_dir() and any((run_dir / "checkpoints").glob("model_*.pt")):
+        raise UserError(f"run folder {run_dir} already holds checkpoints; use --resume to continue it, "
+                        f"--run-dir to start a new one, or --force to delete it and start again")
+    shown = ", ".join(existing[:5]) + (f" and {len(existing) - 5} more" if len(existing) > 5 else "")
+    raise UserError(f"run folder {run_dir} is not empty ({shown}); a fresh run needs an empty folder: pass "
+                    f"--run-dir to start elsewhere, or --force to delete the earlier run's outputs")
+
+
+def remove_previous_outputs(run_dir: Path) -> None:
+    """`--force`: delete the earlier run's outputs (`PREVIOUS_OUTPUTS`), nothing else."""
+    import shutil
+
     for name in PREVIOUS_OUTPUTS:
         path = run_dir / name
         if path.is_dir() and not path.is_symlink():

@@ -53,6 +53,9 @@ def validate(config: Config, source: str) -> None:
     for key, value in positive.items():
         if value < 1:
             raise UserError(f"`{key}` in {source} must be >= 1, got {value}")
+    if config.env.workers > config.env.num_envs:
+        raise UserError(f"`env.workers` ({config.env.workers}) in {source} must be at most `env.num_envs` "
+                        f"({config.env.num_envs}): each worker process steps at least one environment")
     if config.env.num_envs % config.ppo.num_mini_batches:
         raise UserError(f"`env.num_envs` ({config.env.num_envs}) in {source} must be divisible by "
                         f"`ppo.num_mini_batches` ({config.ppo.num_mini_batches}) for recurrent mini-batches")

@@ -37,11 +37,13 @@ class ChosenCheckpoint:
 def describe_best(payload: dict) -> str:
     """`the run's best evaluation during training: return 307.2 (3 episodes, seeds 1000000-1000002)`."""
     figures = payload.get("evaluation") or {}
-    if "mean_return" not in figures:
+    if "mean_return" not in figures:  # (validated when the checkpoint was loaded: `check_best_evaluation`)
         return "the run's best evaluation during training"
-    seeds = f"seeds {figures['seed']}-{figures['seed'] + figures['episodes'] - 1}"
+    episodes, seed = figures.get("episodes"), figures.get("seed")
+    seeds = f", seeds {seed}-{seed + episodes - 1}" if episodes and seed is not None else ""
+    count = f"{episodes} episodes" if episodes else "episodes not recorded"
     return (f"the run's best evaluation during training: return {figures['mean_return']:.1f} "
-            f"({figures['episodes']} episodes, {seeds}; selected on those seeds, so optimistic there)")
+            f"({count}{seeds}; selected on those seeds, so optimistic there)")
 
 
 def newest_readable(run_dir: Path) -> tuple[Path, dict, list[str]]:
@@ -82,11 +84,25 @@ def _iteration_range(run_dir: Path) -> str:
 
 
 def choose_checkpoint(run_dir: Path | None, choice: str | Path | None = None) -> ChosenCheckpoint:
-    """The checkpoint `choice` names in `run_dir` (see the module docstring); one-line errors otherwise."""
+    """The checkpoint `choice` names in `run_dir` (see the module docstring); one-line errors otherwise, also for
+    a checkpoint that is in the folder but another run's (`decentral.runners.run_identity`)."""
+    chosen = _choose(run_dir, choice)
+    if run_dir is not None:
+        from decentral.runners.run_identity import check_checkpoint_identity
+
+        check_checkpoint_identity(run_dir, chosen.path, chosen.payload)
+    return chosen
+
+
+def _is_iteration(text: str) -> bool:
+    return text.isascii() and text.isdigit()  # `²`.isdigit() is True too, and int() refuses it
+
+
+def _choose(run_dir: Path | None, choice: str | Path | None) -> ChosenCheckpoint:
     if choice is not None and not isinstance(choice, str):  # a path given by code
         choice = str(choice)
     text = None if choice is None else choice.strip()
-    if text is not None and text not in ("best", "latest") and not text.isdigit():
+    if text is not None and text not in ("best", "latest") and not _is_iteration(text):
         path = Path(text)
         if path.is_file():
             if run_dir is not None:  # results are labelled as run_dir's: another run's checkpoint is refused
@@ -101,7 +117,7 @@ def choose_checkpoint(run_dir: Path | None, choice: str | Path | None = None) ->
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise UserError(f"run folder {run_dir} not found")
-    if text is not None and text.isdigit():
+    if text is not None and _is_iteration(text):
         path = checkpoint_path(run_dir, int(text))
         if not path.is_file():
             raise UserError(f"--checkpoint {text}: {run_dir} has no {path.relative_to(run_dir)} "

@@ -8,6 +8,7 @@ from (so `evaluate` rebuilds the same wiring without re-selecting the connectome
 
 from __future__ import annotations
 
+import math
 import random
 import re
 import warnings
@@ -145,6 +146,37 @@ def validate_checkpoint(path: Path, payload, expected_kind: str | None = None, t
             if value.is_floating_point() and not bool(torch.isfinite(value).all()):
                 raise UserError(f"checkpoint {path}: `algorithm.{group}.{name}` holds non-finite values (NaN or "
                                 f"inf); use an earlier checkpoint")
+    if "evaluation" in payload:
+        check_best_evaluation(path, payload["evaluation"])
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def check_best_evaluation(path: Path, evaluation) -> dict:
+    """A best.pt's `evaluation` entry: a mapping with a finite `mean_return` (a NaN could never be beaten, so
+    best.pt would freeze there), a `gait` mapping if it has one, integer `episodes`/`seed`/`iteration` where
+    present. Other keys are kept as they are (later versions add some). Returns the figures with a missing `gait`
+    read as not alternating, the form `best_key` ranks."""
+    where = f"checkpoint {path}: `evaluation`"
+    if not isinstance(evaluation, dict):
+        raise UserError(f"{where} must be a mapping of evaluation figures, got {type(evaluation).__name__}")
+    mean = evaluation.get("mean_return")
+    if not _is_number(mean) or not math.isfinite(mean):
+        raise UserError(f"{where}.mean_return must be a finite number, got {_short(mean)}; remove best.pt (or use "
+                        f"--checkpoint latest) if it was not written by `decentral train`")
+    for key in ("episodes", "seed", "iteration"):
+        value = evaluation.get(key)
+        if key in evaluation and (isinstance(value, bool) or not isinstance(value, int) or value < 0):
+            raise UserError(f"{where}.{key} must be an integer >= 0, got {_short(value)}")
+    gait = evaluation.get("gait", {"alternating": 0.0})
+    if not isinstance(gait, dict):
+        raise UserError(f"{where}.gait must be a mapping of gait measures, got {type(gait).__name__}")
+    alternating = gait.get("alternating", 0.0)
+    if not _is_number(alternating):
+        raise UserError(f"{where}.gait.alternating must be a number, got {_short(alternating)}")
+    return {**evaluation, "gait": {**gait, "alternating": alternating}}
 
 
 def check_state_dict(path: Path, model: torch.nn.Module, state: dict, what: str) -> None:
@@ -205,8 +237,15 @@ def save_best_checkpoint(run_dir: Path, payload: dict, evaluation: dict) -> Path
 
 
 def best_evaluation(run_dir: Path) -> dict | None:
-    """The evaluation figures stored in the run's `best.pt`, or None when it has none."""
+    """The evaluation figures stored in the run's `best.pt` (checked: `check_best_evaluation`), or None when it has
+    none. A best.pt of another run (`run_identity`) is refused: a resume would take its figures as its best."""
+    from decentral.runners.run_identity import check_checkpoint_identity
+
     path = best_checkpoint_path(run_dir)
     if not path.is_file():
         return None
-    return load_checkpoint(path).get("evaluation")
+    payload = load_checkpoint(path)
+    check_checkpoint_identity(run_dir, path, payload)
+    if "evaluation" not in payload:
+        return None
+    return check_best_evaluation(path, payload["evaluation"])

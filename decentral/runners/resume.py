@@ -116,7 +116,8 @@ def resume_point(run_dir: Path, config_file: str | Path | None, overrides: list[
     the run's config only in `CHANGEABLE_ON_RESUME` keys, whose values then apply; so repeating the original
     command line with a larger `run.iterations` resumes.
     """
-    from decentral.runners.checkpoint import checkpoints_newest_first, load_checkpoint  # imports torch
+    from decentral.runners.checkpoint import best_evaluation, checkpoints_newest_first, load_checkpoint  # torch
+    from decentral.runners.run_identity import check_checkpoint_identity
     from decentral.runners.metrics import check_metrics_file
 
     run_dir = Path(run_dir)
@@ -128,6 +129,8 @@ def resume_point(run_dir: Path, config_file: str | Path | None, overrides: list[
     _check_same_controller(run_dir, checkpoint, payload["controller_kind"], found[-1])
     iteration = payload["iteration"]
     data, source, run_config = own_config(run_dir, payload["config"], checkpoint)
+    check_checkpoint_identity(run_dir, checkpoint, payload)
+    best_evaluation(run_dir)  # a best.pt of another run, or with damaged figures, fails here, not mid-training
     check_metrics_file(run_dir / "metrics.csv")
     if config_file is not None and Path(config_file).resolve() != (run_dir / "config.yaml").resolve():
         data, source = read_yaml(config_file), str(config_file)

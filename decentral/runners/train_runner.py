@@ -50,6 +50,7 @@ from decentral.runners.checkpoint import (
 )
 from decentral.runners.evaluation import EVAL_COLUMNS, TrainingEvaluation, TrainingEvaluator, best_key
 from decentral.runners import run_lock
+from decentral.runners.run_identity import check_checkpoint_identity, new_run_id, read_run_id, write_run_id
 from decentral.runners.metrics import MetricsLogger
 from decentral.runners.schedule import RewardSchedule
 from decentral.runners.setup import controller_spec_for, make_vec_env, rsl_train_cfg
@@ -86,6 +87,8 @@ class DecentralRunner:
         self.evaluator = TrainingEvaluator(config, self.controller_spec) if config.run.eval_interval else None
         self.best: dict | None = None
         """The evaluation figures of `checkpoints/best.pt` (the best evaluation so far), None before the first."""
+        self.run_id: str | None = None
+        """This run's id (`decentral.runners.run_identity`), stored in every checkpoint; None for an older run."""
 
     # -- schedule ---------------------------------------------------------------------------------
 
@@ -117,6 +120,7 @@ class DecentralRunner:
             "controller_kind": self.controller_kind,
             "controller_spec": None if self.controller_spec is None else self.controller_spec.to_dict(),
             "config": dataclasses.asdict(self.config),
+            **({} if self.run_id is None else {"run_id": self.run_id}),
         }
 
     def save_checkpoint(self) -> Path:
@@ -127,6 +131,8 @@ class DecentralRunner:
 
     def load_checkpoint(self, path: Path, restore_rng: bool = True) -> None:
         payload = load_checkpoint(path, expected_kind=self.controller_kind, training=True)
+        if self.run_dir is not None:  # another run's checkpoint copied in is not continued as this run
+            check_checkpoint_identity(self.run_dir, path, payload)
         check_state_dict(path, self.alg.actor, payload["algorithm"]["actor_state_dict"], "actor_state_dict")
         check_state_dict(path, self.alg.critic, payload["algorithm"]["critic_state_dict"], "critic_state_dict")
         try:
@@ -163,6 +169,8 @@ class DecentralRunner:
         remove_stale_temp_files(self.run_dir)  # left by a process killed mid-write (kill -9)
         if resume_from is None and resume:
             resume_from = latest_checkpoint(self.run_dir)
+        # A fresh run gets a new id (uuid4: no RNG of training is touched); a resumed one keeps its own, or none.
+        self.run_id = read_run_id(self.run_dir) if resume_from is not None else new_run_id()
         if resume_from is not None:
             self.load_checkpoint(resume_from)
             tqdm.write(f"resuming {self.run_dir} from {resume_from.name} "
@@ -170,6 +178,8 @@ class DecentralRunner:
         self.best = best_evaluation(self.run_dir) if resume_from is not None else None  # resume keeps the best
         # Only now: a resume whose checkpoint fails to load must leave the run's config.yaml as it was.
         save_config(self.config, self.run_dir / "config.yaml")
+        if resume_from is None:
+            write_run_id(self.run_dir, self.run_id)
         metrics = MetricsLogger(self.run_dir)
         metrics.truncate_after(self.current_learning_iteration - 1)
         stop = _StopRequest()
