@@ -60,3 +60,141 @@ def test_the_pretrained_entry_point_reports_user_errors_in_one_line(capsys, tmp_
 def test_a_pretrained_checkpoint_choice_of_another_kind_is_one_line(capsys, tiny_run):
     assert "--checkpoint" in one_line_error(_pretrained(capsys, tiny_run, "--checkpoint", "nosuch", "--name", "x"))
     assert not (PRETRAINED_DIR / "x").exists()
+
+
+# -- everything checked before anything is deleted --------------------------------------------------------
+
+def _snapshot(folder):
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.mark.parametrize("override, expected", [
+    ("connectome.source=/nonexistent/tables.csv", "/nonexistent"),
+    ("env.reference=/nonexistent/gait.npz", "env.reference"),
+    ("env.workers=8", "env.workers"),
+])
+def test_train_force_with_a_config_that_cannot_train_keeps_the_earlier_run(tiny_run, tmp_path, override, expected):
+    from conftest import TINY, run_cli
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    before = _snapshot(run)
+    result = run_cli("train", "--run-dir", run, "--force", *TINY, "--set", "run.iterations=1", "--set", override)
+    assert expected in one_line_error(result)
+    assert _snapshot(run) == before
+
+
+# -- a checkpoint has its run's identity ----------------------------------------------------------------------
+
+def test_every_checkpoint_of_a_run_carries_the_runs_id(tiny_run):
+    import torch
+
+    from decentral.runners.run_identity import read_run_id
+
+    run_id = read_run_id(tiny_run)
+    assert run_id is not None and len(run_id) == 32
+    ids = {torch.load(p, weights_only=False).get("run_id") for p in (tiny_run / "checkpoints").glob("*.pt")}
+    assert ids == {run_id}
+
+
+def _rewrite(path, change):
+    import torch
+
+    payload = torch.load(path, weights_only=False)
+    change(payload)
+    torch.save(payload, path)
+
+
+def _foreign_id(payload):
+    payload["run_id"] = "0" * 32
+
+
+def _foreign_seed_without_id(payload):  # a run from before run ids: only its config tells it apart
+    payload.pop("run_id", None)
+    payload["config"]["run"]["seed"] = 12345
+
+
+@pytest.mark.parametrize("change", [_foreign_id, _foreign_seed_without_id])
+@pytest.mark.parametrize("name, choice", [("best.pt", "best"), ("model_2.pt", "2"), ("model_2.pt", None)])
+def test_another_runs_checkpoint_copied_in_is_not_evaluated_as_this_runs(tiny_run, tmp_path, change, name, choice):
+    from conftest import run_cli
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    (run / "checkpoints" / "best.pt").unlink() if name != "best.pt" else None
+    _rewrite(run / "checkpoints" / name, change)
+    args = ["evaluate", run, "--episodes", "1", "--out", tmp_path / "eval"] + (["--checkpoint", choice] if choice else [])
+    foreign = ("is not run folder", "belongs to run")
+    assert any(text in one_line_error(run_cli(*args)) for text in foreign)
+    given = run_cli("evaluate", run, "--checkpoint", run / "checkpoints" / name, "--episodes", "1",
+                    "--out", tmp_path / "eval")
+    assert any(text in one_line_error(given) for text in foreign)
+    assert not (tmp_path / "eval").exists()
+
+
+def test_resume_refuses_a_foreign_best_pt_before_it_trains(tiny_run, tmp_path):
+    from conftest import TINY, run_cli
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    _rewrite(run / "checkpoints" / "best.pt", _foreign_id)
+    before = _snapshot(run)
+    result = run_cli("train", "--run-dir", run, "--resume", *TINY, "--set", "run.iterations=3")
+    assert "best.pt belongs to run" in one_line_error(result)
+    assert _snapshot(run) == before
+
+
+def test_a_run_without_an_id_accepts_its_own_checkpoints(tiny_run, tmp_path):
+    from conftest import run_cli
+
+    run = tmp_path / "old"
+    shutil.copytree(tiny_run, run)
+    (run / "run_id").unlink()
+    for path in (run / "checkpoints").glob("*.pt"):
+        _rewrite(path, lambda payload: payload.pop("run_id"))
+    result = run_cli("evaluate", run, "--episodes", "1", "--out", tmp_path / "eval")
+    assert result.returncode == 0, result.stderr
+    shipped = run_cli("evaluate", "--pretrained", "default", "--episodes", "1", "--out", tmp_path / "shipped")
+    assert shipped.returncode == 0, shipped.stderr
+
+
+@pytest.mark.parametrize("evaluation, expected", [
+    (7, "`evaluation` must be a mapping"),
+    ({"mean_return": "300"}, "mean_return must be a finite number"),
+    ({"mean_return": float("nan")}, "mean_return must be a finite number"),
+    ({"mean_return": 1.0, "gait": "limp"}, "gait must be a mapping"),
+    ({"mean_return": 1.0, "episodes": -1}, "episodes must be an integer"),
+])
+def test_a_damaged_best_evaluation_is_one_line_in_evaluate_and_resume(tiny_run, tmp_path, evaluation, expected):
+    from conftest import TINY, run_cli
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    _rewrite(run / "checkpoints" / "best.pt", lambda payload: payload.update(evaluation=evaluation))
+    assert expected in one_line_error(run_cli("evaluate", run, "--episodes", "1", "--out", tmp_path / "eval"))
+    before = _snapshot(run)
+    assert expected in one_line_error(run_cli("train", "--run-dir", run, "--resume", *TINY,
+                                              "--set", "run.iterations=3"))
+    assert _snapshot(run) == before
+
+
+def test_a_partial_best_evaluation_without_gait_is_read_as_not_alternating(tiny_run, tmp_path):
+    from conftest import TINY, run_cli
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    _rewrite(run / "checkpoints" / "best.pt", lambda payload: payload.update(evaluation={"mean_return": -1e9}))
+    result = run_cli("evaluate", run, "--episodes", "1", "--out", tmp_path / "eval")
+    assert result.returncode == 0 and "return -1000000000.0 (episodes not recorded" in result.stdout
+    resumed = run_cli("train", "--run-dir", run, "--resume", *TINY, "--set", "run.iterations=3",
+                      "--set", "run.eval_interval=1", "--set", "run.eval_episodes=1")
+    assert resumed.returncode == 0, resumed.stderr
+    import torch
+
+    assert torch.load(run / "checkpoints" / "best.pt", weights_only=False)["evaluation"]["mean_return"] > -1e9
+
+
+def test_a_non_ascii_digit_is_not_an_iteration(tiny_run):
+    from conftest import run_cli
+
+    assert "expected best, latest" in one_line_error(run_cli("evaluate", tiny_run, "--checkpoint", "²"))
