@@ -198,3 +198,42 @@ def test_a_non_ascii_digit_is_not_an_iteration(tiny_run):
     from conftest import run_cli
 
     assert "expected best, latest" in one_line_error(run_cli("evaluate", tiny_run, "--checkpoint", "²"))
+
+
+# -- the run lock survives what can sit at its path -------------------------------------------------------------
+
+def test_a_lock_path_that_is_a_symlink_or_fifo_is_refused_and_its_target_untouched(tmp_path):
+    from decentral.errors import UserError
+    from decentral.runners import run_lock
+
+    precious = tmp_path / "notes.txt"
+    precious.write_text("my notes\n")
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / ".lock").symlink_to(precious)
+    with pytest.raises(UserError, match="symbolic link"):
+        run_lock.acquire(run)
+    with pytest.raises(UserError, match="symbolic link"):
+        run_lock.check_free(run)
+    assert precious.read_text() == "my notes\n"
+    (run / ".lock").unlink()
+    os.mkfifo(run / ".lock")
+    with pytest.raises(UserError, match="not a regular file"):
+        run_lock.acquire(run)
+    assert not run_lock.holds(run)
+
+
+def test_a_holder_that_wrote_no_line_is_named_as_another_process(tmp_path):
+    import fcntl
+
+    from decentral.errors import UserError
+    from decentral.runners import run_lock
+
+    run = tmp_path / "run"
+    run.mkdir()
+    with open(run / ".lock", "w") as holder:  # what `flock RUN/.lock CMD` leaves: a lock, an empty file
+        fcntl.flock(holder, fcntl.LOCK_EX)
+        with pytest.raises(UserError, match="in use by another process"):
+            run_lock.acquire(run)
+        with pytest.raises(UserError, match="in use by another process"):
+            run_lock.check_free(run)

@@ -14,9 +14,11 @@ descriptor (`child_environment`) and adopts it instead of locking again.
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import os
 import socket
+import stat
 import sys
 from pathlib import Path
 from typing import Iterator
@@ -35,8 +37,10 @@ def lock_path(run_dir: str | os.PathLike) -> Path:
 
 def _holder(path: Path) -> str:
     try:
-        text = path.read_text().split()
+        text = path.read_text(errors="replace").split() if path.is_file() and not path.is_symlink() else []
     except OSError:
+        text = []
+    if not text:  # a holder that has not written its line yet (or `flock RUN/.lock CMD`, which writes none)
         return "another process"
     return f"process {text[0]}" + (f" on {text[1]}" if len(text) > 1 and text[1] != socket.gethostname() else "")
 
@@ -61,6 +65,25 @@ def _note_holder(fd: int) -> None:
     os.pwrite(fd, text, 0)
 
 
+def _open_lock_file(path: Path, run_dir, create: bool) -> int:
+    """The lock file, opened for writing its holder line; only a plain file of its own is used. O_NOFOLLOW: a
+    symlink planted at `.lock` would have its target overwritten with a pid line; O_NONBLOCK: a FIFO there would
+    hang the open. Anything but a regular file is a one-line error naming it."""
+    flags = os.O_RDWR | os.O_CLOEXEC | os.O_NOFOLLOW | os.O_NONBLOCK | (os.O_CREAT if create else 0)
+    refuse = f"run folder {Path(run_dir)} cannot be locked: {path} is not a plain lock file"
+    try:
+        fd = os.open(path, flags, 0o666)
+    except OSError as error:
+        if error.errno == errno.ELOOP:
+            raise UserError(f"{refuse} (it is a symbolic link); remove it (the lock is re-created)") from None
+        raise UserError(f"run folder {Path(run_dir)} cannot be locked ({path}: {error.strerror})") from None
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise UserError(f"{refuse} (not a regular file); remove it (the lock is re-created)")
+    os.set_blocking(fd, True)
+    return fd
+
+
 DEFAULT_HINT = "wait for it to finish (or stop it), then try again"
 
 
@@ -78,10 +101,7 @@ def acquire(run_dir: str | os.PathLike, hint: str = DEFAULT_HINT) -> Path:
     if fd is not None:
         os.set_inheritable(fd, False)  # this process's own children (env workers) need not keep the lock alive
     else:
-        try:
-            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o666)
-        except OSError as error:
-            raise UserError(f"run folder {Path(run_dir)} cannot be locked ({path}: {error.strerror})") from None
+        fd = _open_lock_file(path, run_dir, create=True)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
@@ -110,10 +130,9 @@ def check_free(run_dir: str | os.PathLike, hint: str = DEFAULT_HINT) -> None:
     path = lock_path(run_dir)
     if path in _held:
         return
-    try:
-        fd = os.open(path, os.O_RDWR | os.O_CLOEXEC)
-    except OSError:
+    if not path.exists() and not path.is_symlink():
         return  # no lock file: nobody has locked the folder
+    fd = _open_lock_file(path, run_dir, create=False)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
