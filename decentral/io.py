@@ -88,3 +88,26 @@ def prepare_output_folder(path: str | os.PathLike, what: str, hint: str = "") ->
     except OSError as error:
         raise UserError(f"{what} {path} is not writable ({error.strerror}){hint and '; ' + hint}") from None
     return path
+
+
+def check_output_file(path: str | os.PathLike, what: str, is_own: Callable[[Path], bool] | None = None,
+                      inputs: tuple = (), hint: str = "choose another path or remove it first") -> Path:
+    """Before the work starts: `path` can take this command's output file, or a one-line `UserError`.
+
+    Refused: a folder; one of the command's own `inputs` (it would be overwritten before it is read again); an
+    existing file that is not this command's kind of output (`is_own(path)` false: another run's checkpoint, a
+    config); a place where no file can be written (under a file, a read-only or virtual folder: probed).
+    """
+    from decentral.errors import UserError
+
+    path = Path(path)
+    if path.is_dir():
+        raise UserError(f"{what} {path} is a folder; expected a file path")
+    for given in inputs:
+        if path.exists() and Path(given).exists() and os.path.samefile(path, given):
+            raise UserError(f"{what} {path} is also an input of this command; {hint}")
+    if path.is_symlink() or (path.exists() and (is_own is None or not is_own(path))):
+        kind = "a symbolic link" if path.is_symlink() else "a file this command did not write"
+        raise UserError(f"{what} {path} exists and is {kind}; {hint}")
+    prepare_output_folder(path.parent, f"the folder of {what}")
+    return path

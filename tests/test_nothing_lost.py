@@ -237,3 +237,50 @@ def test_a_holder_that_wrote_no_line_is_named_as_another_process(tmp_path):
             run_lock.acquire(run)
         with pytest.raises(UserError, match="in use by another process"):
             run_lock.check_free(run)
+
+
+# -- no file written over that is not this command's own output -------------------------------------------------
+
+def test_reference_record_does_not_write_over_a_checkpoint_and_checks_out_before_the_rollout(tiny_run, tmp_path):
+    from conftest import run_cli
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    checkpoint = run / "checkpoints" / "model_2.pt"
+    before = checkpoint.read_bytes()
+    result = run_cli("reference", "record", run, "--out", checkpoint, "--steps", "100", "--skip", "0")
+    assert "exists and is a file this command did not write" in one_line_error(result)
+    assert checkpoint.read_bytes() == before
+    (tmp_path / "file").write_text("x")
+    for out, expected in [(run / "checkpoints", "is a folder"), (tmp_path / "file" / "g.npz", "is not a folder"),
+                          ("/proc/decentral/g.npz", "not writable")]:
+        assert expected in one_line_error(run_cli("reference", "record", run, "--out", out))
+    assert "--seed must be" in one_line_error(run_cli("reference", "record", run, "--out", tmp_path / "g.npz",
+                                                      "--seed", "-1"))
+    short = run_cli("reference", "record", run, "--out", tmp_path / "g.npz", "--steps", "10", "--skip", "0")
+    assert "--skip must be" in one_line_error(short)
+
+
+def test_reference_convert_refuses_its_input_as_out_and_writes_readable_files(tmp_path):
+    import numpy as np
+    from conftest import run_cli
+
+    rng = np.random.default_rng(0)
+    t = np.arange(200)[:, None]
+    states = np.concatenate([np.sin(2 * np.pi * t / 16) * np.ones((1, 24))] * 1, axis=1)
+    states = np.concatenate([states, states[-1:]])
+    actions = np.clip(np.sin(2 * np.pi * t / 16) * np.ones((1, 4)) + 0.01 * rng.normal(size=(200, 4)), -1, 1)
+    np.save(tmp_path / "s.npy", states)
+    np.save(tmp_path / "a.npy", actions)
+    before = (tmp_path / "s.npy").read_bytes()
+    same = run_cli("reference", "convert", "--states", tmp_path / "s.npy", "--actions", tmp_path / "a.npy",
+                   "--out", tmp_path / "s.npy")
+    assert "is also an input" in one_line_error(same)
+    assert (tmp_path / "s.npy").read_bytes() == before
+    out = tmp_path / "gait.npz"
+    args = ("reference", "convert", "--states", tmp_path / "s.npy", "--actions", tmp_path / "a.npy", "--out", out)
+    assert run_cli(*args).returncode == 0
+    assert run_cli(*args).returncode == 0  # its own output is replaced
+    umask = os.umask(0)
+    os.umask(umask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~umask

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from decentral.commands.common import add_checkpoint_option
@@ -36,25 +37,65 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     convert.set_defaults(func=run_convert)
 
 
+def _is_gait_file(path: Path) -> bool:
+    """An existing `--out` is replaced only if it is a gait file (this command's own output)."""
+    from envs.joint_walker.reference import load_reference_gait
+
+    try:
+        load_reference_gait(path)
+    except Exception:  # np.load and the gait's checks raise many types for a foreign file
+        return False
+    return True
+
+
+def check_out(out: Path, inputs: tuple = ()) -> None:
+    from decentral.io import check_output_file
+
+    check_output_file(out, "--out", is_own=_is_gait_file, inputs=inputs,
+                      hint="pass a new .npz path (an existing --out is replaced only if it is a gait file)")
+
+
+MIN_RECORDED_STEPS = 32  # after --skip: the period estimate needs a few cycles of the ~16-step gait
+
+
+def check_record_options(args: argparse.Namespace) -> None:
+    if not 0 <= args.seed < 2**32:
+        raise UserError(f"--seed must be in [0, 2**32), got {args.seed}")
+    if not 1 <= args.steps <= 100_000:
+        raise UserError(f"--steps must be in [1, 100000], got {args.steps}")
+    if not 0 <= args.skip or args.steps - args.skip < MIN_RECORDED_STEPS:
+        raise UserError(f"--skip must be >= 0 and leave at least {MIN_RECORDED_STEPS} of the --steps to cut a cycle "
+                        f"from, got --skip {args.skip} with --steps {args.steps}")
+
+
 def run_record(args: argparse.Namespace) -> int:
+    import warnings
+
     import numpy as np
 
     from decentral.evaluation.policy import load_trained_policy
     from decentral.runners.setup import walker_options
     from envs.joint_walker.reference import record_gait
 
+    check_record_options(args)
+    check_out(args.out)  # before the rollout: a bad --out fails at once, and no checkpoint is written over
     policy = load_trained_policy(args.run_dir, args.checkpoint)
+    for note in policy.notes:  # e.g. --checkpoint best in a run without best.pt: the latest is used
+        print(f"decentral reference: note: {note}", file=sys.stderr)
     if phase_on := policy.config.env.phase_inputs():
         raise UserError(f"reference record: runs trained with env.{phase_on[0]} are not supported")
     spec = walker_options(policy.config).spec()
     policy.reset()
     zeros = np.zeros(4, dtype=np.float32)
     try:
-        gait = record_gait(lambda obs: policy.act(spec.split_observation(obs), obs, zeros), seed=args.seed,
-                           steps=args.steps, skip=args.skip,
-                           source=f"recorded from {args.run_dir} (iteration {policy.iteration}), seed {args.seed}")
+        with warnings.catch_warnings(), np.errstate(all="ignore"):  # the error below says it in one line
+            warnings.simplefilter("ignore")
+            gait = record_gait(lambda obs: policy.act(spec.split_observation(obs), obs, zeros), seed=args.seed,
+                               steps=args.steps, skip=args.skip,
+                               source=f"recorded from {args.run_dir} (iteration {policy.iteration}), "
+                                      f"seed {args.seed}")
     except (RuntimeError, ValueError) as error:
-        raise UserError(f"reference record: {error}") from None
+        raise UserError(f"reference record: {' '.join(str(error).split())}") from None
     gait.save(args.out)
     print(f"wrote {args.out}: {gait.cycle_length}-step cycle, mean forward speed {gait.mean_forward_speed:.3f}")
     return 0
@@ -66,6 +107,7 @@ def run_convert(args: argparse.Namespace) -> int:
     for path in (args.states, args.actions):
         if not path.is_file():
             raise UserError(f"reference convert: {path} not found")
+    check_out(args.out, inputs=(args.states, args.actions))
     try:
         gait = convert_seed_reference(args.states, args.actions, whole_episode=args.whole_episode)
     except ValueError as error:

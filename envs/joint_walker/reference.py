@@ -107,6 +107,9 @@ class ReferenceGait:
                     cycle_length=np.array(self.cycle_length),
                     source=np.array(self.source),
                 )
+            umask = os.umask(0)  # mkstemp makes 0600 files: give it the permissions a plain open() would
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
