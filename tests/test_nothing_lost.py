@@ -284,3 +284,44 @@ def test_reference_convert_refuses_its_input_as_out_and_writes_readable_files(tm
     umask = os.umask(0)
     os.umask(umask)
     assert out.stat().st_mode & 0o777 == 0o666 & ~umask
+
+
+def test_ablate_keep_runs_replaces_only_its_own_stripped_copy_and_checks_before_the_sweep(tmp_path):
+    import fcntl
+
+    from ablation_tiny import write_ablation
+    from conftest import run_cli
+
+    spec = write_ablation(tmp_path / "spec", iterations=2, seeds=1, jobs=1,
+                          variants="  full: {run.export: false, run.eval_episodes: 1}\n")
+    out, kept = tmp_path / "ablation", tmp_path / "kept"
+    first = run_cli("ablate", "--config", spec, "--out", out, "--keep-runs", kept)
+    assert first.returncode == 0, first.stderr
+    again = run_cli("ablate", "--config", spec, "--out", out, "--keep-runs", kept)  # its own copy: replaced
+    assert again.returncode == 0 and "kept 1 runs" in again.stdout, again.stderr
+    # a complete run folder at DIR/VARIANT/seed_S is not made a stripped copy
+    whole = tmp_path / "whole"
+    shutil.copytree(out / "full" / "seed_0", whole / "full" / "seed_0")
+    before = _snapshot(whole)
+    result = run_cli("ablate", "--config", spec, "--out", out, "--keep-runs", whole)
+    assert "holds a run of its own" in one_line_error(result)
+    assert _snapshot(whole) == before
+    # a run being trained there (its lock held) is not replaced either
+    with open(kept / "full" / "seed_0" / ".lock", "w") as holder:  # as another process's `decentral train`
+        fcntl.flock(holder, fcntl.LOCK_EX)
+        assert "in use" in one_line_error(run_cli("ablate", "--config", spec, "--out", out, "--keep-runs", kept))
+    # another config's kept copy is not replaced
+    other = tmp_path / "other"
+    shutil.copytree(kept, other)
+    config = other / "full" / "seed_0" / "config.yaml"
+    config.write_text(config.read_text().replace("seed: 0", "seed: 7", 1))
+    assert "another run" in one_line_error(run_cli("ablate", "--config", spec, "--out", out, "--keep-runs", other))
+    # files where folders belong
+    (tmp_path / "afile").write_text("x")
+    assert "not a folder" in one_line_error(run_cli("ablate", "--config", spec, "--out", out,
+                                                    "--keep-runs", tmp_path / "afile"))
+    (tmp_path / "seedfile" / "full").mkdir(parents=True)
+    (tmp_path / "seedfile" / "full" / "seed_0").write_text("x")
+    assert "not a folder" in one_line_error(run_cli("ablate", "--config", spec, "--out", out,
+                                                    "--keep-runs", tmp_path / "seedfile"))
+    assert (tmp_path / "seedfile" / "full" / "seed_0").read_text() == "x"

@@ -67,6 +67,13 @@ def run(args: argparse.Namespace) -> int:
     check_writable_folder(out, "ablation folder", "" if args.out else "pass --out DIR")
     spec = load_ablation(args.config, seeds=args.seeds, budget=args.budget,
                          variants=args.variants, jobs=args.jobs)
+    jobs = None
+    if args.keep_runs is not None:  # before the sweep: a bad --keep-runs must not wait for hours of training
+        from decentral.ablation.keep import check_keep_targets
+        from decentral.ablation.sweep import make_jobs
+
+        jobs = make_jobs(spec, out)
+        check_keep_targets(args.keep_runs, jobs)
     runs = run_ablation(spec, out, backend=args.backend, address=args.address, cpus_per_run=args.cpus_per_run,
                         max_in_flight=args.jobs)
     first = next(iter(runs.values()))[0]
@@ -77,10 +84,11 @@ def run(args: argparse.Namespace) -> int:
               f"seeds 0-{spec.seeds - 1}, threshold {spec.threshold:g}; made by `{command}`.")
     aggregate(runs, spec.threshold, out, header=header)
     if args.keep_runs is not None:
+        from decentral.ablation.keep import check_keep_targets, keep_target
         from decentral.pretrained import keep_run_folders
 
-        kept = keep_run_folders((ref.run_dir, args.keep_runs / ref.variant / ref.run_dir.name)
-                                for refs in runs.values() for ref in refs)
+        check_keep_targets(args.keep_runs, jobs)  # again: a run may have been started there during the sweep
+        kept = keep_run_folders((job.run_dir, keep_target(args.keep_runs, job)) for job in jobs)
         print(f"kept {len(kept)} runs as stripped run folders in {args.keep_runs}/")
     print((out / "ablation.md").read_text())
     print(f"wrote {out}/ablation.md, ablation.csv, ablation_vs_full.csv, ablation_runs.csv, ablation.png")

@@ -19,7 +19,8 @@ from decentral.errors import UserError
 from decentral.io import atomic_path
 
 PRETRAINED_DIR = Path(__file__).resolve().parent
-KEPT_KEYS = ("iteration", "phase", "env_steps", "controller_kind", "controller_spec", "config", "evaluation")
+KEPT_KEYS = ("iteration", "phase", "env_steps", "controller_kind", "controller_spec", "config", "evaluation",
+             "run_id")
 
 
 NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
@@ -72,7 +73,7 @@ def strip_run_folder(run_dir: Path, target: Path) -> Path:
     staging = target.parent / f".{target.name}.tmp"
     shutil.rmtree(staging, ignore_errors=True)
     (staging / "checkpoints").mkdir(parents=True)
-    for name in ("config.yaml", "metrics.csv", "done.json", "checkpoints/best.json"):
+    for name in ("config.yaml", "metrics.csv", "done.json", "run_id", "checkpoints/best.json"):
         if (run_dir / name).is_file():
             shutil.copy2(run_dir / name, staging / name)
     for checkpoint in {final, best_checkpoint_path(run_dir)}:
@@ -105,8 +106,9 @@ def ship_run(run_dir: Path, checkpoint: Path, name: str, provenance: str, figure
     shutil.rmtree(staging, ignore_errors=True)
     (staging / "checkpoints").mkdir(parents=True)
     strip_checkpoint(checkpoint, staging / "checkpoints" / checkpoint.name)
-    for file in ("config.yaml", "metrics.csv"):
-        shutil.copy2(run_dir / file, staging / file)
+    for file in ("config.yaml", "metrics.csv", "run_id"):  # run_id: the checkpoint keeps its run's id
+        if (run_dir / file).is_file():
+            shutil.copy2(run_dir / file, staging / file)
     (staging / "PROVENANCE.md").write_text(provenance)
     (staging / "provenance.json").write_text(json.dumps(figures, indent=2) + "\n")  # read by the tests
     shutil.rmtree(folder, ignore_errors=True)
