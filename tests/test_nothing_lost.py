@@ -325,3 +325,32 @@ def test_ablate_keep_runs_replaces_only_its_own_stripped_copy_and_checks_before_
     assert "not a folder" in one_line_error(run_cli("ablate", "--config", spec, "--out", out,
                                                     "--keep-runs", tmp_path / "seedfile"))
     assert (tmp_path / "seedfile" / "full" / "seed_0").read_text() == "x"
+
+
+# -- robustness: its cache and its arguments ----------------------------------------------------------------
+
+def test_robustness_refuses_a_run_twice_lesion_cases_outside_cases_and_a_per_run_file(tiny_run, tmp_path):
+    from conftest import run_cli
+
+    out = tmp_path / "out"
+    assert "given twice" in one_line_error(run_cli("robustness", tiny_run, f"again={tiny_run}", "--out", out))
+    outside = run_cli("robustness", tiny_run, "--cases", "native", "--lesion-cases", "iid", "--out", out)
+    assert "--lesion-cases iid is not one of --cases" in one_line_error(outside)
+    assert not out.exists()
+    out.mkdir()
+    (out / "per_run").write_text("not a folder")
+    assert "per_run" in one_line_error(run_cli("robustness", tiny_run, "--cases", "native", "--lesions", "none",
+                                               "--episodes", "1", "--out", out))
+
+
+@pytest.mark.parametrize("text", ["", "a,b\n1,2\n"])
+def test_an_empty_or_foreign_robustness_cache_file_is_one_line(tiny_run, tmp_path, text):
+    from conftest import run_cli
+
+    out = tmp_path / "out"
+    args = ("robustness", tiny_run, "--cases", "native", "--lesions", "none", "--episodes", "1", "--out", out)
+    assert run_cli(*args).returncode == 0
+    (cached,) = (out / "per_run").glob("*.csv")
+    cached.write_text(text)
+    assert "robustness cache" in one_line_error(run_cli(*args))
+    assert cached.read_text() == text

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from decentral.commands.common import add_checkpoint_option
@@ -71,6 +72,16 @@ def _names(text: str, known, what: str) -> list[str]:
     return list(dict.fromkeys(names))
 
 
+def check_distinct_runs(run_dirs: list[Path]) -> None:
+    """The same run given twice would count twice in every mean and interval."""
+    seen: dict[Path, Path] = {}
+    for run_dir in run_dirs:
+        key = Path(run_dir).resolve()
+        if key in seen:
+            raise UserError(f"run {run_dir} is given twice (as {seen[key]} too); each run counts once")
+        seen[key] = Path(run_dir)
+
+
 def run(args: argparse.Namespace) -> int:
     from decentral.commands.common import MAX_EPISODES
     from decentral.evaluation.checkpoint_choice import choose_checkpoint
@@ -91,17 +102,26 @@ def run(args: argparse.Namespace) -> int:
     if lesions is None and args.lesions != "auto":
         lesions = _names(args.lesions, LESIONS, "--lesions")
 
+    if args.lesion_cases == DEFAULT_LESION_CASES:  # the default: those of the asked cases
+        lesion_cases = [name for name in lesion_cases if name in cases] or cases[:1]
+    elif lesions != [] and (outside := [name for name in lesion_cases if name not in cases]):
+        raise UserError(f"--lesion-cases {outside[0]} is not one of --cases ({', '.join(cases)}): a lesion is "
+                        f"compared with the intact controller on the same case")
     targets = []
     sources = [(run_dir, label or label_of(run_dir)) for run_dir, label in map(labelled_run, args.run_dirs)]
     sources += [(pretrained_run_dir(name), f"pretrained:{name}") for name in args.pretrained]
+    check_distinct_runs([run_dir for run_dir, _ in sources])
     for run_dir, label in sources:
         chosen = choose_checkpoint(run_dir, args.checkpoint)  # a missing or foreign checkpoint fails here, first
+        for note in chosen.notes:  # e.g. --checkpoint best in a run without best.pt: the latest is used
+            print(f"decentral robustness: note: {note}", file=sys.stderr)
         seed = chosen.payload.get("config", {}).get("run", {}).get("seed")
         targets.append(RunTarget(label=label, seed=seed, source=str(run_dir),
                                  load=lambda d=run_dir: load_trained_policy(d, args.checkpoint),
                                  cache_key=policy_key(chosen.payload)))
     check_writable_folder(args.out, "robustness folder")
     prepare_output_folder(args.out, "robustness folder")
+    prepare_output_folder(args.out / "per_run", "robustness cache folder")  # before the first episode
     import pandas as pd
 
     tables = []

@@ -89,6 +89,28 @@ def episode_rows(policy: TrainedPolicy, target: RunTarget, lesion: str, case: Ca
     return rows
 
 
+CACHE_COLUMNS = ("lesion", "case", "episode", "return", "fell", "distance", "length")
+
+
+def read_cached_table(path: Path, cases: list[str], lesion_cases: list[str], episodes: int) -> pd.DataFrame:
+    """A cached table of `evaluate_target`, checked: an empty, foreign or cut file in `OUT/per_run/` is a one-line
+    error naming it, not a traceback (or a table that counts wrong)."""
+    from decentral.errors import UserError
+
+    fix = "remove it (it is re-made) or pass another --out"
+    try:
+        table = pd.read_csv(path)
+    except (OSError, ValueError, pd.errors.ParserError, UnicodeDecodeError) as error:
+        raise UserError(f"robustness cache {path} cannot be read ({type(error).__name__}); {fix}") from None
+    missing = [column for column in CACHE_COLUMNS if column not in table.columns]
+    if missing:
+        raise UserError(f"robustness cache {path} is not a table of this command (no column {missing[0]}); {fix}")
+    intact = table[table.lesion == INTACT]
+    if sorted(set(intact.case)) != sorted(set(cases)) or len(intact) != len(cases) * episodes:
+        raise UserError(f"robustness cache {path} does not hold {episodes} intact episodes of each asked case; {fix}")
+    return table
+
+
 def evaluate_target(target: RunTarget, cases: list[str], lesions: list[str] | None, lesion_cases: list[str],
                     episodes: int, cache_dir: Path, progress: Callable[[str], None] = print) -> pd.DataFrame:
     """Every episode of one run (intact on `cases`, each lesion on `lesion_cases`); cached in `cache_dir`.
@@ -101,7 +123,7 @@ def evaluate_target(target: RunTarget, cases: list[str], lesions: list[str] | No
     if not cached.exists():  # the same policy evaluated under another label (a copied run folder)
         cached = next(iter(sorted(cache_dir.glob(f"*_{key}.csv"))), cached) if cache_dir.is_dir() else cached
     if cached.exists():
-        table = pd.read_csv(cached)
+        table = read_cached_table(cached, cases, lesion_cases, episodes)
         table["label"], table["run"] = target.label, target.source  # as asked now (the folder may have moved)
         gait = table.rename(columns=lambda c: c.removeprefix("gait."))  # judged by the current criteria
         table["gait.alternating"] = [float(alternating_of_flat(row)) for _, row in gait.iterrows()]
