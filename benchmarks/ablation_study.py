@@ -234,5 +234,7 @@ def main() -> None:
     print((args.out / "evaluation.md").read_text())
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # a user error: one line and exit 2, as under `decentral bench`
+    from decentral.errors import run_main
+
+    raise SystemExit(run_main("benchmarks/ablation_study.py", lambda argv: main()))

@@ -223,5 +223,7 @@ def main() -> None:
         bench_union(real[0], real[1], args.repeats, args.backend)
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # a user error: one line and exit 2, as under `decentral bench`
+    from decentral.errors import run_main
+
+    raise SystemExit(run_main("benchmarks/brainrnn_speed.py", lambda argv: main()))

@@ -158,5 +158,7 @@ def main() -> None:
         print(f"from size {small[0]:g} to {size:g}: connections x{edge_ratio:.1f}, chain time x{total / small[3]:.1f}")
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # a user error: one line and exit 2, as under `decentral bench`
+    from decentral.errors import run_main
+
+    raise SystemExit(run_main("benchmarks/connectome_scale.py", lambda argv: main()))

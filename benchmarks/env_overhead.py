@@ -117,6 +117,13 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--chunk", type=int, default=64, help="steps per contender per round (a multiple of --num-envs)")
     parser.add_argument("--json", type=Path, help="also write the results here")
     args = parser.parse_args(argv)
+    from decentral.errors import UserError
+
+    if not 1 <= args.num_envs <= 4096 or args.steps < 1 or args.chunk < 1:
+        raise UserError(f"--num-envs must be in [1, 4096] and --steps, --chunk >= 1, got --num-envs {args.num_envs}, "
+                        f"--steps {args.steps}, --chunk {args.chunk}")
+    if not all(1 <= w <= args.num_envs for w in args.workers):
+        raise UserError(f"--workers must each be in [1, --num-envs {args.num_envs}], got {args.workers}")
     n = args.num_envs
     chunk = max(n, args.chunk // n * n)
     rounds = max(1, args.steps // chunk)
@@ -170,5 +177,7 @@ def main(argv: list[str] | None = None) -> dict:
     return result
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # a user error: one line and exit 2, as under `decentral bench`
+    from decentral.errors import run_main
+
+    raise SystemExit(run_main("benchmarks/env_overhead.py", main))

@@ -99,5 +99,7 @@ def main() -> None:
           + (f"; edge weights rescaled to spectral radius {args.spectral_radius}" if args.spectral_radius else "") + ")")
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # a user error: one line and exit 2, as under `decentral bench`
+    from decentral.errors import run_main
+
+    raise SystemExit(run_main("benchmarks/init_gradients.py", lambda argv: main()))

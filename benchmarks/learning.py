@@ -314,5 +314,7 @@ def main() -> None:
     print(f"wrote {args.out}/learning.csv, learning_runs.csv, learning.md and learning.png")
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # a user error: one line and exit 2, as under `decentral bench`
+    from decentral.errors import run_main
+
+    raise SystemExit(run_main("benchmarks/learning.py", lambda argv: main()))

@@ -246,5 +246,7 @@ def main() -> None:
                        args.repeats, max(args.calls // 8, 20)), mini_batches)
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # a user error: one line and exit 2, as under `decentral bench`
+    from decentral.errors import run_main
+
+    raise SystemExit(run_main("benchmarks/loop_options.py", lambda argv: main()))

@@ -84,5 +84,7 @@ def main() -> None:
         print(f"  {name:>9}: median {statistics.median(values):.2f} ms, best {min(values):.2f} ms")
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # a user error: one line and exit 2, as under `decentral bench`
+    from decentral.errors import run_main
+
+    raise SystemExit(run_main("benchmarks/sequence_blocks.py", lambda argv: main()))

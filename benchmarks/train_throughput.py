@@ -117,5 +117,7 @@ def main() -> None:
                   f"(target >= 0.8x, aim 0.9x)")
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # a user error: one line and exit 2, as under `decentral bench`
+    from decentral.errors import run_main
+
+    raise SystemExit(run_main("benchmarks/train_throughput.py", lambda argv: main()))

@@ -115,5 +115,7 @@ def main() -> None:
         print("\n".join(line for line in text.splitlines() if line.strip())[-1200:])
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # a user error: one line and exit 2, as under `decentral bench`
+    from decentral.errors import run_main
+
+    raise SystemExit(run_main("benchmarks/update_profile.py", lambda argv: main()))

@@ -354,3 +354,30 @@ def test_an_empty_or_foreign_robustness_cache_file_is_one_line(tiny_run, tmp_pat
     cached.write_text(text)
     assert "robustness cache" in one_line_error(run_cli(*args))
     assert cached.read_text() == text
+
+
+# -- values checked where the config is read, not where they crash -------------------------------------------
+
+@pytest.mark.parametrize("override, named", [
+    ("env.body.length_scale=[1e-9, 1e-9]", "env.body.length_scale"),
+    ("env.body.width_scale=[1e-9, 1.0]", "env.body.width_scale"),
+    ("reward.stride=1e300", "reward.stride"),
+    ("connectome.leg_neuropils={0: LegNpT1_L, 5: LegNpT1_R}", "connectome.leg_neuropils"),
+    ("env.workers=9", "env.workers"),
+])
+def test_values_that_would_crash_later_are_one_line_config_errors(override, named):
+    from decentral.config import load_config
+    from decentral.errors import UserError
+
+    with pytest.raises(UserError, match=f"`{named}`") as error:
+        load_config(REPO / "configs" / "default.yaml", ["env.num_envs=8", override])
+    assert "\n" not in str(error.value)
+
+
+def test_a_benchmark_script_reports_a_bad_argument_in_one_line(capsys):
+    from conftest import run_cli
+
+    assert "--num-envs must be" in one_line_error(run_cli("bench", "env_overhead", "--num-envs", "0"))
+    script = subprocess.run([sys.executable, str(REPO / "benchmarks" / "env_overhead.py"), "--num-envs", "0"],
+                            capture_output=True, text=True, timeout=300)
+    assert one_line_error(script).startswith("benchmarks/env_overhead.py: error: --num-envs must be")

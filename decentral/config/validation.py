@@ -70,6 +70,7 @@ def validate(config: Config, source: str) -> None:
     if not 0.0 < config.brain.p_in <= 1.0:
         raise UserError(f"`brain.p_in` in {source} must be in (0, 1], got {config.brain.p_in}")
     check_ranges(config, source)
+    check_leg_neuropils(config, source)
     check_body(config, source)
     resolve_phase_starts(phases, config.env.num_envs * config.ppo.num_steps_per_env, config.run.iterations, source)
     check_registered_names(config, source)
@@ -184,6 +185,7 @@ UPPER_LIMITS: dict[str, int] = {
 MAX_BATCH = 10_000_000  # transitions per iteration (num_envs x num_steps_per_env): the rollout storage's size
 MAX_LAYERS, MAX_LAYER_SIZE = 32, 16384  # per hidden-size list (brain.mlp_hidden_dims, brain.critic_hidden_dims)
 MAX_PHASES = 1000
+MAX_WEIGHT = 1e6  # reward and sign weights: far above any useful one, far below where float sums overflow
 
 
 def check_folder_name(name: Any, what: str) -> None:
@@ -230,12 +232,27 @@ def check_ranges(config: Config, source: str) -> None:
     for key, value in weights.items():
         if not math.isfinite(value):
             raise UserError(f"`{key}` in {source} must be a finite number, got {quote(value)}")
+        if abs(value) > MAX_WEIGHT:  # 1e300 passes isfinite but overflows the reward sums to inf
+            raise UserError(f"`{key}` in {source} must be a weight of magnitude at most {MAX_WEIGHT:g}, "
+                            f"got {quote(value)}")
 
 
+def check_leg_neuropils(config: Config, source: str) -> None:
+    """`connectome.leg_neuropils` maps each walker leg, 0 and 1 (the walker has two), to a neuropil name."""
+    legs = config.connectome.leg_neuropils
+    if sorted(legs) != [0, 1] or not all(isinstance(name, str) and name.strip() for name in legs.values()):
+        raise UserError(f"`connectome.leg_neuropils` in {source} must map the walker's legs 0 and 1 (and only "
+                        f"those) to neuropil names, got {quote(legs)}")
+
+
+MIN_SEGMENT_SCALE = 0.01
 # env.body's ranges: key -> (predicate on each end, what is expected)
 BODY_RANGES: dict[str, tuple[typing.Callable[[float], bool], str]] = {
-    "length_scale": (lambda v: 0 < v < math.inf, "scales > 0 (a leg segment needs a size)"),
-    "width_scale": (lambda v: 0 < v < math.inf, "scales > 0 (a leg segment needs a size)"),
+    # Box2D asserts (`area > b2_epsilon`) on a leg box scaled to almost nothing: the lower end is what it builds.
+    "length_scale": (lambda v: MIN_SEGMENT_SCALE <= v < math.inf, f"finite scales >= {MIN_SEGMENT_SCALE} (a leg "
+                     f"segment needs a size Box2D can build)"),
+    "width_scale": (lambda v: MIN_SEGMENT_SCALE <= v < math.inf, f"finite scales >= {MIN_SEGMENT_SCALE} (a leg "
+                    f"segment needs a size Box2D can build)"),
     "strength_scale": (lambda v: 0 <= v < math.inf, "finite scales >= 0"),
     "friction_scale": (lambda v: 0 <= v < math.inf, "finite scales >= 0"),
     "hull_mass_scale": (lambda v: 0 < v < math.inf, "finite scales > 0"),
