@@ -381,3 +381,14 @@ def test_a_benchmark_script_reports_a_bad_argument_in_one_line(capsys):
     script = subprocess.run([sys.executable, str(REPO / "benchmarks" / "env_overhead.py"), "--num-envs", "0"],
                             capture_output=True, text=True, timeout=300)
     assert one_line_error(script).startswith("benchmarks/env_overhead.py: error: --num-envs must be")
+
+
+def test_connectome_synth_does_not_add_tables_beside_a_tsv_export(tmp_path):
+    from conftest import run_cli
+
+    export = tmp_path / "export"
+    export.mkdir()
+    (export / "neurons.tsv").write_text("bodyId\ttype\n1\tx\n")
+    result = run_cli("connectome", "synth", "--out", export)
+    assert "already holds tables (neurons.tsv)" in one_line_error(result)
+    assert sorted(p.name for p in export.iterdir()) == ["neurons.tsv"]

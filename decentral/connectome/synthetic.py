@@ -393,12 +393,16 @@ SYNTHETIC_FILES = ("neurons.csv", "connections.csv", "roi-connections.csv", "SYN
 
 
 def refuse_existing_tables(out_dir: Path, overwrite: bool) -> None:
-    """One-line error unless `out_dir` can take new tables: a folder (or nothing yet) holding no tables (any
-    `.csv`, or one of the files written here), or `overwrite` (`--force`): they may be a real export."""
+    """One-line error unless `out_dir` can take new tables: a folder (or nothing yet) holding no tables (a file of
+    any suffix the loader reads, `tables.TABLE_SUFFIXES`: .csv, .tsv, .feather, ...; or one of the files written
+    here), or `overwrite` (`--force`): they may be a real export, and tables beside it would make it unreadable."""
+    from decentral.connectome.tables import TABLE_SUFFIXES
+
     if out_dir.exists() and not out_dir.is_dir():
         raise UserError(f"{out_dir}: exists and is not a directory")
     if out_dir.is_dir() and not overwrite:
-        present = sorted({p.name for p in out_dir.glob("*.csv")} | {n for n in SYNTHETIC_FILES if (out_dir / n).exists()})
+        tables = {p.name for p in out_dir.iterdir() if p.name.lower().endswith(TABLE_SUFFIXES)}
+        present = sorted(tables | {n for n in SYNTHETIC_FILES if (out_dir / n).exists()})
         if present:
             raise UserError(f"{out_dir} already holds tables ({', '.join(present[:4])}"
                             f"{' and more' if len(present) > 4 else ''}); pass --force to overwrite them, or "
