@@ -392,3 +392,16 @@ def test_connectome_synth_does_not_add_tables_beside_a_tsv_export(tmp_path):
     result = run_cli("connectome", "synth", "--out", export)
     assert "already holds tables (neurons.tsv)" in one_line_error(result)
     assert sorted(p.name for p in export.iterdir()) == ["neurons.tsv"]
+
+
+def test_resume_with_a_folder_at_config_yaml_is_one_line_before_training(tiny_run, tmp_path):
+    from conftest import TINY, run_cli
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    (run / "config.yaml").unlink()
+    (run / "config.yaml").mkdir()
+    before = _snapshot(run)
+    result = run_cli("train", "--run-dir", run, "--resume", *TINY, "--set", "run.iterations=3")
+    assert "is a folder" in one_line_error(result)
+    assert _snapshot(run) == before

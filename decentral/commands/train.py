@@ -95,6 +95,9 @@ def check_run_folder_writable(run_dir: Path) -> None:
     for sub in ("checkpoints", "exported", "tensorboard"):
         if (run_dir / sub).exists():
             check_writable_folder(run_dir / sub, "run folder")
+    for name in ("config.yaml", "metrics.csv", "run_id"):  # files the run writes: a folder there fails late
+        if (run_dir / name).is_dir():
+            raise UserError(f"{run_dir / name} is a folder, but the run writes a file there; remove or rename it")
 
 
 def check_fresh_run_folder(run_dir: Path, force: bool) -> None:
