@@ -13,7 +13,8 @@ import time
 from pathlib import Path
 
 from decentral.config.seed_blocks import STANDARD_EPISODES, STANDARD_SEED
-from decentral.pretrained import PRETRAINED_DIR, ship_run
+from decentral.errors import UserError, run_main
+from decentral.pretrained import PRETRAINED_DIR, check_name, ship_run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -25,6 +26,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=STANDARD_EPISODES)
     parser.add_argument("--command", default="", help="the command that trained the run, for the provenance")
     args = parser.parse_args(argv)
+    check_name(args.name)  # before the evaluation: the name picks the folder that is replaced
+    if not 1 <= args.episodes <= 10_000:
+        raise UserError(f"--episodes must be in [1, 10000], got {args.episodes}")
 
     from decentral.evaluation.policy import load_trained_policy
     from decentral.evaluation.rollout import run_episodes, summarise
@@ -64,4 +68,4 @@ sample std over episodes {summary['std_return'] or 0:.1f}, mean distance {summar
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("python -m decentral.pretrained", main))

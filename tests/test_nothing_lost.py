@@ -1,0 +1,407 @@
+"""Issue 37: nothing lost, nothing mistaken for something else.
+
+One test (or a few) per class of case: names are names (never a path that climbs), everything is checked before
+anything is deleted or overwritten, a file that is not this command's output is not written over unasked, a
+checkpoint carries its run's identity, the run lock survives whatever sits at its path, and every entry point
+reports a user error as one line.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+
+import pytest
+from conftest import REPO, one_line_error
+
+from decentral.errors import run_main
+from decentral.pretrained import PRETRAINED_DIR
+
+
+def _pretrained(capsys, *argv):
+    from decentral.pretrained.__main__ import main
+
+    code = run_main("python -m decentral.pretrained", main, [str(a) for a in argv])
+    captured = capsys.readouterr()
+    return type("Result", (), {"returncode": code, "stdout": captured.out, "stderr": captured.err})
+
+
+# -- names are names ----------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", ["..", "", ".", "/tmp/elsewhere", "../default", "a/b", ".hidden", "-x"])
+def test_a_pretrained_name_that_is_not_a_plain_folder_name_is_refused_before_anything(capsys, tmp_path, name):
+    before = sorted(p.name for p in PRETRAINED_DIR.parent.iterdir())
+    shipped = sorted(p.name for p in PRETRAINED_DIR.iterdir())
+    result = _pretrained(capsys, tmp_path / "no_run", f"--name={name}")
+    assert "pretrained controller name" in one_line_error(result)
+    assert sorted(p.name for p in PRETRAINED_DIR.parent.iterdir()) == before
+    assert sorted(p.name for p in PRETRAINED_DIR.iterdir()) == shipped
+
+
+def test_evaluate_pretrained_does_not_climb_out_of_the_package(capsys):
+    from conftest import run_cli
+
+    result = run_cli("evaluate", "--pretrained", "../pretrained/default", "--episodes", "1")
+    assert "no pretrained controller" in one_line_error(result)
+
+
+def test_the_pretrained_entry_point_reports_user_errors_in_one_line(capsys, tmp_path):
+    assert "--episodes must be" in one_line_error(_pretrained(capsys, tmp_path, "--episodes", "0"))
+    assert "not found" in one_line_error(_pretrained(capsys, tmp_path / "missing", "--name", "fresh"))
+    # and as a process: `python -m decentral.pretrained` itself
+    result = subprocess.run([sys.executable, "-m", "decentral.pretrained", str(tmp_path / "missing"),
+                             "--name", "fresh"], cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert one_line_error(result).startswith("python -m decentral.pretrained: error:")
+    assert not (PRETRAINED_DIR / "fresh").exists()
+
+
+def test_a_pretrained_checkpoint_choice_of_another_kind_is_one_line(capsys, tiny_run):
+    assert "--checkpoint" in one_line_error(_pretrained(capsys, tiny_run, "--checkpoint", "nosuch", "--name", "x"))
+    assert not (PRETRAINED_DIR / "x").exists()
+
+
+# -- everything checked before anything is deleted --------------------------------------------------------
+
+def _snapshot(folder):
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.mark.parametrize("override, expected", [
+    ("connectome.source=/nonexistent/tables.csv", "/nonexistent"),
+    ("env.reference=/nonexistent/gait.npz", "env.reference"),
+    ("env.workers=8", "env.workers"),
+])
+def test_train_force_with_a_config_that_cannot_train_keeps_the_earlier_run(tiny_run, tmp_path, override, expected):
+    from conftest import TINY, run_cli
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    before = _snapshot(run)
+    result = run_cli("train", "--run-dir", run, "--force", *TINY, "--set", "run.iterations=1", "--set", override)
+    assert expected in one_line_error(result)
+    assert _snapshot(run) == before
+
+
+# -- a checkpoint has its run's identity ----------------------------------------------------------------------
+
+def test_every_checkpoint_of_a_run_carries_the_runs_id(tiny_run):
+    import torch
+
+    from decentral.runners.run_identity import read_run_id
+
+    run_id = read_run_id(tiny_run)
+    assert run_id is not None and len(run_id) == 32
+    ids = {torch.load(p, weights_only=False).get("run_id") for p in (tiny_run / "checkpoints").glob("*.pt")}
+    assert ids == {run_id}
+
+
+def _rewrite(path, change):
+    import torch
+
+    payload = torch.load(path, weights_only=False)
+    change(payload)
+    torch.save(payload, path)
+
+
+def _foreign_id(payload):
+    payload["run_id"] = "0" * 32
+
+
+def _foreign_seed_without_id(payload):  # a run from before run ids: only its config tells it apart
+    payload.pop("run_id", None)
+    payload["config"]["run"]["seed"] = 12345
+
+
+@pytest.mark.parametrize("change", [_foreign_id, _foreign_seed_without_id])
+@pytest.mark.parametrize("name, choice", [("best.pt", "best"), ("model_2.pt", "2"), ("model_2.pt", None)])
+def test_another_runs_checkpoint_copied_in_is_not_evaluated_as_this_runs(tiny_run, tmp_path, change, name, choice):
+    from conftest import run_cli
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    (run / "checkpoints" / "best.pt").unlink() if name != "best.pt" else None
+    _rewrite(run / "checkpoints" / name, change)
+    args = ["evaluate", run, "--episodes", "1", "--out", tmp_path / "eval"] + (["--checkpoint", choice] if choice else [])
+    foreign = ("is not run folder", "belongs to run")
+    assert any(text in one_line_error(run_cli(*args)) for text in foreign)
+    given = run_cli("evaluate", run, "--checkpoint", run / "checkpoints" / name, "--episodes", "1",
+                    "--out", tmp_path / "eval")
+    assert any(text in one_line_error(given) for text in foreign)
+    assert not (tmp_path / "eval").exists()
+
+
+def test_resume_refuses_a_foreign_best_pt_before_it_trains(tiny_run, tmp_path):
+    from conftest import TINY, run_cli
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    _rewrite(run / "checkpoints" / "best.pt", _foreign_id)
+    before = _snapshot(run)
+    result = run_cli("train", "--run-dir", run, "--resume", *TINY, "--set", "run.iterations=3")
+    assert "best.pt belongs to run" in one_line_error(result)
+    assert _snapshot(run) == before
+
+
+def test_a_run_without_an_id_accepts_its_own_checkpoints(tiny_run, tmp_path):
+    from conftest import run_cli
+
+    run = tmp_path / "old"
+    shutil.copytree(tiny_run, run)
+    (run / "run_id").unlink()
+    for path in (run / "checkpoints").glob("*.pt"):
+        _rewrite(path, lambda payload: payload.pop("run_id"))
+    result = run_cli("evaluate", run, "--episodes", "1", "--out", tmp_path / "eval")
+    assert result.returncode == 0, result.stderr
+    shipped = run_cli("evaluate", "--pretrained", "default", "--episodes", "1", "--out", tmp_path / "shipped")
+    assert shipped.returncode == 0, shipped.stderr
+
+
+@pytest.mark.parametrize("evaluation, expected", [
+    (7, "`evaluation` must be a mapping"),
+    ({"mean_return": "300"}, "mean_return must be a finite number"),
+    ({"mean_return": float("nan")}, "mean_return must be a finite number"),
+    ({"mean_return": 1.0, "gait": "limp"}, "gait must be a mapping"),
+    ({"mean_return": 1.0, "episodes": -1}, "episodes must be an integer"),
+])
+def test_a_damaged_best_evaluation_is_one_line_in_evaluate_and_resume(tiny_run, tmp_path, evaluation, expected):
+    from conftest import TINY, run_cli
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    _rewrite(run / "checkpoints" / "best.pt", lambda payload: payload.update(evaluation=evaluation))
+    assert expected in one_line_error(run_cli("evaluate", run, "--episodes", "1", "--out", tmp_path / "eval"))
+    before = _snapshot(run)
+    assert expected in one_line_error(run_cli("train", "--run-dir", run, "--resume", *TINY,
+                                              "--set", "run.iterations=3"))
+    assert _snapshot(run) == before
+
+
+def test_a_partial_best_evaluation_without_gait_is_read_as_not_alternating(tiny_run, tmp_path):
+    from conftest import TINY, run_cli
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    _rewrite(run / "checkpoints" / "best.pt", lambda payload: payload.update(evaluation={"mean_return": -1e9}))
+    result = run_cli("evaluate", run, "--episodes", "1", "--out", tmp_path / "eval")
+    assert result.returncode == 0 and "return -1000000000.0 (episodes not recorded" in result.stdout
+    resumed = run_cli("train", "--run-dir", run, "--resume", *TINY, "--set", "run.iterations=3",
+                      "--set", "run.eval_interval=1", "--set", "run.eval_episodes=1")
+    assert resumed.returncode == 0, resumed.stderr
+    import torch
+
+    assert torch.load(run / "checkpoints" / "best.pt", weights_only=False)["evaluation"]["mean_return"] > -1e9
+
+
+def test_a_non_ascii_digit_is_not_an_iteration(tiny_run):
+    from conftest import run_cli
+
+    assert "expected best, latest" in one_line_error(run_cli("evaluate", tiny_run, "--checkpoint", "²"))
+
+
+# -- the run lock survives what can sit at its path -------------------------------------------------------------
+
+def test_a_lock_path_that_is_a_symlink_or_fifo_is_refused_and_its_target_untouched(tmp_path):
+    from decentral.errors import UserError
+    from decentral.runners import run_lock
+
+    precious = tmp_path / "notes.txt"
+    precious.write_text("my notes\n")
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / ".lock").symlink_to(precious)
+    with pytest.raises(UserError, match="symbolic link"):
+        run_lock.acquire(run)
+    with pytest.raises(UserError, match="symbolic link"):
+        run_lock.check_free(run)
+    assert precious.read_text() == "my notes\n"
+    (run / ".lock").unlink()
+    os.mkfifo(run / ".lock")
+    with pytest.raises(UserError, match="not a regular file"):
+        run_lock.acquire(run)
+    assert not run_lock.holds(run)
+
+
+def test_a_holder_that_wrote_no_line_is_named_as_another_process(tmp_path):
+    import fcntl
+
+    from decentral.errors import UserError
+    from decentral.runners import run_lock
+
+    run = tmp_path / "run"
+    run.mkdir()
+    with open(run / ".lock", "w") as holder:  # what `flock RUN/.lock CMD` leaves: a lock, an empty file
+        fcntl.flock(holder, fcntl.LOCK_EX)
+        with pytest.raises(UserError, match="in use by another process"):
+            run_lock.acquire(run)
+        with pytest.raises(UserError, match="in use by another process"):
+            run_lock.check_free(run)
+
+
+# -- no file written over that is not this command's own output -------------------------------------------------
+
+def test_reference_record_does_not_write_over_a_checkpoint_and_checks_out_before_the_rollout(tiny_run, tmp_path):
+    from conftest import run_cli
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    checkpoint = run / "checkpoints" / "model_2.pt"
+    before = checkpoint.read_bytes()
+    result = run_cli("reference", "record", run, "--out", checkpoint, "--steps", "100", "--skip", "0")
+    assert "exists and is a file this command did not write" in one_line_error(result)
+    assert checkpoint.read_bytes() == before
+    (tmp_path / "file").write_text("x")
+    for out, expected in [(run / "checkpoints", "is a folder"), (tmp_path / "file" / "g.npz", "is not a folder"),
+                          ("/proc/decentral/g.npz", "not writable")]:
+        assert expected in one_line_error(run_cli("reference", "record", run, "--out", out))
+    assert "--seed must be" in one_line_error(run_cli("reference", "record", run, "--out", tmp_path / "g.npz",
+                                                      "--seed", "-1"))
+    short = run_cli("reference", "record", run, "--out", tmp_path / "g.npz", "--steps", "10", "--skip", "0")
+    assert "--skip must be" in one_line_error(short)
+
+
+def test_reference_convert_refuses_its_input_as_out_and_writes_readable_files(tmp_path):
+    import numpy as np
+    from conftest import run_cli
+
+    rng = np.random.default_rng(0)
+    t = np.arange(200)[:, None]
+    states = np.concatenate([np.sin(2 * np.pi * t / 16) * np.ones((1, 24))] * 1, axis=1)
+    states = np.concatenate([states, states[-1:]])
+    actions = np.clip(np.sin(2 * np.pi * t / 16) * np.ones((1, 4)) + 0.01 * rng.normal(size=(200, 4)), -1, 1)
+    np.save(tmp_path / "s.npy", states)
+    np.save(tmp_path / "a.npy", actions)
+    before = (tmp_path / "s.npy").read_bytes()
+    same = run_cli("reference", "convert", "--states", tmp_path / "s.npy", "--actions", tmp_path / "a.npy",
+                   "--out", tmp_path / "s.npy")
+    assert "is also an input" in one_line_error(same)
+    assert (tmp_path / "s.npy").read_bytes() == before
+    out = tmp_path / "gait.npz"
+    args = ("reference", "convert", "--states", tmp_path / "s.npy", "--actions", tmp_path / "a.npy", "--out", out)
+    assert run_cli(*args).returncode == 0
+    assert run_cli(*args).returncode == 0  # its own output is replaced
+    umask = os.umask(0)
+    os.umask(umask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~umask
+
+
+def test_ablate_keep_runs_replaces_only_its_own_stripped_copy_and_checks_before_the_sweep(tmp_path):
+    import fcntl
+
+    from ablation_tiny import write_ablation
+    from conftest import run_cli
+
+    spec = write_ablation(tmp_path / "spec", iterations=2, seeds=1, jobs=1,
+                          variants="  full: {run.export: false, run.eval_episodes: 1}\n")
+    out, kept = tmp_path / "ablation", tmp_path / "kept"
+    first = run_cli("ablate", "--config", spec, "--out", out, "--keep-runs", kept)
+    assert first.returncode == 0, first.stderr
+    again = run_cli("ablate", "--config", spec, "--out", out, "--keep-runs", kept)  # its own copy: replaced
+    assert again.returncode == 0 and "kept 1 runs" in again.stdout, again.stderr
+    # a complete run folder at DIR/VARIANT/seed_S is not made a stripped copy
+    whole = tmp_path / "whole"
+    shutil.copytree(out / "full" / "seed_0", whole / "full" / "seed_0")
+    before = _snapshot(whole)
+    result = run_cli("ablate", "--config", spec, "--out", out, "--keep-runs", whole)
+    assert "holds a run of its own" in one_line_error(result)
+    assert _snapshot(whole) == before
+    # a run being trained there (its lock held) is not replaced either
+    with open(kept / "full" / "seed_0" / ".lock", "w") as holder:  # as another process's `decentral train`
+        fcntl.flock(holder, fcntl.LOCK_EX)
+        assert "in use" in one_line_error(run_cli("ablate", "--config", spec, "--out", out, "--keep-runs", kept))
+    # another config's kept copy is not replaced
+    other = tmp_path / "other"
+    shutil.copytree(kept, other)
+    config = other / "full" / "seed_0" / "config.yaml"
+    config.write_text(config.read_text().replace("seed: 0", "seed: 7", 1))
+    assert "another run" in one_line_error(run_cli("ablate", "--config", spec, "--out", out, "--keep-runs", other))
+    # files where folders belong
+    (tmp_path / "afile").write_text("x")
+    assert "not a folder" in one_line_error(run_cli("ablate", "--config", spec, "--out", out,
+                                                    "--keep-runs", tmp_path / "afile"))
+    (tmp_path / "seedfile" / "full").mkdir(parents=True)
+    (tmp_path / "seedfile" / "full" / "seed_0").write_text("x")
+    assert "not a folder" in one_line_error(run_cli("ablate", "--config", spec, "--out", out,
+                                                    "--keep-runs", tmp_path / "seedfile"))
+    assert (tmp_path / "seedfile" / "full" / "seed_0").read_text() == "x"
+
+
+# -- robustness: its cache and its arguments ----------------------------------------------------------------
+
+def test_robustness_refuses_a_run_twice_lesion_cases_outside_cases_and_a_per_run_file(tiny_run, tmp_path):
+    from conftest import run_cli
+
+    out = tmp_path / "out"
+    assert "given twice" in one_line_error(run_cli("robustness", tiny_run, f"again={tiny_run}", "--out", out))
+    outside = run_cli("robustness", tiny_run, "--cases", "native", "--lesion-cases", "iid", "--out", out)
+    assert "--lesion-cases iid is not one of --cases" in one_line_error(outside)
+    assert not out.exists()
+    out.mkdir()
+    (out / "per_run").write_text("not a folder")
+    assert "per_run" in one_line_error(run_cli("robustness", tiny_run, "--cases", "native", "--lesions", "none",
+                                               "--episodes", "1", "--out", out))
+
+
+@pytest.mark.parametrize("text", ["", "a,b\n1,2\n"])
+def test_an_empty_or_foreign_robustness_cache_file_is_one_line(tiny_run, tmp_path, text):
+    from conftest import run_cli
+
+    out = tmp_path / "out"
+    args = ("robustness", tiny_run, "--cases", "native", "--lesions", "none", "--episodes", "1", "--out", out)
+    assert run_cli(*args).returncode == 0
+    (cached,) = (out / "per_run").glob("*.csv")
+    cached.write_text(text)
+    assert "robustness cache" in one_line_error(run_cli(*args))
+    assert cached.read_text() == text
+
+
+# -- values checked where the config is read, not where they crash -------------------------------------------
+
+@pytest.mark.parametrize("override, named", [
+    ("env.body.length_scale=[1e-9, 1e-9]", "env.body.length_scale"),
+    ("env.body.width_scale=[1e-9, 1.0]", "env.body.width_scale"),
+    ("reward.stride=1e300", "reward.stride"),
+    ("connectome.leg_neuropils={0: LegNpT1_L, 5: LegNpT1_R}", "connectome.leg_neuropils"),
+    ("env.workers=9", "env.workers"),
+])
+def test_values_that_would_crash_later_are_one_line_config_errors(override, named):
+    from decentral.config import load_config
+    from decentral.errors import UserError
+
+    with pytest.raises(UserError, match=f"`{named}`") as error:
+        load_config(REPO / "configs" / "default.yaml", ["env.num_envs=8", override])
+    assert "\n" not in str(error.value)
+
+
+def test_a_benchmark_script_reports_a_bad_argument_in_one_line(capsys):
+    from conftest import run_cli
+
+    assert "--num-envs must be" in one_line_error(run_cli("bench", "env_overhead", "--num-envs", "0"))
+    script = subprocess.run([sys.executable, str(REPO / "benchmarks" / "env_overhead.py"), "--num-envs", "0"],
+                            capture_output=True, text=True, timeout=300)
+    assert one_line_error(script).startswith("benchmarks/env_overhead.py: error: --num-envs must be")
+
+
+def test_connectome_synth_does_not_add_tables_beside_a_tsv_export(tmp_path):
+    from conftest import run_cli
+
+    export = tmp_path / "export"
+    export.mkdir()
+    (export / "neurons.tsv").write_text("bodyId\ttype\n1\tx\n")
+    result = run_cli("connectome", "synth", "--out", export)
+    assert "already holds tables (neurons.tsv)" in one_line_error(result)
+    assert sorted(p.name for p in export.iterdir()) == ["neurons.tsv"]
+
+
+def test_resume_with_a_folder_at_config_yaml_is_one_line_before_training(tiny_run, tmp_path):
+    from conftest import TINY, run_cli
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    (run / "config.yaml").unlink()
+    (run / "config.yaml").mkdir()
+    before = _snapshot(run)
+    result = run_cli("train", "--run-dir", run, "--resume", *TINY, "--set", "run.iterations=3")
+    assert "is a folder" in one_line_error(result)
+    assert _snapshot(run) == before
