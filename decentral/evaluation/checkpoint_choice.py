@@ -46,24 +46,13 @@ def describe_best(payload: dict) -> str:
     by = (config.get("run") or {}).get("best_by", "return") if isinstance(config.get("run"), dict) else "return"
     rule = f" (run.best_by: {by}, {BEST_BY_RULE.get(by, 'its rule')})"
     figures = payload.get("evaluation") or {}
-<<<<<<< HEAD
-    if not isinstance(figures, dict) or "mean_return" not in figures:
+    if not isinstance(figures, dict) or "mean_return" not in figures:  # validated on load: check_best_evaluation
         return f"the run's best evaluation during training{rule}"
-    try:
-        seeds = f"seeds {figures['seed']}-{figures['seed'] + figures['episodes'] - 1}"
-        return (f"the run's best evaluation during training{rule}: return {float(figures['mean_return']):.1f} "
-                f"({figures['episodes']} episodes, {seeds}; selected on those seeds, so optimistic there)")
-    except (KeyError, TypeError, ValueError):
-        return f"the run's best evaluation during training{rule}"
-=======
-    if "mean_return" not in figures:  # (validated when the checkpoint was loaded: `check_best_evaluation`)
-        return "the run's best evaluation during training"
     episodes, seed = figures.get("episodes"), figures.get("seed")
     seeds = f", seeds {seed}-{seed + episodes - 1}" if episodes and seed is not None else ""
     count = f"{episodes} episodes" if episodes else "episodes not recorded"
-    return (f"the run's best evaluation during training: return {figures['mean_return']:.1f} "
+    return (f"the run's best evaluation during training{rule}: return {figures['mean_return']:.1f} "
             f"({count}{seeds}; selected on those seeds, so optimistic there)")
->>>>>>> issue37
 
 
 def newest_readable(run_dir: Path) -> tuple[Path, dict, list[str]]:
