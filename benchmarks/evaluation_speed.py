@@ -1,0 +1,71 @@
+"""Evaluation speed: N deterministic episodes of one checkpoint, batched (`run_episodes`: one batched actor step
+per tick over a vector of walkers) against one at a time (`run_episode` in the PettingZoo env), side by side.
+
+Both run the same episodes (the same seeds; `tests/test_evaluation_batched.py` checks they are equal episode by
+episode), so the ratio is the speed-up alone. The two are timed in alternation, `--rounds` times each, and each
+figure is its median over rounds (robust to a round where another process took the CPU). The batched path is
+bounded by the physics: every walker is stepped in Python, one after the other, until the longest episode ends.
+Goal (issue 34): >= 5x for 100 episodes of the default controller.
+
+    python benchmarks/evaluation_speed.py [--pretrained default | --run RUN_DIR] [--episodes 100] [--rounds 1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
+
+from decentral.errors import UserError  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--pretrained", default="default", help="a shipped controller (default: default)")
+    parser.add_argument("--run", type=Path, default=None, help="a run folder instead (its default checkpoint)")
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--rounds", type=int, default=1)
+    parser.add_argument("--seed", type=int, default=7_000_000)
+    args = parser.parse_args(argv)
+    if not 1 <= args.episodes <= 10_000 or not 1 <= args.rounds <= 100:
+        raise UserError(f"--episodes must be in [1, 10000] and --rounds in [1, 100], got {args.episodes}, "
+                        f"{args.rounds}")
+    import torch
+
+    from decentral.evaluation.policy import load_trained_policy
+    from decentral.evaluation.rollout import run_episode, run_episodes
+    from decentral.pretrained import pretrained_run_dir
+
+    torch.set_num_threads(1)  # as training and evaluation run (run.torch_threads)
+    policy = load_trained_policy(args.run or pretrained_run_dir(args.pretrained))
+    seeds = [args.seed + i for i in range(args.episodes)]
+    times = {"one at a time": [], "batched": []}
+    steps = 0
+    for _ in range(args.rounds):
+        start = time.perf_counter()
+        batched = run_episodes(policy, seeds)
+        times["batched"].append(time.perf_counter() - start)
+        start = time.perf_counter()
+        for seed in seeds:
+            run_episode(policy, seed)
+        times["one at a time"].append(time.perf_counter() - start)
+        steps = sum(e.length for e in batched)
+    result = {name: statistics.median(t) for name, t in times.items()}
+    print(f"{args.episodes} episodes ({steps:,} env steps) of {args.run or 'pretrained ' + args.pretrained}, "
+          f"median of {args.rounds} round(s):")
+    for name, seconds in result.items():
+        print(f"  {name:>14}: {seconds:7.1f} s  {args.episodes / seconds:6.2f} episodes/s  "
+              f"{steps / seconds:8.0f} env steps/s")
+    ratio = result["one at a time"] / result["batched"]
+    print(f"  batched / one at a time: {ratio:.2f}x (goal >= 5x)")
+    return {**result, "ratio": ratio, "episodes": args.episodes, "env_steps": steps}
+
+
+if __name__ == "__main__":  # a user error: one line and exit 2, as under `decentral bench`
+    from decentral.errors import run_main
+
+    raise SystemExit(run_main("benchmarks/evaluation_speed.py", lambda argv: (main(argv), 0)[1]))
