@@ -141,7 +141,7 @@ def _run_batch(policy: TrainedPolicy, seeds: list[int], bodies: list[Body] | Non
         running = np.ones(n, dtype=bool)
         while running.any():
             action = policy.act(obs, state, env.reference_actions())
-            obs, state, _, terminated, truncated, infos = env.step(action)
+            obs, state, _, terminated, truncated, infos = env.step(action, active=running)  # finished: left
             raw = infos["stepped_observation"]
             rows["angles"].append(raw[:, JOINT_ANGLE])
             rows["speeds"].append(raw[:, JOINT_SPEED])

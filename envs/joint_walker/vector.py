@@ -47,6 +47,8 @@ class WalkerBatch:
         self.envs = [make_walker(body or BodyRanges(), hardcore=hardcore) for _ in range(n)]
         self.steps = np.zeros(n, dtype=np.int64)
         self.returns = np.zeros(n, dtype=np.float64)
+        self._last = np.zeros((n, GYM_OBS_DIM), dtype=np.float32)  # each walker's current observation, for
+        self._last_seen = self._last  # the walkers that `step(active=...)` leaves where they are
 
     def reset(self, seeds: Sequence[int | None], bodies: Sequence[Body | None] | None = None
               ) -> tuple[np.ndarray, np.ndarray]:
@@ -61,10 +63,13 @@ class WalkerBatch:
                 shown[j] = seen(env, obs[j])
         self.steps[:] = 0
         self.returns[:] = 0.0
+        self._last, self._last_seen = obs, shown
         return obs, shown
 
-    def step(self, actions: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Step every walker; finished ones are reset (their next reset continues their RNG).
+    def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+        """Step every walker (or those where `active`, (n,) bools, is True: the others stay where they are, with
+        a reward of 0 and no step counted; an evaluation leaves its finished episodes so); finished ones are
+        reset (their next reset continues their RNG).
 
         Returns ``(stepped_obs, next_obs, native, terminated, truncated, stepped_steps,
         next_steps, episode_return, episode_length, stepped_seen, next_seen, hull_x, fell, episode_body)``:
@@ -84,6 +89,11 @@ class WalkerBatch:
         hull_x = np.empty(n, dtype=np.float64)
         fell = np.empty(n, dtype=bool)
         for j, env in enumerate(self.envs):
+            if active is not None and not active[j]:
+                stepped[j], native[j], terminated[j], hull_x[j], fell[j] = self._last[j], 0.0, False, np.nan, False
+                if self.perturbed:
+                    stepped_seen[j] = self._last_seen[j]
+                continue
             obs, reward, term, _, _ = env.step(actions[j])
             stepped[j] = obs
             native[j] = reward
@@ -93,10 +103,12 @@ class WalkerBatch:
             fell[j] = env.game_over or x < 0
             if self.perturbed:
                 stepped_seen[j] = seen(env, obs)
-        self.steps += 1
+        self.steps += 1 if active is None else np.asarray(active, dtype=np.int64)
         self.returns += native
         stepped_steps = self.steps.copy()
         truncated = stepped_steps >= self.max_cycles
+        if active is not None:
+            truncated &= np.asarray(active, dtype=bool)
         done = terminated | truncated
         episode_return = np.full(n, np.nan)
         episode_length = np.full(n, -1, dtype=np.int64)
@@ -115,6 +127,7 @@ class WalkerBatch:
                     next_seen[j] = seen(self.envs[j], next_obs[j])
                 self.steps[j] = 0
                 self.returns[j] = 0.0
+        self._last, self._last_seen = next_obs, next_seen
         return (
             stepped,
             next_obs,
@@ -343,15 +356,20 @@ class JointWalkerVecEnv:
         phase = self.reference.phase(self._steps)
         return self.spec.split_observation(shown, phase), self.spec.build_state(shown, phase)
 
-    def step(self, actions: np.ndarray):
-        """Apply ``actions`` ``(num_envs, 4)`` (columns in AGENTS order, i.e. spec.action_index)."""
+    def step(self, actions: np.ndarray, active: np.ndarray | None = None):
+        """Apply ``actions`` ``(num_envs, 4)`` (columns in AGENTS order, i.e. spec.action_index).
+
+        ``active`` ((num_envs,) bools, in-process physics only): step only these envs; the others stay where they
+        are (reward 0, no step counted), e.g. an evaluation's finished episodes."""
         if self._needs_reset:
             raise RuntimeError("call reset() before step()")
         actions = np.asarray(actions, dtype=np.float32)
         if actions.shape != (self.num_envs, len(AGENTS)):
             raise ValueError(f"actions must have shape ({self.num_envs}, {len(AGENTS)}), got {actions.shape}")
+        if active is not None and self._local is None:
+            raise ValueError("step(active=...) needs in-process physics (workers=1)")
         if self._local is not None:
-            out = self._local.step(actions)
+            out = self._local.step(actions, active)
         else:
             replies = self._on_workers("step", actions)
             bodies = [reply[-1] for reply in replies]
