@@ -145,13 +145,25 @@ def to_markdown(table: pd.DataFrame, at: list[int], threshold: float) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _standard_cell(r, prefix: str) -> str:
+    """`268.6 [250.1, 287.0] (4/100 [1.6, 9.8]%); no`: a fresh evaluation's standard figures."""
+    low, high = r[f"{prefix}.return_ci95"] if isinstance(r.get(f"{prefix}.return_ci95"), list) else (math.nan,) * 2
+    fall_low, fall_high = (r[f"{prefix}.fall_rate_ci95"] if isinstance(r.get(f"{prefix}.fall_rate_ci95"), list)
+                           else (math.nan,) * 2)
+    solved = "yes" if r.get(f"{prefix}.solved") else "no"
+    return (f"{_cell(r[f'{prefix}.mean_return'])} [{_cell(low)}, {_cell(high)}] "
+            f"({int(r[f'{prefix}.falls'])}/{int(r[f'{prefix}.episodes'])} [{_cell(100 * fall_low)}, "
+            f"{_cell(100 * fall_high)}]%); {solved}")
+
+
 def evaluation_markdown(table: pd.DataFrame, threshold: float) -> str:
     """Per run: the evaluations during training and (if run) the fresh evaluations of best.pt and the end."""
     fresh = "fresh_best.mean_return" in table
     head = ["setting", "seed", "best.pt: evaluation return (iteration)", "end: evaluation return",
             f"env steps to an evaluation >= {threshold:g}"]
     if fresh:
-        head += ["best.pt, fresh: return ± sd (falls)", "end, fresh: return ± sd (falls)",
+        head += ["best.pt, fresh: return [95% t] (falls [95% Wilson]); solved",
+                 "end, fresh: return [95% t] (falls [95% Wilson]); solved",
                  "best.pt, fresh: hip swings / phase (R) / at limit / hips pass (Hz) / hip_0 - hip_1",
                  "best.pt, fresh: alternating (episodes)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -165,8 +177,7 @@ def evaluation_markdown(table: pd.DataFrame, threshold: float) -> str:
                  _cell(r["final_eval_return"]), reached]
         if fresh:
             for which in ("best", "latest"):
-                cells.append(f"{_cell(r[f'fresh_{which}.mean_return'])} ± {_cell(r[f'fresh_{which}.std_return'])} "
-                             f"({int(r[f'fresh_{which}.falls'])}/{int(r[f'fresh_{which}.episodes'])})")
+                cells.append(_standard_cell(r, f"fresh_{which}"))
             cells.append(f"{_cell(r['fresh_best.swing.hip_0'], 2)}, {_cell(r['fresh_best.swing.hip_1'], 2)} rad / "
                          f"{_cell(r['fresh_best.hip_phase'], 2)} ({_cell(r['fresh_best.hip_phase_R'], 2)}) / "
                          f"{_cell(r['fresh_best.at_limit.max'], 2)} / {_cell(r.get('fresh_best.hip_cross_hz', math.nan), 2)}"
@@ -181,7 +192,9 @@ def evaluation_markdown(table: pd.DataFrame, threshold: float) -> str:
     if fresh:
         r = table.iloc[0]
         text += (f" Fresh: {int(r['fresh_best.episodes'])} deterministic episodes on other seeds "
-                 f"({int(r['fresh_best.seed'])} + i), mean ± sample std, (falls/episodes); gait on those episodes: "
+                 f"({int(r['fresh_best.seed'])} + i; 7,000,000 + i is the standard evaluation's held-out block), the "
+                 "mean return [95% Student-t interval over episodes] (falls/episodes [95% Wilson interval of the fall "
+                 "rate]); solved: a mean >= 300 over >= 100 episodes (Gymnasium's reward_threshold); gait on those episodes: "
                  "5-95% swing range of each hip, hip-hip phase difference (circular mean, rad; pi = alternating) "
                  "and its resultant R, the largest fraction of steps any joint spends within 0.05 rad of a limit, "
                  "how often per second the hips pass each other, and the mean of hip_0 - hip_1 (the gap between the "
@@ -201,9 +214,13 @@ def summary_markdown(table: pd.DataFrame, threshold: float) -> str:
                ("fresh_best.mean_return", "best.pt, fresh evaluation"),
                ("fresh_latest.mean_return", "end, fresh evaluation"),
                ("final_return", "training mean at the end")]
+    if "fresh_best.mean_return" in table:  # how optimistic the choice of best.pt is, run by run
+        table = table.assign(selection_optimism=table["best_eval_return"] - table["fresh_best.mean_return"])
+        columns.insert(2, ("selection_optimism", "selection optimism: best.pt during training - fresh"))
     columns = [(c, label) for c, label in columns if c in table]
     head = ["setting", "seeds"] + [label for _, label in columns] + [f"runs with a best.pt evaluation >= {threshold:g}",
                                                                     "falls (fresh, best.pt / end)",
+                                                                    "solved (fresh, best.pt / end)",
                                                                     f"goal: best.pt alternates, fresh return >= {GOAL_RETURN:g}"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for setting, group in table.groupby("setting", sort=False):
@@ -217,12 +234,16 @@ def summary_markdown(table: pd.DataFrame, threshold: float) -> str:
             episodes = int(group["fresh_best.episodes"].sum())
             cells.append(f"{int(group['fresh_best.falls'].sum())}/{episodes} / "
                          f"{int(group['fresh_latest.falls'].sum())}/{episodes}")
+            solved = [int(group[f"fresh_{w}.solved"].fillna(False).astype(bool).sum()) if f"fresh_{w}.solved" in group
+                      else 0 for w in ("best", "latest")]
+            cells.append(f"{solved[0]}/{len(group)} / {solved[1]}/{len(group)}")
             goal = group["fresh_best.alternating"].astype(bool) & (group["fresh_best.mean_return"] >= GOAL_RETURN)
             cells.append(f"{int(goal.sum())}/{len(group)}")
         else:
-            cells += ["n/a", "n/a"]
+            cells += ["n/a", "n/a", "n/a"]
         lines.append("| " + " | ".join(cells) + " |")
-    lines += ["", "Mean over seeds [95% Student-t interval]. Goal (issue 21): the fresh evaluation of best.pt "
+    lines += ["", "Mean over seeds [95% Student-t interval]. Selection optimism: each run's best.pt figure during "
+              "training (the evaluation it was picked on) minus its fresh evaluation. Goal (issue 21): the fresh evaluation of best.pt "
               f"alternates (the criteria below) and returns >= {GOAL_RETURN:g}; the goal asks for 3 of 5 seeds."]
     return "\n".join(lines) + "\n"
 
