@@ -2,17 +2,17 @@
 reward-schedule ablation, for which it was first written as schedule_study.py).
 
     python benchmarks/ablation_study.py [--config configs/ablation_schedule.yaml] [--runs runs/ablation_schedule]
-                                        [--episodes 5] [--out benchmarks/results/ablation_schedule]
+                                        [--episodes 100] [--out benchmarks/results/ablation_schedule]
                                         [--seeds N] [--budget STEPS] [--variants NAME ...]
-                                        [--checkpoint best|latest] [--seed 12345]
+                                        [--checkpoint best|latest] [--seed 7000000]
 
 For the finished runs of the ablation (`decentral ablate --config CONFIG`, run folders RUNS/<variant>/seed_<s>):
 
 1. the ablation's own tables and learning-curve figure (`decentral.ablation.aggregate`, the first variant as the
    reference, dashed lines where a schedule phase starts): ablation.md / .csv / .png, on the native return that
    the training logs (mean of the last 100 training episodes);
-2. a checkpoint of every run evaluated over `--episodes` deterministic episodes on seeds `--seed` + i (default
-   12345 + i, as `decentral evaluate`): `--checkpoint` best / latest, by default `decentral evaluate`'s (best.pt
+2. a checkpoint of every run evaluated over `--episodes` deterministic episodes on seeds `--seed` + i (default:
+   the standard evaluation, 100 episodes on the held-out 7,000,000 + i, as `decentral evaluate`): `--checkpoint` best / latest, by default `decentral evaluate`'s (best.pt
    where a run has one, else the final checkpoint). Native BipedalWalker return, distance walked, falls, and the per-joint imitation score
    (mean r_P and r_V of report eq. 1 per joint over each episode), and the gait measures
    (`decentral.evaluation.gait`: per-joint swing amplitude, the largest time at a joint limit, the hip-hip phase
@@ -47,6 +47,7 @@ from decentral.ablation.spec import load_ablation  # noqa: E402
 from decentral.ablation.stats import mean_ci_band  # noqa: E402
 from decentral.evaluation.gait import circular_mean, flat_gait  # noqa: E402
 from decentral.evaluation.policy import load_trained_policy  # noqa: E402
+from decentral.config.seed_blocks import STANDARD_EPISODES, STANDARD_SEED  # noqa: E402
 from decentral.evaluation.rollout import run_episodes, summarise  # noqa: E402
 from decentral.io import atomic_write_text, save_png  # noqa: E402
 from envs.joint_walker.spec import AGENTS  # noqa: E402
@@ -70,7 +71,7 @@ FIGURES = {  # column -> (label, test of its p-value), as decentral.ablation.agg
 }
 
 
-def evaluate_run(ref: RunRef, episodes: int, checkpoint: str | None = None, seed: int = 12345) -> dict:
+def evaluate_run(ref: RunRef, episodes: int, checkpoint: str | None = None, seed: int = STANDARD_SEED) -> dict:
     policy = load_trained_policy(ref.run_dir, checkpoint)
     summary = summarise(run_episodes(policy, [seed + i for i in range(episodes)]))
     row = {"variant": ref.variant, "seed": ref.seed, "iteration": policy.iteration,
@@ -190,14 +191,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--config", type=Path, default=REPO / "configs" / "ablation_schedule.yaml")
     parser.add_argument("--runs", type=Path, default=REPO / "runs" / "ablation_schedule")
-    parser.add_argument("--episodes", type=int, default=5)
+    parser.add_argument("--episodes", type=int, default=STANDARD_EPISODES)
     parser.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "ablation_schedule")
     parser.add_argument("--seeds", type=int, default=None, help="as `decentral ablate --seeds`")
     parser.add_argument("--budget", type=int, default=None, help="as `decentral ablate --budget`")
     parser.add_argument("--variants", nargs="+", default=None, help="as `decentral ablate --variants`")
     parser.add_argument("--checkpoint", choices=("best", "latest"), default=None,
                         help="which checkpoint to evaluate (default: best.pt where a run has one, else the latest)")
-    parser.add_argument("--seed", type=int, default=12345, help="seed of the first evaluation episode")
+    parser.add_argument("--seed", type=int, default=STANDARD_SEED, help="seed of the first evaluation episode")
     args = parser.parse_args()
     spec = load_ablation(args.config, seeds=args.seeds, budget=args.budget, variants=args.variants)
     iterations = spec.iterations(spec.config(next(iter(spec.variants)), 0))
