@@ -91,8 +91,9 @@ def test_results_tables_and_figures_come_from_benchmarks_results(site):
 
 def test_readme_is_short_and_its_links_resolve():
     readme = (REPO / "README.md").read_text()
-    # Short, but it holds issue 21's table of every gait approach tried, which grows with each one.
-    assert len(readme.encode()) <= 11_000
+    # A first screen (issue 38): what it is, the two commands, the shipped controllers and the headline, the CLI,
+    # links; experiment tables live on the results pages.
+    assert len(readme.encode()) <= 8_000
     links = re.findall(r"\]\(([^)\s]+)\)", readme)
     local = [link for link in links if "://" not in link]
     assert any(link.startswith("docs/") for link in local)
