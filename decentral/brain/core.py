@@ -39,7 +39,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from decentral.brain import kernels
+from decentral.brain import fused, kernels
 from decentral.brain.kernels import ACT_CODES
 from decentral.registries import registry
 
@@ -143,6 +143,15 @@ def materialise_cached(module) -> tuple[list[torch.Tensor], tuple]:
     return module._cache
 
 
+def values_cached(module) -> torch.Tensor:
+    """`module.values()` for the fused tick, cached while autograd is off, with the key of `materialise_cached`."""
+    key = tuple((p.data_ptr(), p._version) for p in module.value_parameters())
+    cache = module.__dict__.get("_values_cache")
+    if cache is None or cache[0] != key:
+        cache = module.__dict__["_values_cache"] = (key, module.values().detach().contiguous())
+    return cache[1]
+
+
 def _silence_csr_beta_warning() -> None:
     """Torch warns once per process that CSR support is in beta: trigger that warning here, silenced."""
     with warnings.catch_warnings():
@@ -190,6 +199,11 @@ class LayeredCore(nn.Module):
         # Inference runs a traced tick on the dense backend (see `fast_tick`); tests may switch it off.
         self.jit_inference = True
         self._traced: dict = {}
+        # The fused C++ tick (`decentral.brain.fused`) where it is available; tests switch it off to compare.
+        self.use_fused = True
+        self._fused_arrays = fused.plan_arrays(kind, a, b, delayed, layer_of, position,
+                                               (_EDGE, _INPUT, _BIAS, _OUT, _OUTBIAS), self.n_outputs)
+        self._fused_plan: fused.Plan | None = None
 
     def _set_layer_structure(self, layer_of: np.ndarray, n_inputs: int, n_outputs: int) -> None:
         """Layer sizes and offsets, and the permutations between state order and internal (by layer) order."""
@@ -458,7 +472,36 @@ class LayeredCore(nn.Module):
     def __getstate__(self):
         state = dict(super().__getstate__())
         state["_traced"] = {}  # traced functions are rebuilt on demand, never pickled
+        state["_fused_plan"] = None  # raw pointers into this process's arrays: rebuilt on demand
         return state
+
+    # ----------------------------------------------------------------------------------------------------
+    # The fused tick.
+    def fused_plan(self) -> fused.Plan:
+        if self._fused_plan is None:
+            self._fused_plan = fused.make_plan(self._fused_arrays, self.n_nodes, self.n_inputs, self.n_outputs,
+                                               self.act_code)
+        return self._fused_plan
+
+    def fused_ready(self, owner, h: torch.Tensor, *tensors: torch.Tensor | None) -> bool:
+        """Whether the fused kernel runs these tensors: switched on, built, and the state `h` (B, n), the other
+        tensors and `owner`'s parameters all on the CPU in one float dtype (float32 or float64), with B > 0;
+        anything else takes the pure-PyTorch path."""
+        if not self.use_fused or fused.library() is None:
+            return False
+        dtype = h.dtype
+        if dtype not in (torch.float32, torch.float64) or h.shape[0] == 0:
+            return False
+        return all(t is None or (t.dtype == dtype and t.device.type == "cpu")
+                   for t in (h, owner.value_parameters()[0], *tensors))
+
+    def fused_run(self, values: torch.Tensor, xs: torch.Tensor, h0: torch.Tensor, drives: torch.Tensor | None):
+        """T ticks on the fused kernel: -> ys (T, B, n_out), h_T (B, n); differentiable (`_FusedSequence`)."""
+        if torch.is_grad_enabled() and any(t is not None and t.requires_grad for t in (values, xs, h0, drives)):
+            return _FusedSequence.apply(self, xs, h0, drives, values)
+        ys, h_T, _ = fused.forward(self.fused_plan(), values.contiguous(), xs.contiguous(), h0.contiguous(),
+                                   None if drives is None else drives.contiguous())
+        return ys, h_T
 
     def step(self, owner, x: torch.Tensor, h: torch.Tensor, drive: torch.Tensor | None = None,
              manual_backward: bool = True):
@@ -475,7 +518,12 @@ class LayeredCore(nn.Module):
                              f"got {tuple(x.shape)} and {tuple(h.shape)}")
         if drive is not None and drive.shape != h.shape:
             raise ValueError(f"node_drive must have shape {tuple(h.shape)}, got {tuple(drive.shape)}")
-        if self._needs_grad(owner, x, h, drive):
+        needs_grad = self._needs_grad(owner, x, h, drive)
+        if (manual_backward or not needs_grad) and self.fused_ready(owner, h, x, drive):
+            values = owner.values() if needs_grad else values_cached(owner)
+            ys, h_new = self.fused_run(values, x.unsqueeze(0), h, None if drive is None else drive.unsqueeze(0))
+            return ys[0], h_new
+        if needs_grad:
             if not manual_backward:
                 return self.tick(owner.materialised()[1], x, h, drive)
             ys, h_new = _LayeredSequence.apply(self, x.unsqueeze(0), h,
@@ -506,6 +554,8 @@ class LayeredCore(nn.Module):
         if drives is not None and drives.shape != (xs.shape[0], xs.shape[1], self.n_nodes):
             raise ValueError(f"node drive must have shape {(xs.shape[0], xs.shape[1], self.n_nodes)}")
         needs_grad = self._needs_grad(owner, xs, h0, drives)
+        if (manual_backward or not needs_grad) and self.fused_ready(owner, h0, xs, drives):
+            return self.fused_run(owner.values() if needs_grad else values_cached(owner), xs, h0, drives)
         if needs_grad and not manual_backward:
             mats = owner.materialised()[1]
             ys, h = [], h0
@@ -574,6 +624,34 @@ class _LayeredSequence(torch.autograd.Function):
         g_h0 = g_state.t() if need[2] else None
         g_drives = (G_all.view(n, T * B).index_select(0, core.position).t().reshape(T, B, n)
                     if ctx.has_drive and need[3] else None)
+        return None, g_xs, g_h0, g_drives, g_values
+
+
+class _FusedSequence(torch.autograd.Function):
+    """T layered ticks on the fused kernel (`decentral.brain.fused`), with its hand-written backward through time.
+
+    Same inputs and outputs as `_LayeredSequence`; the kernel reads the weights from `values` directly.
+    """
+
+    @staticmethod
+    def forward(ctx, core: LayeredCore, xs, h0, drives, values):
+        values, xs = values.contiguous(), xs.contiguous()
+        ys, h_T, S = fused.forward(core.fused_plan(), values, xs, h0.contiguous(),
+                                   None if drives is None else drives.contiguous())
+        ctx.core = core
+        ctx.has_drive = drives is not None
+        ctx.save_for_backward(values, xs, S)
+        return ys, h_T
+
+    @staticmethod
+    @torch.autograd.function.once_differentiable
+    def backward(ctx, gys, gh):
+        core: LayeredCore = ctx.core
+        values, xs, S = ctx.saved_tensors
+        need = ctx.needs_input_grad  # (core, xs, h0, drives, values)
+        g_values, g_xs, g_h0, g_drives = fused.backward(
+            core.fused_plan(), values, xs, S, None if gys is None else gys.contiguous(),
+            None if gh is None else gh.contiguous(), need[4], need[1], need[2], ctx.has_drive and need[3])
         return None, g_xs, g_h0, g_drives, g_values
 
 
