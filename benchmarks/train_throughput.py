@@ -1,15 +1,20 @@
 """Training-loop throughput: env-steps/s of rollout + update, decentral default vs the MLP baseline.
 
     python benchmarks/train_throughput.py [--iterations 8] [--threads 1] [--chunks 0,16] [--config YAML ...]
+                                          [--pure] [--no-env-only]
 
 All runners are built first, then their iterations are interleaved (A, B, C, A, B, C, ...) so that machine
-noise hits all alike; the first iteration of each is a warm-up. The decentral controller runs once per
-`--chunks` entry (`ppo.bptt_chunk_length`; 0 = whole trajectories, the pre-chunking update), and each
-`--config` file once (at the first `--chunks` value). Prints, per
+noise hits all alike; the first iteration of each is a warm-up. The decentral controller runs at the default
+config's own `ppo.bptt_chunk_length` (so its ratio is the one a user gets), or once per `--chunks` entry
+(0 = whole trajectories), and each `--config` file once (at its own setting, or the first `--chunks` value).
+`--pure` also times the default config on the pure-PyTorch tick (`LayeredCore.use_fused = False`, as with
+DECENTRAL_FUSED=0), interleaved with the rest. "env only" steps the default config's vector env with uniform
+random actions, the same env-steps per iteration: the physical limit of the loop, which each runner's
+"share of env only" is measured against. Prints, per
 runner, the median env-steps/s and the median seconds per iteration of collection and of the update, the
 collection split into the policy's `act`, the environment's `step` and the rest, with the episodes that ended
 (a fallen walker's reset rebuilds its terrain, so a policy that falls more pays more environment time), and
-each decentral setting's ratio to the MLP baseline (target >= 0.8x, aim 0.9x).
+each decentral setting's ratio to the MLP baseline (target >= 1.0x, issue 39).
 """
 
 from __future__ import annotations
@@ -24,6 +29,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+import numpy as np  # noqa: E402
+
+from decentral.brain.core import LayeredCore  # noqa: E402
 from decentral.config import load_config  # noqa: E402
 from decentral.runners.train_runner import DecentralRunner  # noqa: E402
 
@@ -67,39 +75,85 @@ def one_iteration(runner: DecentralRunner, split: CollectionSplit, obs):
                  "env": parts["env"], "other": collect - parts["act"] - parts["env"], "ends": parts["ends"]}
 
 
+class EnvOnly:
+    """The default config's vector env stepped with uniform random actions: the loop's physical limit."""
+
+    def __init__(self, runner: DecentralRunner) -> None:
+        self.env, self.steps = runner.env, runner.cfg["num_steps_per_env"]
+        self.rng = np.random.default_rng(0)
+
+    def iteration(self) -> dict:
+        import torch
+
+        shape = (self.env.num_envs, self.env.num_actions)
+        start = time.perf_counter()
+        for _ in range(self.steps):
+            self.env.step(torch.as_tensor(self.rng.uniform(-1, 1, shape), dtype=torch.float32))
+        elapsed = time.perf_counter() - start
+        rate = self.env.num_envs * self.steps / elapsed
+        return {"rate": rate, "collect": elapsed, "update": 0.0, "act": 0.0, "env": elapsed, "other": 0.0,
+                "ends": 0}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--iterations", type=int, default=8)
     parser.add_argument("--threads", type=int, default=1)
-    parser.add_argument("--chunks", default="0,16", help="comma-separated ppo.bptt_chunk_length values to time")
+    parser.add_argument("--chunks", default=None,
+                        help="comma-separated ppo.bptt_chunk_length values to time (default: each config's own)")
+    parser.add_argument("--pure", action="store_true",
+                        help="also time the default config on the pure-PyTorch tick (no fused kernel)")
+    parser.add_argument("--no-env-only", dest="env_only", action="store_false",
+                        help="leave out the env-only contender")
     parser.add_argument("--config", dest="configs", action="append", default=[], metavar="YAML",
                         help="also time this config (at the first --chunks value), e.g. configs/large_selection.yaml")
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         help="override applied to every config (e.g. ppo.num_steps_per_env=64)")
     args = parser.parse_args()
     overrides = [f"run.torch_threads={args.threads}", "run.progress=false", *args.overrides]
-    setups = {f"decentral chunk={c}": (REPO / "configs" / "default.yaml", [f"ppo.bptt_chunk_length={c}"])
-              for c in (int(x) for x in args.chunks.split(","))}
-    first_chunk = int(args.chunks.split(",")[0])
+    default = REPO / "configs" / "default.yaml"
+    chunks = [None] if args.chunks is None else [int(x) for x in args.chunks.split(",")]
+
+    def chunk_args(c):
+        return [] if c is None else [f"ppo.bptt_chunk_length={c}"]
+
+    def label(stem, path, c):
+        own = load_config(path, overrides).ppo.bptt_chunk_length
+        return f"{stem} chunk={own if c is None else c}"
+
+    setups = {label("decentral", default, c): (default, chunk_args(c), True) for c in chunks}
+    if args.pure:
+        setups[label("pure-PyTorch", default, chunks[0])] = (default, chunk_args(chunks[0]), False)
     for path in map(Path, args.configs):
-        setups[f"{path.stem} chunk={first_chunk}"] = (path, [f"ppo.bptt_chunk_length={first_chunk}"])
-    setups["mlp_baseline"] = (REPO / "configs" / "mlp_baseline.yaml", [])
+        setups[label(path.stem, path, chunks[0])] = (path, chunk_args(chunks[0]), True)
+    setups["mlp_baseline"] = (REPO / "configs" / "mlp_baseline.yaml", [], True)
     runners, splits, obs, samples = {}, {}, {}, {name: [] for name in setups}
     with tempfile.TemporaryDirectory() as tmp:
-        for i, (name, (path, extra)) in enumerate(setups.items()):
+        for i, (name, (path, extra, use_fused)) in enumerate(setups.items()):
             start = time.perf_counter()
             runners[name] = DecentralRunner(load_config(path, overrides + extra), Path(tmp) / str(i))
+            for module in runners[name].alg.actor.modules():
+                if isinstance(module, LayeredCore):
+                    module.use_fused = use_fused
             runners[name].alg.train_mode()
             runners[name].apply_phase(10**9)  # the last phase: every agent learns, as in most of a run
             splits[name] = CollectionSplit(runners[name])
             obs[name] = runners[name].env.get_observations()
             print(f"{name}: built in {time.perf_counter() - start:.2f} s; "
                   f"{runners[name].env.num_envs} envs x {runners[name].cfg['num_steps_per_env']} steps/iteration")
+        env_only = None
+        if args.env_only:
+            env_only = EnvOnly(DecentralRunner(load_config(default, overrides), Path(tmp) / "env"))
+            samples["env only"] = []
         for it in range(args.iterations + 1):
             for name, runner in runners.items():
                 obs[name], sample = one_iteration(runner, splits[name], obs[name])
                 if it > 0:
                     samples[name].append(sample)
+            if env_only is not None:
+                sample = env_only.iteration()
+                if it > 0:
+                    samples["env only"].append(sample)
     keys = ("rate", "collect", "update", "act", "env", "other", "ends")
     med = {name: {k: statistics.median(s[k] for s in ss) for k in keys} for name, ss in samples.items()}
     for name, m in med.items():
@@ -114,7 +168,10 @@ def main() -> None:
     for name in setups:
         if name != "mlp_baseline":
             print(f"ratio {name} / mlp_baseline: {med[name]['rate'] / med['mlp_baseline']['rate']:.2f}x "
-                  f"(target >= 0.8x, aim 0.9x)")
+                  f"(target >= 1.0x)")
+    if "env only" in med:
+        for name in setups:
+            print(f"share of env only, {name}: {med[name]['rate'] / med['env only']['rate']:.2f}")
 
 
 if __name__ == "__main__":

@@ -143,9 +143,11 @@ def materialise_cached(module) -> tuple[list[torch.Tensor], tuple]:
     return module._cache
 
 
-def values_cached(module) -> torch.Tensor:
-    """`module.values()` for the fused tick, cached while autograd is off, with the key of `materialise_cached`."""
-    key = tuple((p.data_ptr(), p._version) for p in module.value_parameters())
+def values_cached(module, params: list[torch.Tensor] | None = None) -> torch.Tensor:
+    """`module.values()` for the fused tick while autograd is off, cached with the key of `materialise_cached`
+    (`params`: `module.value_parameters()`, if the caller has them)."""
+    params = module.value_parameters() if params is None else params
+    key = tuple((p.data_ptr(), p._version) for p in params)
     cache = module.__dict__.get("_values_cache")
     if cache is None or cache[0] != key:
         cache = module.__dict__["_values_cache"] = (key, module.values().detach().contiguous())
@@ -483,25 +485,17 @@ class LayeredCore(nn.Module):
                                                self.act_code)
         return self._fused_plan
 
-    def fused_ready(self, owner, h: torch.Tensor, *tensors: torch.Tensor | None) -> bool:
+    def fused_ready(self, param: torch.Tensor, h: torch.Tensor, *tensors: torch.Tensor | None) -> bool:
         """Whether the fused kernel runs these tensors: switched on, built, and the state `h` (B, n), the other
-        tensors and `owner`'s parameters all on the CPU in one float dtype (float32 or float64), with B > 0;
-        anything else takes the pure-PyTorch path."""
+        tensors and the owner's parameter `param` all on the CPU in one float dtype (float32 or float64), with
+        B > 0; anything else takes the pure-PyTorch path."""
         if not self.use_fused or fused.library() is None:
             return False
         dtype = h.dtype
         if dtype not in (torch.float32, torch.float64) or h.shape[0] == 0:
             return False
         return all(t is None or (t.dtype == dtype and t.device.type == "cpu")
-                   for t in (h, owner.value_parameters()[0], *tensors))
-
-    def fused_run(self, values: torch.Tensor, xs: torch.Tensor, h0: torch.Tensor, drives: torch.Tensor | None):
-        """T ticks on the fused kernel: -> ys (T, B, n_out), h_T (B, n); differentiable (`_FusedSequence`)."""
-        if torch.is_grad_enabled() and any(t is not None and t.requires_grad for t in (values, xs, h0, drives)):
-            return _FusedSequence.apply(self, xs, h0, drives, values)
-        ys, h_T, _ = fused.forward(self.fused_plan(), values.contiguous(), xs.contiguous(), h0.contiguous(),
-                                   None if drives is None else drives.contiguous())
-        return ys, h_T
+                   for t in (h, param, *tensors))
 
     def step(self, owner, x: torch.Tensor, h: torch.Tensor, drive: torch.Tensor | None = None,
              manual_backward: bool = True):
@@ -518,10 +512,16 @@ class LayeredCore(nn.Module):
                              f"got {tuple(x.shape)} and {tuple(h.shape)}")
         if drive is not None and drive.shape != h.shape:
             raise ValueError(f"node_drive must have shape {tuple(h.shape)}, got {tuple(drive.shape)}")
-        needs_grad = self._needs_grad(owner, x, h, drive)
-        if (manual_backward or not needs_grad) and self.fused_ready(owner, h, x, drive):
-            values = owner.values() if needs_grad else values_cached(owner)
-            ys, h_new = self.fused_run(values, x.unsqueeze(0), h, None if drive is None else drive.unsqueeze(0))
+        params = owner.value_parameters()  # once per tick: read by the checks and the cache key below
+        needs_grad = self._needs_grad(params, x, h, drive)
+        if (manual_backward or not needs_grad) and self.fused_ready(params[0], h, x, drive):
+            d = None if drive is None else drive.unsqueeze(0)
+            if needs_grad:
+                ys, h_new = _FusedSequence.apply(self, x.unsqueeze(0), h, d, owner.values())
+            else:
+                ys, h_new, _ = fused.forward(self.fused_plan(), values_cached(owner, params),
+                                             x.unsqueeze(0).contiguous(), h.contiguous(),
+                                             None if d is None else d.contiguous())
             return ys[0], h_new
         if needs_grad:
             if not manual_backward:
@@ -532,9 +532,9 @@ class LayeredCore(nn.Module):
         return self.fast_tick(owner.materialised()[1], x, h, drive)
 
     @staticmethod
-    def _needs_grad(owner, x, h, drive) -> bool:
+    def _needs_grad(params, x, h, drive) -> bool:
         return torch.is_grad_enabled() and (
-            any(p.requires_grad for p in owner.value_parameters()) or x.requires_grad or h.requires_grad
+            any(p.requires_grad for p in params) or x.requires_grad or h.requires_grad
             or (drive is not None and drive.requires_grad))
 
     def run(self, owner, xs: torch.Tensor, h0: torch.Tensor, drives: torch.Tensor | None = None,
@@ -553,9 +553,14 @@ class LayeredCore(nn.Module):
             raise ValueError(f"hidden state must have shape ({xs.shape[1]}, {self.n_nodes}), got {tuple(h0.shape)}")
         if drives is not None and drives.shape != (xs.shape[0], xs.shape[1], self.n_nodes):
             raise ValueError(f"node drive must have shape {(xs.shape[0], xs.shape[1], self.n_nodes)}")
-        needs_grad = self._needs_grad(owner, xs, h0, drives)
-        if (manual_backward or not needs_grad) and self.fused_ready(owner, h0, xs, drives):
-            return self.fused_run(owner.values() if needs_grad else values_cached(owner), xs, h0, drives)
+        params = owner.value_parameters()
+        needs_grad = self._needs_grad(params, xs, h0, drives)
+        if (manual_backward or not needs_grad) and self.fused_ready(params[0], h0, xs, drives):
+            if needs_grad:
+                return _FusedSequence.apply(self, xs, h0, drives, owner.values())
+            ys, h_T, _ = fused.forward(self.fused_plan(), values_cached(owner, params), xs.contiguous(),
+                                       h0.contiguous(), None if drives is None else drives.contiguous())
+            return ys, h_T
         if needs_grad and not manual_backward:
             mats = owner.materialised()[1]
             ys, h = [], h0

@@ -31,7 +31,7 @@ import torch
 
 SOURCE = Path(__file__).with_name("fused_tick.cpp")
 ENV_SWITCH = "DECENTRAL_FUSED"
-_VERSION = 1  # must equal decentral_fused_version() of the source
+_VERSION = 3  # must equal decentral_fused_version() of the source
 # Tried in order: libmvec's vectorised tanh/exp (glibc >= 2.35), then the plain math library, then without
 # -march=native (a compiler that does not know this CPU).
 _FLAG_SETS = (
@@ -51,7 +51,8 @@ class Plan(ctypes.Structure):
     _fields_ = [(name, ctypes.c_int64) for name in ("n", "n_in", "n_out", "act")] + [
         (name, ctypes.c_void_p) for name in (
             "order", "rec_ptr", "rec_src", "rec_vid", "fwd_ptr", "fwd_src", "fwd_vid", "inp_ptr", "inp_k",
-            "inp_vid", "bias_vid", "out_ptr", "out_o", "out_vid", "bout_vid")]
+            "inp_vid", "bias_vid", "out_ptr", "out_o", "out_vid", "bout_vid", "orec_ptr", "orec_dst", "orec_vid",
+            "ofwd_ptr", "ofwd_dst", "ofwd_vid")]
 
 
 def requested() -> bool:
@@ -188,6 +189,9 @@ def plan_arrays(kind, a, b, delayed, layer_of, position, kinds, n_outputs: int) 
     for name, sel in (("rec", recurrent), ("fwd", ~recurrent)):
         arrays[f"{name}_ptr"], arrays[f"{name}_src"], arrays[f"{name}_vid"] = csr(
             position[dst[sel]], position[src[sel]], ids[e][sel])
+        # the same edges by source, for the backward's pull form
+        arrays[f"o{name}_ptr"], arrays[f"o{name}_dst"], arrays[f"o{name}_vid"] = csr(
+            position[src[sel]], position[dst[sel]], ids[e][sel])
     sel = kind == INPUT
     arrays["inp_ptr"], arrays["inp_k"], arrays["inp_vid"] = csr(position[b[sel]], a[sel], ids[sel])
     bias_vid = np.full(n, -1, dtype=np.int64)
