@@ -31,7 +31,7 @@ import torch
 
 SOURCE = Path(__file__).with_name("fused_tick.cpp")
 ENV_SWITCH = "DECENTRAL_FUSED"
-_VERSION = 3  # must equal decentral_fused_version() of the source
+_VERSION = 4  # must equal decentral_fused_version() of the source
 # Tried in order: libmvec's vectorised tanh/exp (glibc >= 2.35), then the plain math library, then without
 # -march=native (a compiler that does not know this CPU).
 _FLAG_SETS = (

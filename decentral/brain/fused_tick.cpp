@@ -92,28 +92,41 @@ std::vector<S> gather(const S* values, const i64* vid, i64 count) {
   return w;
 }
 
-// sum over t < T and b < B of x[t * xs + b] * y[t * ys + b], with vector partial sums (four of them, so that
-// consecutive multiply-adds do not wait on each other).
+// Partial sums of x[b] * y[b] over b < B as one vector (lane-wise; the tail goes to lane 0). The backward adds
+// these into one vector accumulator per weight and reduces each only once at the end.
 template <typename S>
-inline S dot_seq(const S* __restrict x, i64 xs, const S* __restrict y, i64 ys, i64 T, i64 B) {
+inline typename Vec<S>::v dot_vec(const S* __restrict x, const S* __restrict y, i64 B) {
   typedef typename Vec<S>::v V;
   typedef typename Vec<S>::u U;
   constexpr int L = 32 / sizeof(S);
-  V acc[4] = {};
-  S tail = 0;
-  for (i64 t = 0; t < T; ++t) {
-    const S* xt = x + t * xs;
-    const S* yt = y + t * ys;
-    i64 b = 0;
-    for (; b + 4 * L <= B; b += 4 * L)
-      for (int k = 0; k < 4; ++k)
-        acc[k] += reinterpret_cast<const U*>(xt + b)[k] * reinterpret_cast<const U*>(yt + b)[k];
-    for (; b + L <= B; b += L) acc[0] += *reinterpret_cast<const U*>(xt + b) * *reinterpret_cast<const U*>(yt + b);
-    for (; b < B; ++b) tail += xt[b] * yt[b];
+  V a0 = {}, a1 = {};  // two chains, so that consecutive multiply-adds do not wait on each other
+  i64 b = 0;
+  for (; b + 2 * L <= B; b += 2 * L) {
+    a0 += *reinterpret_cast<const U*>(x + b) * *reinterpret_cast<const U*>(y + b);
+    a1 += *reinterpret_cast<const U*>(x + b + L) * *reinterpret_cast<const U*>(y + b + L);
   }
-  const V sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-  for (int k = 0; k < L; ++k) tail += sum[k];
-  return tail;
+  if (b + L <= B) { a0 += *reinterpret_cast<const U*>(x + b) * *reinterpret_cast<const U*>(y + b); b += L; }
+  for (; b < B; ++b) a1[0] += x[b] * y[b];
+  return a0 + a1;
+}
+
+template <typename S>
+inline typename Vec<S>::v sum_vec(const S* __restrict x, i64 B) {
+  typedef typename Vec<S>::v V;
+  typedef typename Vec<S>::u U;
+  constexpr int L = 32 / sizeof(S);
+  V a = {};
+  i64 b = 0;
+  for (; b + L <= B; b += L) a += *reinterpret_cast<const U*>(x + b);
+  for (; b < B; ++b) a[0] += x[b];
+  return a;
+}
+
+template <typename S>
+inline S hsum(typename Vec<S>::v a) {
+  S s = 0;
+  for (int k = 0; k < int(32 / sizeof(S)); ++k) s += a[k];
+  return s;
 }
 
 // float32 tanh as a rational function (Eigen's generic_fast_tanh_float: odd degree-13 numerator, even degree-6
@@ -293,12 +306,24 @@ void backward(const Plan& p, const S* values, const S* xs, const S* states, cons
   const std::vector<S> w_orec = gather(values, p.orec_vid, p.orec_ptr[n]),
                        w_ofwd = gather(values, p.ofwd_vid, p.ofwd_ptr[n]),
                        w_out = gather(values, p.out_vid, p.out_ptr[n]);
-  std::vector<S> G(T * nB), gyt(gys ? T * n_out * B : 0), ght(gh ? nB : 0);
+  std::vector<S> G(T * nB), gyt(gys ? T * n_out * B : 0), ght(gh ? nB : 0), xt(T * n_in * B);
   if (gys)
     for (i64 t = 0; t < T; ++t) to_rows(gys + t * B * n_out, B, n_out, static_cast<const i64*>(nullptr), &gyt[t * n_out * B]);
   if (gh) to_rows(gh, B, n, p.order, ght.data());
+  for (i64 t = 0; t < T; ++t) to_rows(xs + t * B * n_in, B, n_in, static_cast<const i64*>(nullptr), &xt[t * n_in * B]);
+  // Weight gradients: one vector accumulator per weight, summed while its rows are in cache (see dot_vec).
+  const bool gw = g_values != nullptr;
+  const i64 n_rec = p.rec_ptr[n], n_fwd = p.fwd_ptr[n], n_inp = p.inp_ptr[n], n_ro = p.out_ptr[n];
+  std::vector<V> acc(gw ? n + n_rec + n_fwd + n_inp + n_ro : 0);
+  V* acc_bias = acc.data();
+  V* acc_rec = acc_bias + (gw ? n : 0);
+  V* acc_fwd = acc_rec + (gw ? n_rec : 0);
+  V* acc_inp = acc_fwd + (gw ? n_fwd : 0);
+  V* acc_out = acc_inp + (gw ? n_inp : 0);
   for (i64 t = T - 1; t >= 0; --t) {
+    const S* prev = states + t * nB;
     const S* cur = states + (t + 1) * nB;
+    const S* x_t = &xt[t * n_in * B];
     S* Gt = &G[t * nB];
     const S* Gnext = t + 1 < T ? &G[(t + 1) * nB] : nullptr;
     const S* gy = gys ? &gyt[t * n_out * B] : nullptr;
@@ -326,6 +351,15 @@ void backward(const Plan& p, const S* values, const S* xs, const S* states, cons
             row[b] = accumulate1(a, w_out.data(), p.out_o, o0, o1, gy, B, b);
           });
       activate_backward<S, ACT>(row, cur + i * B, B);
+      if (gw) {
+        acc_bias[i] += sum_vec(row, B);
+        for (i64 e = p.rec_ptr[i]; e < p.rec_ptr[i + 1]; ++e) acc_rec[e] += dot_vec(row, prev + p.rec_src[e] * B, B);
+        for (i64 e = p.fwd_ptr[i]; e < p.fwd_ptr[i + 1]; ++e) acc_fwd[e] += dot_vec(row, cur + p.fwd_src[e] * B, B);
+        for (i64 e = p.inp_ptr[i]; e < p.inp_ptr[i + 1]; ++e) acc_inp[e] += dot_vec(row, x_t + p.inp_k[e] * B, B);
+        if (gy)
+          for (i64 e = p.out_ptr[i]; e < p.out_ptr[i + 1]; ++e)
+            acc_out[e] += dot_vec(cur + i * B, gy + p.out_o[e] * B, B);
+      }
     }
   }
   if (g_h0) {  // through the recurrent edges of tick 0 to h0
@@ -333,17 +367,20 @@ void backward(const Plan& p, const S* values, const S* xs, const S* states, cons
     for (i64 j = 0; j < n; ++j) {
       const i64 r0 = p.orec_ptr[j], r1 = T > 0 ? p.orec_ptr[j + 1] : r0;
       S* row = &g[j * B];
-      for (i64 b = 0; b < B; ++b) row[b] = accumulate1(S(0), w_orec.data(), p.orec_dst, r0, r1, G.data(), B, b);
+      for_blocks<S>(
+          B,
+          [&](auto nv, i64 b0) {
+            constexpr int NV = decltype(nv)::value;
+            V a[NV] = {};
+            accumulate<S, NV>(a, w_orec.data(), p.orec_dst, r0, r1, G.data(), B, b0);
+            for (int k = 0; k < NV; ++k) reinterpret_cast<U*>(row + b0)[k] = a[k];
+          },
+          [&](i64 b) { row[b] = accumulate1(S(0), w_orec.data(), p.orec_dst, r0, r1, G.data(), B, b); });
     }
     from_rows(g.data(), B, n, p.order, g_h0);
   }
   if (g_drives)
     for (i64 t = 0; t < T; ++t) from_rows(&G[t * nB], B, n, p.order, g_drives + t * B * n);
-  std::vector<S> xt;
-  if (g_values || g_xs) {
-    xt.resize(T * n_in * B);
-    for (i64 t = 0; t < T; ++t) to_rows(xs + t * B * n_in, B, n_in, static_cast<const i64*>(nullptr), &xt[t * n_in * B]);
-  }
   if (g_xs) {
     std::vector<S> gx(n_in * B);
     for (i64 t = 0; t < T; ++t) {
@@ -358,27 +395,16 @@ void backward(const Plan& p, const S* values, const S* xs, const S* states, cons
       from_rows(gx.data(), B, n_in, static_cast<const i64*>(nullptr), g_xs + t * B * n_in);
     }
   }
-  if (!g_values) return;
+  if (!gw) return;
   S* gv = g_values;
   std::memset(gv, 0, sizeof(S) * n_values);
-  for (i64 i = 0; i < n; ++i) {
-    const S* Gi = &G[i * B];  // row i of tick 0; tick t is nB further
-    if (p.bias_vid[i] >= 0) {
-      S acc = 0;
-      for (i64 t = 0; t < T; ++t)
-        for (i64 b = 0; b < B; ++b) acc += Gi[t * nB + b];
-      gv[p.bias_vid[i]] = acc;
-    }
-    for (i64 e = p.rec_ptr[i]; e < p.rec_ptr[i + 1]; ++e)  // previous tick's state: S[t]
-      gv[p.rec_vid[e]] = dot_seq(Gi, nB, states + p.rec_src[e] * B, nB, T, B);
-    for (i64 e = p.fwd_ptr[i]; e < p.fwd_ptr[i + 1]; ++e)  // this tick's: S[t + 1]
-      gv[p.fwd_vid[e]] = dot_seq(Gi, nB, states + nB + p.fwd_src[e] * B, nB, T, B);
-    for (i64 e = p.inp_ptr[i]; e < p.inp_ptr[i + 1]; ++e)
-      gv[p.inp_vid[e]] = dot_seq(Gi, nB, &xt[p.inp_k[e] * B], n_in * B, T, B);
-    if (gys)
-      for (i64 e = p.out_ptr[i]; e < p.out_ptr[i + 1]; ++e)
-        gv[p.out_vid[e]] = dot_seq(states + nB + i * B, nB, &gyt[p.out_o[e] * B], n_out * B, T, B);
-  }
+  for (i64 i = 0; i < n; ++i)
+    if (p.bias_vid[i] >= 0) gv[p.bias_vid[i]] = hsum<S>(acc_bias[i]);
+  for (i64 e = 0; e < n_rec; ++e) gv[p.rec_vid[e]] = hsum<S>(acc_rec[e]);
+  for (i64 e = 0; e < n_fwd; ++e) gv[p.fwd_vid[e]] = hsum<S>(acc_fwd[e]);
+  for (i64 e = 0; e < n_inp; ++e) gv[p.inp_vid[e]] = hsum<S>(acc_inp[e]);
+  if (gys)
+    for (i64 e = 0; e < n_ro; ++e) gv[p.out_vid[e]] = hsum<S>(acc_out[e]);
   if (gys)
     for (i64 o = 0; o < n_out; ++o)
       if (p.bout_vid[o] >= 0) {
@@ -414,7 +440,7 @@ void backward_any(const Plan& p, const S* values, const S* xs, const S* states, 
 }  // namespace
 
 extern "C" {
-int decentral_fused_version() { return 3; }
+int decentral_fused_version() { return 4; }
 
 void decentral_forward_f32(const Plan* p, const float* values, const float* xs, const float* h0, const float* drives,
                            i64 T, i64 B, float* ys, float* hT, float* states) {
