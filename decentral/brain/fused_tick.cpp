@@ -203,6 +203,28 @@ inline void activate_backward(S* __restrict g, const S* __restrict y, i64 B) {
   }
 }
 
+// The activation of a core is chosen per row at run time (one well-predicted branch per B values), which keeps
+// the library to one instantiation per dtype and its build short.
+template <typename S>
+inline void activate_any(int act, S* a, i64 B) {
+  switch (act) {
+    case 0: activate<S, 0>(a, B); break;
+    case 1: activate<S, 1>(a, B); break;
+    case 2: activate<S, 2>(a, B); break;
+    default: break;
+  }
+}
+
+template <typename S>
+inline void activate_backward_any(int act, S* g, const S* y, i64 B) {
+  switch (act) {
+    case 0: activate_backward<S, 0>(g, y, B); break;
+    case 1: activate_backward<S, 1>(g, y, B); break;
+    case 2: activate_backward<S, 2>(g, y, B); break;
+    default: break;
+  }
+}
+
 // Runs body.template operator()<NV>(b0) over the blocks of a row (4, 2, 1 vectors), then tail(b) per leftover.
 template <typename S, typename Body, typename Tail>
 inline void for_blocks(i64 B, Body&& body, Tail&& tail) {
@@ -230,7 +252,7 @@ inline void from_rows(const S* src, i64 B, i64 m, const i64* cols, S* dst) {
 
 // T ticks. xs (T, B, n_in), h0 (B, n) state order, drives (T, B, n) or null -> ys (T, B, n_out), hT (B, n) and the
 // internal states S (T + 1, n, B), S[0] = h0 (kept for the backward, which reads the previous tick's states).
-template <typename S, int ACT>
+template <typename S>
 void forward(const Plan& p, const S* values, const S* xs, const S* h0, const S* drives, i64 T, i64 B, S* ys,
              S* hT, S* states) {
   typedef typename Vec<S>::v V;
@@ -271,7 +293,7 @@ void forward(const Plan& p, const S* values, const S* xs, const S* h0, const S* 
             a = accumulate1(a, w_rec.data(), p.rec_src, r0, r1, prev, B, b);
             row[b] = accumulate1(a, w_fwd.data(), p.fwd_src, f0, f1, cur, B, b);
           });
-      activate<S, ACT>(row, B);
+      activate_any<S>(int(p.act), row, B);
     }
     S* y = ys + t * B * n_out;
     for (i64 o = 0; o < n_out; ++o) {
@@ -297,7 +319,7 @@ void forward(const Plan& p, const S* values, const S* xs, const S* h0, const S* 
 // reverse; recurrent edges: the next tick's), plus the readout's share, so it too is summed in registers. The
 // pre-activation gradients of all ticks G (T, n, B) are kept, and every weight gradient is then one dot product
 // over all T*B samples.
-template <typename S, int ACT>
+template <typename S>
 void backward(const Plan& p, const S* values, const S* xs, const S* states, const S* gys, const S* gh, i64 T,
               i64 B, i64 n_values, S* g_values, S* g_xs, S* g_h0, S* g_drives) {
   typedef typename Vec<S>::v V;
@@ -350,7 +372,7 @@ void backward(const Plan& p, const S* values, const S* xs, const S* states, cons
             a = accumulate1(a, w_ofwd.data(), p.ofwd_dst, f0, f1, Gt, B, b);
             row[b] = accumulate1(a, w_out.data(), p.out_o, o0, o1, gy, B, b);
           });
-      activate_backward<S, ACT>(row, cur + i * B, B);
+      activate_backward_any<S>(int(p.act), row, cur + i * B, B);
       if (gw) {
         acc_bias[i] += sum_vec(row, B);
         for (i64 e = p.rec_ptr[i]; e < p.rec_ptr[i + 1]; ++e) acc_rec[e] += dot_vec(row, prev + p.rec_src[e] * B, B);
@@ -408,33 +430,10 @@ void backward(const Plan& p, const S* values, const S* xs, const S* states, cons
   if (gys)
     for (i64 o = 0; o < n_out; ++o)
       if (p.bout_vid[o] >= 0) {
-        S acc = 0;
-        for (i64 t = 0; t < T; ++t)
-          for (i64 b = 0; b < B; ++b) acc += gyt[(t * n_out + o) * B + b];
-        gv[p.bout_vid[o]] = acc;
+        V a = {};  // lane-wise partial sums, as for every other gradient: closer to torch's pairwise sums
+        for (i64 t = 0; t < T; ++t) a += sum_vec(&gyt[(t * n_out + o) * B], B);
+        gv[p.bout_vid[o]] = hsum<S>(a);
       }
-}
-
-template <typename S>
-void forward_any(const Plan& p, const S* values, const S* xs, const S* h0, const S* drives, i64 T, i64 B, S* ys,
-                 S* hT, S* states) {
-  switch (p.act) {
-    case 0: forward<S, 0>(p, values, xs, h0, drives, T, B, ys, hT, states); break;
-    case 1: forward<S, 1>(p, values, xs, h0, drives, T, B, ys, hT, states); break;
-    case 2: forward<S, 2>(p, values, xs, h0, drives, T, B, ys, hT, states); break;
-    default: forward<S, 3>(p, values, xs, h0, drives, T, B, ys, hT, states);
-  }
-}
-
-template <typename S>
-void backward_any(const Plan& p, const S* values, const S* xs, const S* states, const S* gys, const S* gh, i64 T,
-                  i64 B, i64 n_values, S* g_values, S* g_xs, S* g_h0, S* g_drives) {
-  switch (p.act) {
-    case 0: backward<S, 0>(p, values, xs, states, gys, gh, T, B, n_values, g_values, g_xs, g_h0, g_drives); break;
-    case 1: backward<S, 1>(p, values, xs, states, gys, gh, T, B, n_values, g_values, g_xs, g_h0, g_drives); break;
-    case 2: backward<S, 2>(p, values, xs, states, gys, gh, T, B, n_values, g_values, g_xs, g_h0, g_drives); break;
-    default: backward<S, 3>(p, values, xs, states, gys, gh, T, B, n_values, g_values, g_xs, g_h0, g_drives);
-  }
 }
 
 }  // namespace
@@ -444,20 +443,20 @@ int decentral_fused_version() { return 4; }
 
 void decentral_forward_f32(const Plan* p, const float* values, const float* xs, const float* h0, const float* drives,
                            i64 T, i64 B, float* ys, float* hT, float* states) {
-  forward_any<float>(*p, values, xs, h0, drives, T, B, ys, hT, states);
+  forward<float>(*p, values, xs, h0, drives, T, B, ys, hT, states);
 }
 void decentral_forward_f64(const Plan* p, const double* values, const double* xs, const double* h0,
                            const double* drives, i64 T, i64 B, double* ys, double* hT, double* states) {
-  forward_any<double>(*p, values, xs, h0, drives, T, B, ys, hT, states);
+  forward<double>(*p, values, xs, h0, drives, T, B, ys, hT, states);
 }
 void decentral_backward_f32(const Plan* p, const float* values, const float* xs, const float* states,
                             const float* gys, const float* gh, i64 T, i64 B, i64 n_values, float* g_values,
                             float* g_xs, float* g_h0, float* g_drives) {
-  backward_any<float>(*p, values, xs, states, gys, gh, T, B, n_values, g_values, g_xs, g_h0, g_drives);
+  backward<float>(*p, values, xs, states, gys, gh, T, B, n_values, g_values, g_xs, g_h0, g_drives);
 }
 void decentral_backward_f64(const Plan* p, const double* values, const double* xs, const double* states,
                             const double* gys, const double* gh, i64 T, i64 B, i64 n_values, double* g_values,
                             double* g_xs, double* g_h0, double* g_drives) {
-  backward_any<double>(*p, values, xs, states, gys, gh, T, B, n_values, g_values, g_xs, g_h0, g_drives);
+  backward<double>(*p, values, xs, states, gys, gh, T, B, n_values, g_values, g_xs, g_h0, g_drives);
 }
 }
