@@ -7,8 +7,8 @@ All runners are built first, then their iterations are interleaved (A, B, C, A, 
 noise hits all alike; the first iteration of each is a warm-up. The decentral controller runs at the default
 config's own `ppo.bptt_chunk_length` (so its ratio is the one a user gets), or once per `--chunks` entry
 (0 = whole trajectories), and each `--config` file once (at its own setting, or the first `--chunks` value).
-`--pure` also times the default config on the pure-PyTorch tick (`LayeredCore.use_fused = False`, as with
-DECENTRAL_FUSED=0), interleaved with the rest. "env only" steps the default config's vector env with uniform
+`--pure` also times each decentral setting on the pure-PyTorch tick (`LayeredCore.use_fused = False`, as
+with DECENTRAL_FUSED=0), interleaved with the rest. "env only" steps the default config's vector env with uniform
 random actions, the same env-steps per iteration: the physical limit of the loop, which each runner's
 "share of env only" is measured against. Prints, per
 runner, the median env-steps/s and the median seconds per iteration of collection and of the update, the
@@ -102,7 +102,7 @@ def main() -> None:
     parser.add_argument("--chunks", default=None,
                         help="comma-separated ppo.bptt_chunk_length values to time (default: each config's own)")
     parser.add_argument("--pure", action="store_true",
-                        help="also time the default config on the pure-PyTorch tick (no fused kernel)")
+                        help="also time each decentral setting on the pure-PyTorch tick (no fused kernel)")
     parser.add_argument("--no-env-only", dest="env_only", action="store_false",
                         help="leave out the env-only contender")
     parser.add_argument("--config", dest="configs", action="append", default=[], metavar="YAML",
@@ -122,10 +122,10 @@ def main() -> None:
         return f"{stem} chunk={own if c is None else c}"
 
     setups = {label("decentral", default, c): (default, chunk_args(c), True) for c in chunks}
-    if args.pure:
-        setups[label("pure-PyTorch", default, chunks[0])] = (default, chunk_args(chunks[0]), False)
     for path in map(Path, args.configs):
         setups[label(path.stem, path, chunks[0])] = (path, chunk_args(chunks[0]), True)
+    if args.pure:
+        setups.update({f"pure-PyTorch {name}": (path, extra, False) for name, (path, extra, _) in list(setups.items())})
     setups["mlp_baseline"] = (REPO / "configs" / "mlp_baseline.yaml", [], True)
     runners, splits, obs, samples = {}, {}, {}, {name: [] for name in setups}
     with tempfile.TemporaryDirectory() as tmp:

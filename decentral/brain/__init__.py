@@ -14,7 +14,8 @@ block-structured network per tick, with optional one-tick-delayed edges between 
 result as evaluating them one by one.
 
 Modules: `layering` (colouring), `init` (weight schemes), `core` (compiled layered tick, dense and sparse
-backends, hand-written backward through time), `brain_rnn`, `union`.
+backends, hand-written backward through time), `fused` (the tick and its backward as one C++ call, built at
+first use), `kernels` (the pure-PyTorch tick, the reference), `brain_rnn`, `union`.
 """
 
 from decentral.brain.brain_rnn import BrainRNN

@@ -18,7 +18,11 @@ small graphs of a per-joint controller, where per-op overhead dominates); ``"spa
 matrices whose values are the edge weights, so memory and work are proportional to the number of edges
 (faster from a few hundred nodes on). ``"auto"`` picks by size.
 
-Paths. The tick itself is in `decentral.brain.kernels`.
+Paths. Where `decentral.brain.fused` is available (a C++ compiler was found; not switched off with
+DECENTRAL_FUSED=0 or `use_fused = False`) and the tensors are CPU float32/float64, every call below except
+tracing and ``manual_backward=False`` runs the fused kernel instead (`_FusedSequence` with autograd, one
+kernel call per tick or sequence without). The pure-PyTorch paths, the reference, are in
+`decentral.brain.kernels`:
 - Autograd on (training): `_LayeredSequence`, a custom autograd Function. Its forward runs the in-place,
   TorchScript-compiled kernel; its backward is a hand-written backward through time (two small ops per
   layer and tick, instead of about a dozen autograd nodes) and then computes the weight gradients of the
