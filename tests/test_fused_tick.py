@@ -21,7 +21,8 @@ from decentral.config import load_config
 from decentral.evaluation.lesions import zeroed_delayed_edges
 from decentral.runners.train_runner import DecentralRunner
 
-pytestmark = pytest.mark.skipif(not fused.available(), reason=f"fused kernel not built: {fused.failure()}")
+# Every test but the fallback's needs the built kernel (a machine without a compiler runs only the fallback's).
+needs_kernel = pytest.mark.skipif(not fused.available(), reason=f"fused kernel not built: {fused.failure()}")
 
 TINY = ["env.num_envs=4", "ppo.num_steps_per_env=8", "run.progress=false"]
 
@@ -109,6 +110,7 @@ def assert_same(results, tol):
         torch.testing.assert_close(b, a, rtol=0, atol=tol * scale)
 
 
+@needs_kernel
 @pytest.mark.parametrize("loss", [sequence_loss, tick_loss], ids=["sequence", "tick"])
 def test_default_controller_fused_equals_pure_pytorch(default_union, loss):
     union = copy.deepcopy(default_union).double()
@@ -117,6 +119,7 @@ def test_default_controller_fused_equals_pure_pytorch(default_union, loss):
     assert all(g.abs().sum() > 0 for g in results[1][1] if g.numel())  # every gradient is really there
 
 
+@needs_kernel
 def test_default_controller_in_float32_agrees_to_float_rounding(default_union):
     union = copy.deepcopy(default_union)
     assert union.delayed_weight.dtype == torch.float32
@@ -124,6 +127,7 @@ def test_default_controller_in_float32_agrees_to_float_rounding(default_union):
     assert_same(results, 1e-4)
 
 
+@needs_kernel
 def test_lesion_and_frozen_member_fused_equals_pure_pytorch(default_union):
     union = copy.deepcopy(default_union).double()
     coordination = len(union.nets) - 1
@@ -141,6 +145,7 @@ def test_lesion_and_frozen_member_fused_equals_pure_pytorch(default_union):
     assert len(results[1][1]) == n_trainable + len(union.nets) + 1  # + the inputs and h0
 
 
+@needs_kernel
 def test_rollout_tick_without_autograd_equals_pure_pytorch(default_union):
     union = copy.deepcopy(default_union)
     gen = torch.Generator().manual_seed(2)
@@ -165,6 +170,7 @@ def test_rollout_tick_without_autograd_equals_pure_pytorch(default_union):
     torch.testing.assert_close(after, expected, rtol=0, atol=1e-5)
 
 
+@needs_kernel
 def test_real_excerpt_fused_equals_pure_pytorch(real_excerpt):
     adjacency, is_motor, transmitters = real_excerpt
     for activation, init in (("tanh", "dale"), ("sigmoid", "connectome"), ("relu", "pytorch")):
@@ -182,6 +188,7 @@ def test_real_excerpt_fused_equals_pure_pytorch(real_excerpt):
         assert_same(run_both(net, (xs, h0, drives), loss, torch.float64), 1e-6)
 
 
+@needs_kernel
 @pytest.mark.parametrize("backend", ["sparse", "dense"])
 def test_large_selection_controller_fused_equals_pure_pytorch(large_selection_union, backend):
     # At this scale the selection has ~140 neurons, under "auto"'s sparse threshold; the full one (~2,760) runs on
@@ -203,10 +210,10 @@ def reloaded(monkeypatch):
     fused._reset_for_tests()
     yield
     monkeypatch.undo()
-    fused._reset_for_tests()
-    assert fused.available()
+    fused._reset_for_tests()  # the next use loads the library as before (or warns again where there is none)
 
 
+@needs_kernel
 def test_switch_forces_the_pure_pytorch_path_with_the_same_numbers(default_union, reloaded, monkeypatch):
     union = copy.deepcopy(default_union)
     xs, h0 = union_inputs(union, T=4, B=3, dtype=torch.float32)
@@ -242,6 +249,7 @@ def test_without_a_working_compiler_one_warning_line_and_the_pure_pytorch_path(d
     assert torch.isfinite(h_T).all()
 
 
+@needs_kernel
 def test_the_build_is_cached_and_reused(reloaded, monkeypatch):
     def no_compiling(*args, **kwargs):
         raise AssertionError("compiled again")

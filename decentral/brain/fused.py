@@ -133,8 +133,10 @@ def library() -> ctypes.CDLL | None:
         except (OSError, RuntimeError) as error:
             _failure = f"could not build decentral/brain/fused_tick.cpp ({error})"
     if _lib is None:
-        warnings.warn(f"decentral: {_failure}; the BrainRNN tick runs on the slower pure-PyTorch path "
-                      f"(set {ENV_SWITCH}=0 to choose it and silence this)", RuntimeWarning, stacklevel=3)
+        # warn_explicit at a "file" with no source: Python prints the message as one line, without a code line
+        warnings.warn_explicit(f"{_failure}; the BrainRNN tick runs on the slower pure-PyTorch path "
+                               f"(set {ENV_SWITCH}=0 to choose it and silence this)", RuntimeWarning,
+                               "decentral.brain.fused", 0)
     return _lib
 
 
