@@ -258,3 +258,32 @@ def test_the_build_is_cached_and_reused(reloaded, monkeypatch):
     lib = fused.library()
     assert lib is not None
     assert str(fused.cache_dir()) in lib._name and lib._name.endswith("libdecentral_fused.so")
+
+
+@needs_kernel
+def test_one_update_from_the_same_rollout_gives_the_same_losses():
+    from decentral.brain.core import LayeredCore
+
+    runner = DecentralRunner(load_config(None, ["env.num_envs=4", "ppo.num_steps_per_env=16", "ppo.num_mini_batches=2",
+                                               "ppo.num_learning_epochs=2", "run.progress=false"]), run_dir=None)
+    runner.alg.train_mode()
+    runner.apply_phase(10**9)  # every agent learns
+    pure = copy.deepcopy(runner.alg)
+    cores = [m for m in pure.actor.modules() if isinstance(m, LayeredCore)]
+    assert cores
+    for core in cores:
+        core.use_fused = False
+    obs = runner.env.get_observations()
+    with torch.inference_mode():
+        for _ in range(16):
+            actions = runner.alg.act(obs)
+            obs, rewards, dones, extras = runner.env.step(actions)
+            runner.alg.process_env_step(obs, rewards, dones, extras)
+        runner.alg.compute_returns(obs)
+    pure.storage = copy.deepcopy(runner.alg.storage)
+    fused_losses, pure_losses = runner.alg.update(), pure.update()
+    assert fused_losses.keys() == pure_losses.keys()
+    for key in fused_losses:
+        torch.testing.assert_close(float(fused_losses[key]), float(pure_losses[key]), rtol=1e-5, atol=1e-7)
+    for a, b in zip(runner.alg.actor.parameters(), pure.actor.parameters()):  # and the same step
+        torch.testing.assert_close(a, b, rtol=0, atol=1e-5)
