@@ -38,6 +38,11 @@ def default_union() -> BrainRNNUnion:
 
 
 @pytest.fixture(scope="module")
+def bilateral_union() -> BrainRNNUnion:
+    return controller_union("configs/bilateral.yaml")
+
+
+@pytest.fixture(scope="module")
 def large_selection_union(tmp_path_factory) -> BrainRNNUnion:
     from decentral.connectome.synthetic_scaled import write_scaled_connectome
 
@@ -117,6 +122,15 @@ def test_default_controller_fused_equals_pure_pytorch(default_union, loss):
     results = run_both(union, union_inputs(union, T=8, B=5, dtype=torch.float64), loss, torch.float64)
     assert_same(results, 1e-6)
     assert all(g.abs().sum() > 0 for g in results[1][1] if g.numel())  # every gradient is really there
+
+
+@needs_kernel
+def test_bilateral_controller_with_shared_nets_and_tied_edges_fused_equals_pure_pytorch(bilateral_union):
+    union = copy.deepcopy(bilateral_union).double()
+    assert union.tied and len({id(net) for net in union.nets}) < len(union.nets)  # twins share modules and edges
+    results = run_both(union, union_inputs(union, T=6, B=4, dtype=torch.float64, seed=6), sequence_loss,
+                       torch.float64)
+    assert_same(results, 1e-6)
 
 
 @needs_kernel
