@@ -142,6 +142,7 @@ def main() -> None:
     actor = runner.alg.actor
     union: BrainRNNUnion = actor.union
     core = union.core
+    core.use_fused = False  # the issue-25 options are variants of the pure-PyTorch tick (benchmarks/fused_tick.py: fused)
     num_envs, steps = runner.env.num_envs, runner.cfg["num_steps_per_env"]
     obs = runner.env.get_observations()
     print(f"default controller: {union.hidden_size} nodes in {len(union.nets)} networks, "

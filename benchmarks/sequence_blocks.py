@@ -69,6 +69,7 @@ def main() -> None:
     h0 = torch.zeros(B, core.n_nodes)
     copy = BrainRNNUnion.from_wiring(union.wiring())
     copy.load_state_dict(union.state_dict())
+    copy.core.use_fused = False  # the block layout is a choice of the pure-PyTorch pass; the fused tick has none
 
     def forward_backward():
         ys, _ = copy.forward_sequence(xs, h0)

@@ -87,15 +87,17 @@ def _cpu_features() -> str:
 
 def _build(compiler: str) -> Path:
     """The cached shared library, compiled if missing; raises RuntimeError with the compiler's first error."""
-    source = SOURCE.read_bytes()
-    errors = []
+    source, cpu = SOURCE.read_bytes(), _cpu_features().encode() + platform.machine().encode()
+    targets = []
     for flags in _FLAG_SETS:
-        digest = hashlib.sha256(b"\0".join([source, compiler.encode(), " ".join(flags).encode(),
-                                            _cpu_features().encode(), platform.machine().encode()])).hexdigest()
-        folder = cache_dir() / f"fused-{digest[:16]}"
-        target = folder / "libdecentral_fused.so"
+        digest = hashlib.sha256(b"\0".join([source, compiler.encode(), " ".join(flags).encode(), cpu])).hexdigest()
+        targets.append((flags, cache_dir() / f"fused-{digest[:16]}" / "libdecentral_fused.so"))
+    for _, target in targets:  # a build with any flag set, so that a set that fails here is not retried each time
         if target.exists():
             return target
+    errors = []
+    for flags, target in targets:
+        folder = target.parent
         folder.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(suffix=".so", dir=folder)
         os.close(fd)
