@@ -134,13 +134,18 @@ class EnvConfig:
     include_phase_in_obs: bool = False
     """Append the reference phase (sin, cos) to every agent's observation: a clock the actors share, so that they
     can follow the reference in time (imitation)."""
+    leg_phase_offset: float = 0.0
+    """A clock per leg (with `include_phase_in_obs`): leg 1's agents see the phase shifted by this fraction of a
+    cycle, in [0, 1). At 0.5 on the bilateral controller (`brain.bilateral`), leg 1 runs leg 0's program half a
+    cycle later: the legs alternate by construction once the policy uses its clock (`configs/leg_clock.yaml`)."""
     body: BodyConfig = field(default_factory=BodyConfig)
     """Body perturbations, off by default (see the `env.body.*` keys)."""
 
     def phase_inputs(self) -> list[str]:
         """The `include_phase_in_*` keys that are on: where the reference phase is fed to the networks (what has no
         leg-swap image and no place in a recorded reference)."""
-        return [key for key in ("include_phase_in_state", "include_phase_in_obs") if getattr(self, key)]
+        return [key for key in ("include_phase_in_state", "include_phase_in_obs", "leg_phase_offset")
+                if getattr(self, key)]
 
 
 @dataclass

@@ -138,6 +138,7 @@ _SEED_MAX = 2**32 - 1  # numpy's legacy seeding (np.random.seed) accepts [0, 2**
 # key -> (predicate, what is expected); NaN fails every predicate, so `.nan` is caught as well.
 RANGES: dict[str, tuple[typing.Callable[[float], bool], str]] = {
     "run.iterations": (lambda v: v >= 1, ">= 1"),
+    "env.leg_phase_offset": (lambda v: 0 <= v < 1, "a fraction of a cycle in [0, 1)"),
     "run.seed": (lambda v: 0 <= v <= _SEED_MAX, "in [0, 2**32 - 1]"),
     "run.eval_interval": (lambda v: v >= 0, ">= 0 (0: no evaluation during training)"),
     "run.eval_episodes": (lambda v: 1 <= v <= 1000, "in [1, 1000]"),
@@ -214,6 +215,9 @@ def check_ranges(config: Config, source: str) -> None:
         value = _value_at(config, key)
         if value > limit:
             raise UserError(f"`{key}` in {source} is {value:,}, above the limit of {limit:,}")
+    if config.env.leg_phase_offset and not config.env.include_phase_in_obs:
+        raise UserError(f"`env.leg_phase_offset` in {source} shifts leg 1's clock, but there is no clock: set "
+                        f"`env.include_phase_in_obs: true` too")
     first, last = config.run.eval_seed, config.run.eval_seed + config.run.eval_episodes - 1
     if first < STANDARD_SEED + RESERVED and last >= STANDARD_SEED:
         raise UserError(f"`run.eval_seed` in {source} gives the evaluation seeds {first:,}-{last:,}, which overlap the "

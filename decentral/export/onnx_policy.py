@@ -47,7 +47,10 @@ def observation_layout(spec, cycle_length: int) -> dict:
         "agent_entries": {agent: [int(i) for i in idx] for agent, idx in spec.obs_indices.items()},
         "state_entries": list(range(spec.state_dim)),
         "phase_in_obs": bool(spec.include_phase_in_obs), "phase_in_state": bool(spec.include_phase_in_state),
-        "phase_entries": {"24": "sin(2 pi phase)", "25": "cos(2 pi phase)"},
+        "phase_entries": {"24": "sin(2 pi phase)", "25": "cos(2 pi phase)",
+                          **({"26": "sin(2 pi (phase + leg_phase_offset))", "27": "cos(2 pi (phase + leg_phase_offset))"}
+                             if spec.leg_phase_offset else {})},
+        "leg_phase_offset": float(spec.leg_phase_offset),
         "phase": f"(step mod {int(cycle_length)}) / {int(cycle_length)}, step = steps since reset (0 at reset)",
         "cycle_length": int(cycle_length),
     }

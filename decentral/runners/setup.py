@@ -47,7 +47,7 @@ def walker_options(config: Config) -> WalkerOptions:
     body = BodyRanges.from_mapping(dataclasses.asdict(env.body))
     return WalkerOptions(hardcore=env.hardcore, max_cycles=env.max_cycles, neighbourhood_k=env.neighbourhood_k,
                          lidar=env.lidar, include_phase_in_state=env.include_phase_in_state,
-                         include_phase_in_obs=env.include_phase_in_obs,
+                         include_phase_in_obs=env.include_phase_in_obs, leg_phase_offset=env.leg_phase_offset,
                          body=None if body.is_native else body)
 
 

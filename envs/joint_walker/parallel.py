@@ -64,6 +64,8 @@ class JointWalkerParallelEnv(ParallelEnv):
             ``.npz`` path); None = the default gait.
         include_phase_in_state: append the reference phase (sin, cos) to ``state()``.
         include_phase_in_obs: append it to every agent's observation too (a clock the actors share).
+        leg_phase_offset: a clock per leg: leg 1's agents see the phase shifted by this fraction of a cycle
+            (`JointWalkerSpec`).
         body: ranges the body is drawn from at every reset (`envs.joint_walker.body.BodyRanges`, or a mapping of
             config keys); None or native ranges: the native walker, unchanged.
         render_mode: None, ``"human"`` (a pygame window, drawn at every reset and step and paced at
@@ -84,6 +86,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         reference: ReferenceGait | str | os.PathLike | None = None,
         include_phase_in_state: bool = False,
         include_phase_in_obs: bool = False,
+        leg_phase_offset: float = 0.0,
         body: BodyRanges | Mapping | None = None,
         render_mode: str | None = None,
     ):
@@ -91,7 +94,8 @@ class JointWalkerParallelEnv(ParallelEnv):
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         if int(max_cycles) < 1:
             raise ValueError(f"max_cycles must be >= 1, got {max_cycles}")
-        self.spec = JointWalkerSpec(neighbourhood_k, lidar, include_phase_in_state, include_phase_in_obs)
+        self.spec = JointWalkerSpec(neighbourhood_k, lidar, include_phase_in_state, include_phase_in_obs,
+                                    leg_phase_offset)
         self.hardcore = bool(hardcore)
         self.max_cycles = int(max_cycles)  # public: pettingzoo's parallel_api_test sets it
         self.render_mode = render_mode

@@ -120,12 +120,18 @@ class JointWalkerSpec:
         include_phase_in_obs: append the same two entries to every agent's observation: a clock that the
             decentral actors share (a rhythm command from outside the leg circuits, as a descending drive),
             so that a policy can follow a reference gait in time, as DeepMimic-style imitation does.
+        leg_phase_offset: a clock per leg (with ``include_phase_in_obs``): leg 1's agents see the phase shifted by
+            this fraction of a cycle, ``sin, cos(2 pi (phase + offset))``, leg 0's the phase itself. At 0.5 on the
+            bilateral controller (one hip and one knee network for both legs) leg 1 runs leg 0's program half a
+            cycle later, so the legs alternate by construction once the policy uses its clock; a leg swap is then
+            a half-cycle shift of time (`tests/test_leg_clock.py`).
     """
 
     neighbourhood_k: int = 1
     lidar: bool = False
     include_phase_in_state: bool = False
     include_phase_in_obs: bool = False
+    leg_phase_offset: float = 0.0
     agents: tuple[str, ...] = field(default=AGENTS, init=False)
     obs_indices: dict[str, np.ndarray] = field(init=False, repr=False, compare=False)
     action_index: dict[str, int] = field(init=False, repr=False, compare=False)
@@ -138,16 +144,26 @@ class JointWalkerSpec:
             raise TypeError(f"neighbourhood_k must be an int, got {self.neighbourhood_k!r}")
         if self.neighbourhood_k < 0:
             raise ValueError(f"neighbourhood_k must be >= 0, got {self.neighbourhood_k}")
+        offset = float(self.leg_phase_offset)
+        if not 0.0 <= offset < 1.0:
+            raise ValueError(f"leg_phase_offset must be in [0, 1), got {self.leg_phase_offset}")
+        if offset and not self.include_phase_in_obs:
+            raise ValueError("leg_phase_offset shifts the clock of include_phase_in_obs, which is off")
+        object.__setattr__(self, "leg_phase_offset", offset)
         obs_indices = {a: _agent_obs_indices(a, int(self.neighbourhood_k), bool(self.lidar)) for a in AGENTS}
-        if self.include_phase_in_obs:  # entries 24, 25 of the gym observation with the phase features appended
-            obs_indices = {a: np.concatenate([idx, [GYM_OBS_DIM, GYM_OBS_DIM + 1]]) for a, idx in obs_indices.items()}
+        if self.include_phase_in_obs:
+            # Entries 24, 25 of the gym observation with the phase features appended (sin, cos); with a clock per
+            # leg, 26, 27 are leg 1's (the phase shifted by leg_phase_offset).
+            clock = {0: [GYM_OBS_DIM, GYM_OBS_DIM + 1],
+                     1: [GYM_OBS_DIM + 2, GYM_OBS_DIM + 3] if offset else [GYM_OBS_DIM, GYM_OBS_DIM + 1]}
+            obs_indices = {a: np.concatenate([idx, clock[int(a[-1])]]) for a, idx in obs_indices.items()}
         for idx in obs_indices.values():
             idx.setflags(write=False)  # shared by every env built on this spec
         # frozen dataclass: derived fields are set once, here.
         object.__setattr__(self, "obs_indices", obs_indices)
         object.__setattr__(self, "action_index", {a: i for i, a in enumerate(AGENTS)})
-        low = np.concatenate([GYM_OBS_LOW, -np.ones(2, np.float32)])  # bounds of the entries indexed above
-        high = np.concatenate([GYM_OBS_HIGH, np.ones(2, np.float32)])
+        low = np.concatenate([GYM_OBS_LOW, -np.ones(4, np.float32)])  # bounds of the entries indexed above
+        high = np.concatenate([GYM_OBS_HIGH, np.ones(4, np.float32)])
         object.__setattr__(
             self,
             "_obs_spaces",
@@ -186,7 +202,10 @@ class JointWalkerSpec:
         if self.include_phase_in_obs:
             if phase is None:
                 raise ValueError("split_observation needs the reference phase: the spec has include_phase_in_obs")
-            obs = np.concatenate([obs, _phase_features(phase, obs.ndim)], axis=-1)
+            clocks = [_phase_features(phase, obs.ndim)]
+            if self.leg_phase_offset:  # leg 1's clock
+                clocks.append(_phase_features(np.asarray(phase, dtype=np.float64) + self.leg_phase_offset, obs.ndim))
+            obs = np.concatenate([obs, *clocks], axis=-1)
         if obs.ndim == 1:
             return {a: obs[idx] for a, idx in self.obs_indices.items()}
         # take() is about twice as fast as fancy indexing on (N, 24) batches.
@@ -220,12 +239,15 @@ class WalkerOptions:
     lidar: bool = False
     include_phase_in_state: bool = False
     include_phase_in_obs: bool = False
+    leg_phase_offset: float = 0.0
     body: object = None  # envs.joint_walker.body.BodyRanges, or None: the native walker
 
     def spec(self) -> JointWalkerSpec:
-        return JointWalkerSpec(self.neighbourhood_k, self.lidar, self.include_phase_in_state, self.include_phase_in_obs)
+        return JointWalkerSpec(self.neighbourhood_k, self.lidar, self.include_phase_in_state, self.include_phase_in_obs,
+                               self.leg_phase_offset)
 
     def as_kwargs(self) -> dict:
         return {"hardcore": self.hardcore, "max_cycles": self.max_cycles, "neighbourhood_k": self.neighbourhood_k,
                 "lidar": self.lidar, "include_phase_in_state": self.include_phase_in_state,
-                "include_phase_in_obs": self.include_phase_in_obs, "body": self.body}
+                "include_phase_in_obs": self.include_phase_in_obs, "leg_phase_offset": self.leg_phase_offset,
+                "body": self.body}

@@ -222,6 +222,7 @@ class JointWalkerVecEnv:
         reference: as for ``parallel_env``.
         include_phase_in_state: as for ``parallel_env``.
         include_phase_in_obs: as for ``parallel_env``.
+        leg_phase_offset: as for ``parallel_env``.
         body: as for ``parallel_env``: env ``j``'s bodies are the ones ``parallel_env(body=...)`` draws after
             ``reset(seed=seed + j)`` and the resets that follow.
 
@@ -259,6 +260,7 @@ class JointWalkerVecEnv:
         reference: ReferenceGait | str | os.PathLike | None = None,
         include_phase_in_state: bool = False,
         include_phase_in_obs: bool = False,
+        leg_phase_offset: float = 0.0,
         body: BodyRanges | Mapping | None = None,
         start_method: str | None = None,
     ):
@@ -270,7 +272,8 @@ class JointWalkerVecEnv:
             raise ValueError(f"max_cycles must be >= 1, got {max_cycles}")
         self.num_envs = int(num_envs)
         self.seed = seed
-        self.spec = JointWalkerSpec(neighbourhood_k, lidar, include_phase_in_state, include_phase_in_obs)
+        self.spec = JointWalkerSpec(neighbourhood_k, lidar, include_phase_in_state, include_phase_in_obs,
+                                    leg_phase_offset)
         self.agents = AGENTS
         self._max_cycles = int(max_cycles)
         self.reference = resolve_reference(reference)
