@@ -11,7 +11,7 @@ import argparse
 import sys
 
 from decentral import __version__
-from decentral.errors import UserError
+from decentral.errors import run_main
 
 COMMAND_MODULES = ("train", "evaluate", "inspect", "robustness", "ablate", "connectome", "reference", "bench")
 
@@ -42,16 +42,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 0
-    try:
-        return int(args.func(args) or 0)
-    except UserError as error:
-        if args.debug:
-            raise
-        print(f"decentral {args.command}: error: {error}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"decentral {args.command}: interrupted", file=sys.stderr)
-        return 130
+    # The one-line error path every entry point shares (decentral.errors.run_main).
+    return run_main(f"decentral {args.command}", lambda _: int(args.func(args) or 0), ["--debug"] if args.debug else [])
 
 
 if __name__ == "__main__":
