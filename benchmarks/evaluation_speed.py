@@ -7,7 +7,7 @@ figure is its median over rounds (robust to a round where another process took t
 bounded by the physics: every walker is stepped in Python, one after the other, until the longest episode ends.
 Goal (issue 34): >= 5x for 100 episodes of the default controller.
 
-    python benchmarks/evaluation_speed.py [--pretrained default | --run RUN_DIR] [--episodes 100] [--rounds 1]
+    python benchmarks/evaluation_speed.py [--pretrained default | --run RUN_DIR] [--episodes 100] [--rounds 1] [--workers 1 2]
 """
 
 from __future__ import annotations
@@ -30,6 +30,8 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--rounds", type=int, default=1)
     parser.add_argument("--seed", type=int, default=7_000_000)
+    parser.add_argument("--workers", type=int, nargs="+", default=[1],
+                        help="physics processes of the batched path (each timed; e.g. --workers 1 2)")
     args = parser.parse_args(argv)
     if not 1 <= args.episodes <= 10_000 or not 1 <= args.rounds <= 100:
         raise UserError(f"--episodes must be in [1, 10000] and --rounds in [1, 100], got {args.episodes}, "
@@ -43,12 +45,15 @@ def main(argv: list[str] | None = None) -> dict:
     torch.set_num_threads(1)  # as training and evaluation run (run.torch_threads)
     policy = load_trained_policy(args.run or pretrained_run_dir(args.pretrained))
     seeds = [args.seed + i for i in range(args.episodes)]
-    times = {"one at a time": [], "batched": []}
+    if any(not 1 <= w <= 64 for w in args.workers):
+        raise UserError(f"--workers must be in [1, 64], got {args.workers}")
+    times = {"one at a time": [], **{f"batched, {w} worker(s)": [] for w in args.workers}}
     steps = 0
     for _ in range(args.rounds):
-        start = time.perf_counter()
-        batched = run_episodes(policy, seeds)
-        times["batched"].append(time.perf_counter() - start)
+        for workers in args.workers:
+            start = time.perf_counter()
+            batched = run_episodes(policy, seeds, workers=workers)
+            times[f"batched, {workers} worker(s)"].append(time.perf_counter() - start)
         start = time.perf_counter()
         for seed in seeds:
             run_episode(policy, seed)
@@ -58,11 +63,10 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"{args.episodes} episodes ({steps:,} env steps) of {args.run or 'pretrained ' + args.pretrained}, "
           f"median of {args.rounds} round(s):")
     for name, seconds in result.items():
-        print(f"  {name:>14}: {seconds:7.1f} s  {args.episodes / seconds:6.2f} episodes/s  "
-              f"{steps / seconds:8.0f} env steps/s")
-    ratio = result["one at a time"] / result["batched"]
-    print(f"  batched / one at a time: {ratio:.2f}x (goal >= 5x)")
-    return {**result, "ratio": ratio, "episodes": args.episodes, "env_steps": steps}
+        print(f"  {name:>22}: {seconds:7.1f} s  {args.episodes / seconds:6.2f} episodes/s  "
+              f"{steps / seconds:8.0f} env steps/s  {result['one at a time'] / seconds:5.2f}x")
+    print("  (x: speed-up over one at a time; goal >= 5x)")
+    return {**result, "episodes": args.episodes, "env_steps": steps}
 
 
 if __name__ == "__main__":  # a user error: one line and exit 2, as under `decentral bench`

@@ -105,3 +105,14 @@ def test_a_random_initial_state_is_drawn_from_the_episode_seed():
         np.testing.assert_array_equal(a.actions, b.actions)
     assert not np.array_equal(first[0].actions[0], first[1].actions[0])  # a state of its own per episode
     _assert_same_episodes(policy)
+
+
+def test_physics_in_worker_processes_gives_the_same_episodes():
+    policy = _shipped(max_cycles=150)
+    bodies = [Body(), Body(friction=0.5, obs_noise=0.02), Body(length=(0.9, 0.9, 1.0, 1.0))]
+    local = run_episodes(policy, SEEDS, bodies=bodies)
+    remote = run_episodes(policy, SEEDS, bodies=bodies, workers=2)
+    for a, b in zip(local, remote):
+        assert (a.length, a.fell, a.body, a.native_return) == (b.length, b.fell, b.body, b.native_return)
+        for name in FIELDS:
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)

@@ -45,6 +45,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--seed", type=int, default=STANDARD_SEED,
                         help=f"seed of the first episode; episode i uses seed+i (default {STANDARD_SEED:,}, the "
                              "held-out block of the standard evaluation)")
+    parser.add_argument("--workers", type=int, default=1,
+                        help="processes stepping the walkers' physics (default 1; 2 on two idle cores is faster: "
+                             "the physics bounds a batched evaluation)")
     add_checkpoint_option(parser)
     parser.add_argument("--out", type=Path, default=None, metavar="DIR",
                         help="folder for the summary and figures (default: RUN_DIR/eval)")
@@ -93,6 +96,8 @@ def run(args: argparse.Namespace) -> int:
     from decentral.commands.common import check_episode_options, lock_if_inside
 
     check_episode_options(args.episodes, args.seed)
+    if not 1 <= args.workers <= 64:
+        raise UserError(f"--workers must be in [1, 64], got {args.workers}")
     if args.render and args.video:
         raise UserError("--render shows the episodes in a window and --video records a GIF: use one at a time")
     from decentral.evaluation.policy import load_trained_policy
@@ -128,7 +133,7 @@ def _evaluate(args: argparse.Namespace, policy, out: Path) -> int:
     if args.render:  # live, one after the other in a window
         episodes = [run_episode(policy, seed=seed, live=True) for seed in seeds]
     else:
-        episodes = run_episodes(policy, seeds)
+        episodes = run_episodes(policy, seeds, workers=args.workers)
         if args.video:  # the same first episode again, one at a time, for its frames
             episodes[0] = run_episode(policy, seed=seeds[0], record_frames=True)
     summary = summarise(episodes)

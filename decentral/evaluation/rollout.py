@@ -97,22 +97,25 @@ EPISODE_BATCH = 100
 
 
 def run_episodes(policy: TrainedPolicy, seeds: list[int], bodies: list[Body] | None = None,
-                 batch: int = EPISODE_BATCH) -> list[EpisodeTrace]:
+                 batch: int = EPISODE_BATCH, workers: int = 1) -> list[EpisodeTrace]:
     """Deterministic episodes on `seeds` (episode i on terrain seed `seeds[i]`), `batch` at a time: the same
     episodes as `run_episode(policy, seed)` for each seed, with one batched actor step per tick.
 
-    `bodies`: episode i's body (`Body()`: the native walker) instead of one drawn from the run's `env.body`."""
+    `bodies`: episode i's body (`Body()`: the native walker) instead of one drawn from the run's `env.body`.
+    `workers`: processes stepping the physics (`JointWalkerVecEnv`; 1 = in this process), for idle cores: the
+    physics, one walker after another, is what bounds a batched evaluation."""
     seeds = [int(s) for s in seeds]
     if bodies is not None and len(bodies) != len(seeds):
         raise ValueError(f"run_episodes got {len(bodies)} bodies for {len(seeds)} seeds")
     episodes: list[EpisodeTrace] = []
     for start in range(0, len(seeds), batch):
         chunk = None if bodies is None else bodies[start:start + batch]
-        episodes += _run_batch(policy, seeds[start:start + batch], chunk)
+        episodes += _run_batch(policy, seeds[start:start + batch], chunk, workers)
     return episodes
 
 
-def _run_batch(policy: TrainedPolicy, seeds: list[int], bodies: list[Body] | None) -> list[EpisodeTrace]:
+def _run_batch(policy: TrainedPolicy, seeds: list[int], bodies: list[Body] | None,
+               workers: int = 1) -> list[EpisodeTrace]:
     options = walker_options(policy.config)
     ranges = options.body
     given = None
@@ -124,18 +127,18 @@ def _run_batch(policy: TrainedPolicy, seeds: list[int], bodies: list[Body] | Non
         ranges = None if perturbed is None else BodyRanges.fixed(perturbed)
         given = None if perturbed is None else [body or Body() for body in given]
     n = len(seeds)
-    env = JointWalkerVecEnv(n, **{**options.as_kwargs(), "body": ranges}, reference=load_reference(policy.config))
-    walkers = env._local.envs  # in-process walkers (workers=1): the bodies drawn at reset
+    env = JointWalkerVecEnv(n, workers=max(1, min(int(workers), n)), **{**options.as_kwargs(), "body": ranges},
+                            reference=load_reference(policy.config))
     try:
         obs, state = env.reset(seeds, given)
         reported = [None] * n
-        if ranges is not None:
-            reported = [w.body.as_dict() if bodies is None or not bodies[j].is_native else None
-                        for j, w in enumerate(walkers)]
+        if ranges is not None:  # the bodies the episodes were given or drew
+            reported = [body if bodies is None or not bodies[j].is_native else None
+                        for j, body in enumerate(env.reset_bodies)]
         policy.reset(seeds)
         rows = {name: [] for name in ("angles", "speeds", "contacts", "velocity", "actions", "hull_x", "pose",
                                       "joint_velocity", "native")}
-        start_x = np.array([w.hull.position.x for w in walkers])
+        start_x = env.reset_hull_x
         length = np.zeros(n, dtype=np.int64)
         fell = np.zeros(n, dtype=bool)
         running = np.ones(n, dtype=bool)

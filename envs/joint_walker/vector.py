@@ -51,9 +51,10 @@ class WalkerBatch:
         self._last_seen = self._last  # the walkers that `step(active=...)` leaves where they are
 
     def reset(self, seeds: Sequence[int | None], bodies: Sequence[Body | None] | None = None
-              ) -> tuple[np.ndarray, np.ndarray]:
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list | None]:
         """Reset every walker (walker j with `seeds[j]` and, with body ranges, `bodies[j]` instead of a drawn
-        body); returns the clean observations and what the networks see of them (`body.seen`)."""
+        body); returns the clean observations, what the networks see of them (`body.seen`), the hulls' x and,
+        with body ranges, each walker's body (`Body.as_dict`; else None)."""
         obs = np.empty((self.n, GYM_OBS_DIM), dtype=np.float32)
         shown = obs if not self.perturbed else np.empty_like(obs)
         for j, (env, seed) in enumerate(zip(self.envs, seeds)):
@@ -64,7 +65,8 @@ class WalkerBatch:
         self.steps[:] = 0
         self.returns[:] = 0.0
         self._last, self._last_seen = obs, shown
-        return obs, shown
+        hull_x = np.array([env.hull.position.x for env in self.envs], dtype=np.float64)
+        return obs, shown, hull_x, [env.body.as_dict() for env in self.envs] if self.perturbed else None
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
         """Step every walker (or those where `active`, (n,) bools, is True: the others stay where they are, with
@@ -157,7 +159,8 @@ def _worker(conn, n: int, hardcore: bool, max_cycles: int, body: BodyRanges | No
         while True:
             cmd, payload = conn.recv()
             if cmd == "step":
-                conn.send(batch.step(payload))
+                actions, active = payload if isinstance(payload, tuple) else (payload, None)
+                conn.send(batch.step(actions, active))
             elif cmd == "reset":
                 seeds, bodies = zip(*payload)
                 conn.send(batch.reset(seeds, None if all(b is None for b in bodies) else bodies))
@@ -347,11 +350,16 @@ class JointWalkerVecEnv:
                 raise ValueError("reset(bodies=...) needs an env made with body ranges (body=BodyRanges(...))")
         self._seeded = True
         if self._local is not None:
-            obs, shown = self._local.reset(seeds, bodies)
+            obs, shown, hull_x, drawn = self._local.reset(seeds, bodies)
         else:
             pairs = list(zip(seeds, bodies if bodies is not None else [None] * self.num_envs))
             replies = self._on_workers("reset", pairs)
-            obs, shown = (np.concatenate(part) for part in zip(*replies))
+            obs, shown, hull_x = (np.concatenate(part) for part in list(zip(*replies))[:3])
+            drawn = None if replies[0][3] is None else [body for reply in replies for body in reply[3]]
+        self.reset_hull_x = hull_x
+        """The hulls' x at the last reset (an evaluation's distance starts there)."""
+        self.reset_bodies = drawn
+        """With body ranges, each env's body at the last reset (`Body.as_dict`); else None."""
         self._steps[:] = 0
         self._obs = obs
         self._gait.reset(obs)
@@ -362,19 +370,18 @@ class JointWalkerVecEnv:
     def step(self, actions: np.ndarray, active: np.ndarray | None = None):
         """Apply ``actions`` ``(num_envs, 4)`` (columns in AGENTS order, i.e. spec.action_index).
 
-        ``active`` ((num_envs,) bools, in-process physics only): step only these envs; the others stay where they
-        are (reward 0, no step counted), e.g. an evaluation's finished episodes."""
+        ``active`` ((num_envs,) bools): step only these envs; the others stay where they are (reward 0, no step
+        counted), e.g. an evaluation's finished episodes."""
         if self._needs_reset:
             raise RuntimeError("call reset() before step()")
         actions = np.asarray(actions, dtype=np.float32)
         if actions.shape != (self.num_envs, len(AGENTS)):
             raise ValueError(f"actions must have shape ({self.num_envs}, {len(AGENTS)}), got {actions.shape}")
-        if active is not None and self._local is None:
-            raise ValueError("step(active=...) needs in-process physics (workers=1)")
         if self._local is not None:
             out = self._local.step(actions, active)
         else:
-            replies = self._on_workers("step", actions)
+            replies = self._on_workers("step", actions) if active is None else \
+                self._on_workers("step", actions, np.asarray(active, dtype=bool))
             bodies = [reply[-1] for reply in replies]
             out = (*(np.concatenate(field) for field in zip(*(reply[:-1] for reply in replies))),
                    None if all(b is None for b in bodies) else
@@ -432,11 +439,13 @@ class JointWalkerVecEnv:
             infos["episode_body"] = ep_body
         return obs, state, rewards, terminated, truncated, infos
 
-    def _on_workers(self, command: str, rows) -> list:
-        """Send each worker its slice of `rows` (one row per env), then collect the replies in order."""
+    def _on_workers(self, command: str, *columns) -> list:
+        """Send each worker its slice of each of `columns` (one row per env; one column as is, several as a
+        tuple), then collect the replies in order."""
         start = 0
         for remote in self._remotes:
-            remote.send(command, rows[start : start + remote.n])
+            parts = tuple(column[start : start + remote.n] for column in columns)
+            remote.send(command, parts[0] if len(parts) == 1 else parts)
             start += remote.n
         return [remote.recv() for remote in self._remotes]
 
