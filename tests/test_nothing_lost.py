@@ -405,3 +405,24 @@ def test_resume_with_a_folder_at_config_yaml_is_one_line_before_training(tiny_ru
     result = run_cli("train", "--run-dir", run, "--resume", *TINY, "--set", "run.iterations=3")
     assert "is a folder" in one_line_error(result)
     assert _snapshot(run) == before
+
+
+# -- left from the earlier corpus ---------------------------------------------------------------------------
+
+def test_a_render_without_a_display_is_one_line(tmp_path):
+    from conftest import run_cli_subprocess
+
+    env = {"SDL_VIDEODRIVER": "x11", "DISPLAY": ""}
+    result = run_cli_subprocess("evaluate", "--pretrained", "default", "--episodes", "1", "--render", "--out",
+                                tmp_path / "eval", env=env, timeout=300)
+    assert "--render cannot open a window" in one_line_error(result)
+
+
+def test_a_foreign_metrics_csv_in_an_ablation_folder_is_one_line(tmp_path):
+    from decentral.ablation.aggregate import RunRef, load_curve
+    from decentral.errors import UserError
+
+    (tmp_path / "metrics.csv").write_text("a,b\n1,2\n")
+    with pytest.raises(UserError, match="is not a training run's metrics.csv"):
+        load_curve(RunRef("full", 0, tmp_path, 2))
+    assert (tmp_path / "metrics.csv").read_text() == "a,b\n1,2\n"  # left as it was

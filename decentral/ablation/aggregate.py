@@ -65,6 +65,10 @@ def load_curve(run: RunRef) -> pd.DataFrame:
         data = pd.read_csv(path)
     except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as error:
         raise UserError(f"{path} could not be read: {error}") from None
+    missing = [c for c in ("iteration", "env_steps", "mean_return") if c not in data.columns]
+    if missing:  # a file of another program copied in, or a run's metrics.csv overwritten
+        raise UserError(f"{path} is not a training run's metrics.csv (no column {', '.join(map(repr, missing))}); "
+                        f"restore the run's own file or remove the run folder")
     data = data[data["iteration"] < run.iterations]
     if len(data) < run.iterations:
         raise UserError(f"{path} has {len(data)} iterations, the budget needs {run.iterations}")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -121,6 +122,21 @@ def run(args: argparse.Namespace) -> int:
         return _evaluate(args, policy, out)
 
 
+def _live_episodes(policy, seeds: list[int]) -> list:
+    """The episodes shown in a window; a window that cannot open (no display for the SDL video driver asked for,
+    e.g. SDL_VIDEODRIVER=x11 without an X server) is a one-line error, before any file is written."""
+    import pygame
+
+    from decentral.evaluation.rollout import run_episode
+
+    try:
+        return [run_episode(policy, seed=seed, live=True) for seed in seeds]
+    except pygame.error as error:
+        driver = os.environ.get("SDL_VIDEODRIVER", "the default")
+        raise UserError(f"--render cannot open a window ({error}; SDL video driver {driver}): run where a "
+                        f"display is available, or use --video for a GIF") from None
+
+
 def _evaluate(args: argparse.Namespace, policy, out: Path) -> int:
     from decentral.evaluation import figures
     from decentral.evaluation.rollout import run_episode, run_episodes, summarise
@@ -131,7 +147,7 @@ def _evaluate(args: argparse.Namespace, policy, out: Path) -> int:
         print(f"decentral evaluate: note: {note}", file=sys.stderr)
     seeds = [args.seed + i for i in range(args.episodes)]
     if args.render:  # live, one after the other in a window
-        episodes = [run_episode(policy, seed=seed, live=True) for seed in seeds]
+        episodes = _live_episodes(policy, seeds)
     else:
         episodes = run_episodes(policy, seeds, workers=args.workers)
         if args.video:  # the same first episode again, one at a time, for its frames
