@@ -82,6 +82,7 @@ nav:
       - A changing body and lesions: results/changing-body.md
       - The shipped controller: results/shipped-controller.md
       - Coordination ablation: results/ablation-coordination.md
+      - Coordination, legs blind: results/coordination-local.md
       - Schedule ablation: results/ablation-schedule.md
       - Real wiring: results/real-wiring.md
       - Chunked BPTT: results/bptt.md
