@@ -10,7 +10,8 @@ from envs.joint_walker.gait_terms import (OFFSET_STEPS, STRIDE_SPEED, HipCrossin
                                           HipStrideTracker, at_limit, footfall, in_flight, joint_limits)
 from envs.joint_walker.spec import HULL_VX, JOINT_ANGLE, LEG_CONTACT
 
-GAIT = RewardWeights(native=1.0, limit=0.3, alternation=2.0, offset=0.5, stride=0.7, flight=0.4, footfall=0.6)
+GAIT = RewardWeights(native=1.0, limit=0.3, alternation=2.0, offset=0.5, stride=0.7, flight=0.4, footfall=0.6,
+                     hip_tracking=0.8)
 
 
 def hip_rows(differences):
@@ -144,12 +145,13 @@ def test_both_env_paths_give_the_same_gait_rewards():
     stride = np.array([[info["hip_0"]["reward_stride"] for info in step] for step in infos])
     flight = np.array([[info["hip_0"]["reward_flight"] for info in step] for step in infos])
     footfalls = np.array([[info["hip_0"]["reward_footfall"] for info in step] for step in infos])
+    tracking = np.array([[info["hip_0"]["reward_hip_tracking"] for info in step] for step in infos])
     expected = native - 0.3 * limit + (2.0 * alternation - 0.5 * offset + 0.7 * stride - 0.4 * flight
-                                       + 0.6 * footfalls)[..., None]
+                                       + 0.6 * footfalls + 0.8 * tracking)[..., None]
     np.testing.assert_allclose(par, expected, rtol=1e-9, atol=1e-9)
     assert limit.sum() > 0 and alternation.sum() > 0  # random torques hit the limits and alternate sometimes
     assert (offset > 0).all() and stride.sum() > 0 and 0 < flight.sum() < flight.size
-    assert (footfalls != 0).any()
+    assert (footfalls != 0).any() and 0 < tracking.min() < tracking.max() <= 1
 
 
 def test_gait_terms_off_leave_the_rewards_as_they_were():
@@ -158,3 +160,21 @@ def test_gait_terms_off_leave_the_rewards_as_they_were():
     np.testing.assert_array_equal(par_off, native)
     assert "reward_at_limit" not in infos[0][0]["hip_0"]
     np.testing.assert_array_equal(vec_off, native.astype(np.float32))
+
+
+def test_hip_tracking_pays_the_reference_hip_difference_with_a_narrow_kernel():
+    from envs.joint_walker.gait_terms import HIP_TRACKING_WIDTH, hip_tracking
+    from envs.joint_walker.spec import JOINT_ANGLE
+
+    obs = np.zeros((4, 24))
+    obs[:, JOINT_ANGLE[0]] = [0.3, 0.45, 1.0, -0.3]
+    obs[:, JOINT_ANGLE[2]] = [-0.3, -0.3, 0.3, 0.3]  # hip differences 0.6, 0.75, 0.7, -0.6
+    reward = hip_tracking(obs, np.full(4, 0.6))
+    np.testing.assert_allclose(reward[:2], [1.0, np.exp(-1.0)])  # on the reference; one width off
+    assert HIP_TRACKING_WIDTH == pytest.approx(0.15)
+    assert reward[2] == pytest.approx(np.exp(-(0.1 / 0.15) ** 2)) and reward[3] < 1e-20  # the mirror image earns 0
+    # A front leg 0.7 rad ahead of an alternating reference (d_ref ~ 0) earns nothing, where eq. 1's pose term
+    # still paid exp(2 cos 0.7 - 2) = 0.63 per hip.
+    ahead = np.zeros((1, 24))
+    ahead[0, JOINT_ANGLE[0]] = 0.7
+    assert hip_tracking(ahead, np.zeros(1))[0] < 1e-9

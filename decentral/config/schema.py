@@ -184,6 +184,10 @@ class RewardConfig:
     (leg 0 in the first half of each cycle, leg 1 in the second): sin(2 pi phase) x (contact_0 - contact_1) x the
     hull's forward speed as a fraction of 0.3 (capped at 1). Pair it with `env.include_phase_in_obs: true`, so
     that the agents see the clock."""
+    hip_tracking: float = 0.0
+    """Gait term: shared reward per step for tracking the reference gait's hip_0 - hip_1 at the step's phase with a
+    narrow kernel, exp(-((d - d_ref) / 0.15 rad)^2): a front leg that stays 0.7 rad ahead earns nothing of it, where
+    eq. 1's pose term still pays 0.63."""
 
 
 @dataclass

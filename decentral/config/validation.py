@@ -165,6 +165,7 @@ RANGES: dict[str, tuple[typing.Callable[[float], bool], str]] = {
     "reward.stride": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a reward weight)"),
     "reward.flight": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a penalty weight)"),
     "reward.footfall": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a reward weight)"),
+    "reward.hip_tracking": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a reward weight)"),
     "ppo.mirror_loss_coef": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
 }
 

@@ -6,7 +6,7 @@ ground, and a shared reward for feet that take turns on the ground in time with 
 Every walker this project trained on the native reward limps: one hip sits at its joint limit for the whole
 episode and the other leg does the stepping, so the legs never pass each other (the limping leg may still tap
 the ground, so alternating touch-downs would not tell the limp from a walk). These terms price exactly
-that (`RewardWeights.limit`, `.alternation`, `.offset`, `.stride`, `.flight` and `.footfall`)::
+that (`RewardWeights.limit`, `.alternation`, `.offset`, `.stride`, `.flight`, `.footfall` and `.hip_tracking`)::
 
     r_i += - w_limit * 1[joint j(i) within LIMIT_MARGIN of a limit]       (per agent: its own joint)
          + w_alternation * 1[the hips passed each other at this step]    (shared)
@@ -14,6 +14,7 @@ that (`RewardWeights.limit`, `.alternation`, `.offset`, `.stride`, `.flight` and
          + w_stride * min(lead_0, lead_1) * clip(v_x / STRIDE_SPEED, 0, 1)   (shared)
          - w_flight * 1[neither lower leg touches the ground]            (shared)
          + w_footfall * sin(2 pi phase) * (c_0 - c_1) * clip(v_x / STRIDE_SPEED, 0, 1)   (shared)
+         + w_hip_tracking * exp(-((hip_0 - hip_1 - d_ref(phase)) / HIP_TRACKING_WIDTH)^2)   (shared)
 
 The limit penalty unpins the hips, but the walkers it trained then swing both hips around a forward and a
 backward mean, the front leg always in front, and a crossing bonus is too rare an event to move them out of
@@ -42,11 +43,18 @@ contact, 1 or 0): up to 1 with the right foot alone on the ground, as much lost 
 or neither, and 0 near the half-cycle switches, where the sine crosses zero. The forward-speed factor of the
 stride term keeps it from paying for stepping in place (`footfall`).
 
+The pose term of eq. 1 is flat: a hip 0.7 rad off the reference still earns exp(2 cos 0.7 - 2) = 0.63 of it, and
+the walkers that imitate the alternating reference kept a front leg 0.5-1.1 rad ahead (issue 36). The
+hip-tracking term rewards the one quantity that tells a walk from that skip, the hips' difference, with a narrow
+kernel: exp(-((d - d_ref) / HIP_TRACKING_WIDTH)^2), d = hip_0 - hip_1 and d_ref the reference gait's at the step's
+phase (0.37 at 0.15 rad off, 0.0 at 0.7 rad; `hip_tracking`, which needs the reference: `GaitSignals(n,
+reference)`).
+
 The hips pass each other when hip_0 - hip_1 goes from below -CROSSING_BAND to above +CROSSING_BAND or back (the
 band keeps a jitter around equal angles from earning anything); `HipCrossingTracker` remembers each
 environment's last side and starts each episode from its first observation.
 
-Both env paths compute the six signals through one `GaitSignals` (a batch of environments; the single-env path
+Both env paths compute the seven signals through one `GaitSignals` (a batch of environments; the single-env path
 is a batch of one), and `rewards.gait_rewards` weighs them.
 """
 
@@ -99,6 +107,8 @@ OFFSET_STEPS = 50  # steps (1 s at the walker's 50 Hz)
 # walker that covers the course (~84 units) in about two thirds of the 1,600-step limit; the walkers of this
 # project that return ~310 go at ~0.65.
 STRIDE_SPEED = 0.3
+#: Width (rad) of the hip-tracking kernel: issue 36 asks for 0.1-0.2 rad, narrow against eq. 1's flat pose term.
+HIP_TRACKING_WIDTH = 0.15
 
 
 def hip_difference(obs: np.ndarray) -> np.ndarray:
@@ -122,6 +132,13 @@ def footfall(obs: np.ndarray, phase: np.ndarray) -> np.ndarray:
     contact = (obs[:, LEG_CONTACT[0]] > 0.5).astype(np.float64) - (obs[:, LEG_CONTACT[1]] > 0.5)
     pace = np.clip(obs[:, HULL_VX] / STRIDE_SPEED, 0.0, 1.0)
     return np.sin(2.0 * np.pi * np.asarray(phase, dtype=np.float64)) * contact * pace
+
+
+def hip_tracking(obs: np.ndarray, reference_difference: np.ndarray) -> np.ndarray:
+    """Per environment: exp(-((hip_0 - hip_1 - d_ref) / HIP_TRACKING_WIDTH)^2), `reference_difference` the
+    reference gait's hip_0 - hip_1 at each env's phase (module docstring)."""
+    error = (hip_difference(obs) - np.asarray(reference_difference, dtype=np.float64)) / HIP_TRACKING_WIDTH
+    return np.exp(-error * error)
 
 
 def in_flight(obs: np.ndarray) -> np.ndarray:
@@ -198,9 +215,12 @@ class GaitSignals:
     and in flight, read off the observation, and the trackers of the crossings, the offset and the stride, which
     restart with each episode."""
 
-    def __init__(self, num_envs: int) -> None:
+    def __init__(self, num_envs: int, reference=None) -> None:
         self._trackers = {"alternation": HipCrossingTracker(num_envs), "offset": HipOffsetTracker(num_envs),
                           "stride": HipStrideTracker(num_envs)}
+        # The reference gait's hip_0 - hip_1 per phase index, for hip_tracking (None: no reference, no signal).
+        self._reference_difference = None if reference is None else (
+            reference.joint_angles[:, 0].astype(np.float64) - reference.joint_angles[:, 2])
 
     def reset(self, obs: np.ndarray, envs: np.ndarray | None = None) -> None:
         """Start new episodes from their first observations (all envs, or those where `envs` is True)."""
@@ -209,10 +229,14 @@ class GaitSignals:
 
     def step(self, obs: np.ndarray, phase: np.ndarray) -> dict[str, np.ndarray]:
         """The signals after the step to observation `obs` (one row per env) at reference phase `phase` ``(n,)``:
-        ``at_limit`` ``(n, 4)`` per joint, ``alternation``, ``offset``, ``stride``, ``flight`` and ``footfall``
-        ``(n,)`` shared (the module docstring's terms)."""
+        ``at_limit`` ``(n, 4)`` per joint, ``alternation``, ``offset``, ``stride``, ``flight``, ``footfall`` and (with
+        a reference) ``hip_tracking`` ``(n,)`` shared (the module docstring's terms)."""
         signals = {"at_limit": at_limit(np.asarray(obs)[:, JOINT_ANGLE])}
         signals.update((name, tracker.step(obs)) for name, tracker in self._trackers.items())
         signals["flight"] = in_flight(obs)
         signals["footfall"] = footfall(obs, phase)
+        if self._reference_difference is not None:
+            cycle = len(self._reference_difference)
+            index = np.rint(np.asarray(phase, dtype=np.float64) * cycle).astype(np.int64) % cycle  # phase = p / T
+            signals["hip_tracking"] = hip_tracking(obs, self._reference_difference[index])
         return signals

@@ -115,7 +115,7 @@ class JointWalkerParallelEnv(ParallelEnv):
         self._obs = np.zeros(24, dtype=np.float32)  # the clean gym observation: rewards, gait terms, traces
         self._seen = self._obs  # the same with the body's observation noise: what the actors and the critic get
         self._steps = 0
-        self._gait = gait_terms.GaitSignals(1)
+        self._gait = gait_terms.GaitSignals(1, self.reference)
         self.state_space = self.spec.state_space
         self._display_checked = False
 

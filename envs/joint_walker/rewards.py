@@ -6,7 +6,7 @@ For agent ``i`` (its own joint ``j(i)``), at every step::
         + w_goal * r_G
         + w_imitation * (w_pose * r_P,i + w_velocity * r_V,i)
         - w_limit * L_i + w_alternation * A - w_offset * O + w_stride * S - w_flight * F
-        + w_footfall * C                              (gait terms, off by default)
+        + w_footfall * C + w_hip_tracking * H         (gait terms, off by default)
 
     r_native = BipedalWalker's own reward (shared, undivided: with w_native = 1
                every agent's return equals the single-agent gym return)
@@ -66,6 +66,7 @@ class RewardWeights:
     stride: float = 0.0
     flight: float = 0.0
     footfall: float = 0.0
+    hip_tracking: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -130,7 +131,7 @@ class WeightTable:
     """Per-agent weights as arrays in AGENTS order, pre-multiplied for the hot path."""
 
     __slots__ = ("native", "goal", "pose", "velocity", "limit", "alternation", "offset", "stride", "flight", "footfall",
-                 "gait",
+                 "hip_tracking", "gait",
                  "weights", "rows")
 
     def __init__(self, weights: Mapping[str, RewardWeights]):
@@ -147,8 +148,9 @@ class WeightTable:
         self.stride = np.array([x.stride for x in w])
         self.flight = np.array([x.flight for x in w])
         self.footfall = np.array([x.footfall for x in w])
+        self.hip_tracking = np.array([x.hip_tracking for x in w])
         self.gait = bool(self.limit.any() or self.alternation.any() or self.offset.any() or self.stride.any()
-                         or self.flight.any() or self.footfall.any())
+                         or self.flight.any() or self.footfall.any() or self.hip_tracking.any())
         """Whether any gait term is on (off: the rewards are computed exactly as without them)."""
         # The same numbers as Python floats, one (native, goal, pose, velocity) row per agent,
         # for the single-environment path.
@@ -190,7 +192,7 @@ def combine(
 
 def gait_rewards(table: WeightTable, signals: Mapping[str, np.ndarray]) -> np.ndarray:
     """The gait terms ``(n, 4)``: ``-w_limit * L_i + w_alternation * A - w_offset * O + w_stride * S - w_flight
-    * F + w_footfall * C`` from the signals of :class:`envs.joint_walker.gait_terms.GaitSignals` (per-joint
+    * F + w_footfall * C + w_hip_tracking * H`` from the signals of :class:`envs.joint_walker.gait_terms.GaitSignals` (per-joint
     ``at_limit`` ``(n, 4)``, shared ``alternation``, ``offset``, ``stride``, ``flight`` and ``footfall``
     ``(n,)``)."""
     def shared(name: str) -> np.ndarray:
@@ -198,7 +200,7 @@ def gait_rewards(table: WeightTable, signals: Mapping[str, np.ndarray]) -> np.nd
 
     return (-table.limit * signals["at_limit"] + table.alternation * shared("alternation")
             - table.offset * shared("offset") + table.stride * shared("stride") - table.flight * shared("flight")
-            + table.footfall * shared("footfall"))
+            + table.footfall * shared("footfall") + table.hip_tracking * shared("hip_tracking"))
 
 
 _JOINT_ANGLE = tuple(JOINT_ANGLE.tolist())

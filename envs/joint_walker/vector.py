@@ -285,7 +285,7 @@ class JointWalkerVecEnv:
         self._weights = R.resolve_weights(reward_weights)
         self._table = R.WeightTable(self._weights)
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
-        self._gait = gait_terms.GaitSignals(self.num_envs)
+        self._gait = gait_terms.GaitSignals(self.num_envs, self.reference)
         self._needs_reset = True
         self._seeded = False
         self.body_ranges = resolve_body_ranges(body)
