@@ -178,7 +178,7 @@ def test_run_names_are_plain_folder_names(name, capsys):
 
 
 @pytest.mark.parametrize("override, expected", [
-    ("env.num_envs=100000000", "`env.num_envs` in configs/default.yaml is 100,000,000, above the limit of 4,096"),
+    ("env.num_envs=100000000", "`env.num_envs` in the default config is 100,000,000, above the limit of 4,096"),
     ("ppo.num_steps_per_env=1000000000", "above the limit of 100,000"),
     ("brain.critic_hidden_dims=[1000000000]", "at most 16,384 units"),
     ("brain.mlp_hidden_dims=[1000000000, 2]", "at most 16,384 units"),

@@ -106,7 +106,7 @@ def test_a_bad_phase_stops_train_before_it_starts(tmp_path, capsys):
                  "--set", phases("start_iteration: 0", "start_fraction: 0.5, start_step: 10")])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1
-    assert "`schedule.phases[1]` in configs/default.yaml" in err and "gives `start_step` and `start_fraction`" in err
+    assert "`schedule.phases[1]` in the default config" in err and "gives `start_step` and `start_fraction`" in err
     assert not (tmp_path / "run" / "checkpoints").exists()
 
 
