@@ -150,3 +150,35 @@ def test_every_table_layout_is_recognised_by_its_file_names(layout, tmp_path):
     if spec.properties_suffix:
         (tmp_path / f"manc-{spec.properties_suffix}.csv").write_text("bodyId\n1\n")
     assert discover(folder).layout == layout
+
+
+def test_a_lesion_registered_as_docs_extending_shows():
+    import contextlib
+
+    from decentral.evaluation.lesions import register_lesion
+
+    @register_lesion("knees_halved")
+    @contextlib.contextmanager
+    def knees_halved(policy):
+        original = policy.act
+
+        def act(obs, state, reference_actions):
+            actions = original(obs, state, reference_actions)
+            actions[..., [1, 3]] *= 0.5
+            return actions
+
+        policy.act = act
+        try:
+            yield
+        finally:
+            del policy.act
+
+    try:
+        policy = _policy([])
+        intact = run_episodes(policy, SEEDS)
+        with lesioned(policy, "knees_halved"):
+            halved = run_episodes(policy, SEEDS)
+        np.testing.assert_allclose(halved[0].actions[0, [1, 3]], 0.5 * intact[0].actions[0, [1, 3]], atol=1e-12)
+        test_every_lesion_changes_the_default_controller_and_restores_it("knees_halved")
+    finally:
+        LESIONS.pop("knees_halved", None)
