@@ -116,3 +116,20 @@ def test_physics_in_worker_processes_gives_the_same_episodes():
         assert (a.length, a.fell, a.body, a.native_return) == (b.length, b.fell, b.body, b.native_return)
         for name in FIELDS:
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+def test_the_standard_figures_on_known_answers():
+    from decentral.evaluation.standard import standard_figures, standard_line, wilson_interval
+
+    low, high = wilson_interval(0, 10)
+    assert low == 0.0 and high == pytest.approx(0.2775, abs=1e-4)  # 0 falls in 10: up to 28%
+    assert wilson_interval(0, 100)[1] == pytest.approx(0.0370, abs=1e-4)
+    low, high = wilson_interval(13, 100)
+    assert (low, high) == (pytest.approx(0.0776, abs=1e-4), pytest.approx(0.2098, abs=1e-4))
+    figures = standard_figures([310.0] * 60 + [305.0] * 40, falls=0)
+    assert figures["solved"] and figures["share_300"] == 1.0 and figures["fall_rate"] == 0.0
+    assert not standard_figures([310.0] * 99, falls=0)["solved"]  # solved needs 100 episodes
+    assert standard_figures([310.0] * 99 + [200.0], falls=1)["solved"]  # Gymnasium's rule: the mean (308.9) alone
+    assert not standard_figures([310.0] * 50 + [280.0] * 50, falls=0)["solved"]  # a mean of 295
+    summary = {"episodes": 99, "mean_return": 310.0, "falls": 0, **standard_figures([310.0] * 99, falls=0)}
+    assert "solved: no (99 episodes" in standard_line(summary)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from decentral.commands.common import add_checkpoint_option
 from decentral.errors import UserError
-from decentral.evaluation.standard import STANDARD_EPISODES, STANDARD_SEED, standard_line
+from decentral.config.seed_blocks import STANDARD_EPISODES, STANDARD_SEED
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -143,6 +143,7 @@ def _live_episodes(policy, seeds: list[int]) -> list:
 def _evaluate(args: argparse.Namespace, policy, out: Path) -> int:
     from decentral.evaluation import figures
     from decentral.evaluation.rollout import run_episode, run_episodes, summarise
+    from decentral.evaluation.standard import standard_line
     from decentral.io import atomic_write_text
     from decentral.runners.setup import load_reference
 

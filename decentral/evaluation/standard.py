@@ -15,25 +15,11 @@ import math
 
 import numpy as np
 
-from decentral.config.seed_blocks import RESERVED, STANDARD_EPISODES, STANDARD_SEED
+from decentral.ablation.stats import mean_ci
+from decentral.config.seed_blocks import STANDARD_EPISODES
 
 #: BipedalWalker-v3's `reward_threshold` (gymnasium's registration).
 SOLVED_RETURN = 300.0
-
-__all__ = ["RESERVED", "SOLVED_RETURN", "STANDARD_EPISODES", "STANDARD_SEED", "standard_figures", "standard_line",
-           "t_interval", "wilson_interval"]
-
-
-def t_interval(values) -> tuple[float, float]:
-    """95% Student-t interval of the mean of `values` (NaN bounds below 2 values)."""
-    from scipy import stats
-
-    values = np.asarray(values, dtype=np.float64)
-    if len(values) < 2:
-        return math.nan, math.nan
-    mean = float(values.mean())
-    half = float(stats.t.ppf(0.975, len(values) - 1) * values.std(ddof=1) / math.sqrt(len(values)))
-    return mean - half, mean + half
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
@@ -53,8 +39,8 @@ def standard_figures(returns, falls: int) -> dict:
     """The standard report's figures for episodes with these native returns and this many falls."""
     returns = np.asarray(returns, dtype=np.float64)
     n = len(returns)
-    mean = float(returns.mean()) if n else math.nan
-    low, high = t_interval(returns)
+    interval = mean_ci(returns)  # the Student-t interval of the ablation tables
+    mean, low, high = interval.mean, interval.low, interval.high
     fall_low, fall_high = wilson_interval(int(falls), n)
     return {
         "return_ci95": [round(low, 2), round(high, 2)],
