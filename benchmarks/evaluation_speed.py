@@ -20,6 +20,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
 
+from decentral.config.seed_blocks import STANDARD_SEED  # noqa: E402
 from decentral.errors import UserError  # noqa: E402
 
 
@@ -29,7 +30,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--run", type=Path, default=None, help="a run folder instead (its default checkpoint)")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--rounds", type=int, default=1)
-    parser.add_argument("--seed", type=int, default=7_000_000)
+    parser.add_argument("--seed", type=int, default=STANDARD_SEED, help="first episode's seed (the standard block)")
     parser.add_argument("--workers", type=int, nargs="+", default=[1],
                         help="physics processes of the batched path (each timed; e.g. --workers 1 2)")
     args = parser.parse_args(argv)

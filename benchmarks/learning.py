@@ -67,13 +67,12 @@ def train_settings(settings: list[str], seeds: int, budget: int, out: Path, jobs
 #: Issue 21's goal: best.pt's fresh evaluation alternates and returns at least this much.
 GOAL_RETURN = 280.0
 
+#: The standard evaluation's figures (`decentral.evaluation.standard`) kept with each fresh evaluation.
+STANDARD_FIGURES = ("return_ci95", "fall_rate", "fall_rate_ci95", "share_300", "solved")
 #: The figures of a fresh evaluation that the tables read (a cached evaluation lacking one is made again).
 FRESH_FIGURES = ("iteration", "mean_return", "std_return", "falls", "mean_distance", "alternating",
                  "alternating_episodes", "swing.hip_0", "swing.hip_1", "hip_phase", "hip_phase_R", "at_limit.max",
-                 "hip_cross_hz", "hip_offset", "episodes", "seed", "return_ci95", "fall_rate", "fall_rate_ci95",
-                 "share_300", "solved")
-#: The standard evaluation's figures (`decentral.evaluation.standard`) kept with each fresh evaluation.
-STANDARD_FIGURES = ("return_ci95", "fall_rate", "fall_rate_ci95", "share_300", "solved")
+                 "hip_cross_hz", "hip_offset", "episodes", "seed", *STANDARD_FIGURES)
 
 
 def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dict:

@@ -120,12 +120,11 @@ def _run_batch(policy: TrainedPolicy, seeds: list[int], bodies: list[Body] | Non
     ranges = options.body
     given = None
     if bodies is not None:
-        given = [None if body.is_native else body for body in bodies]
-        perturbed = next((body for body in given if body is not None), None)
-        # A perturbable walker with a native body is the native walker (envs.joint_walker.body); the episodes of
-        # native bodies report no body, as `run_episode` does.
+        # A perturbable walker given a native body is the native walker (envs.joint_walker.body), so one set of
+        # perturbable walkers serves every body; the episodes of native bodies report no body, as `run_episode`.
+        perturbed = next((body for body in bodies if not body.is_native), None)
         ranges = None if perturbed is None else BodyRanges.fixed(perturbed)
-        given = None if perturbed is None else [body or Body() for body in given]
+        given = None if perturbed is None else list(bodies)
     n = len(seeds)
     env = JointWalkerVecEnv(n, workers=max(1, min(int(workers), n)), **{**options.as_kwargs(), "body": ranges},
                             reference=load_reference(policy.config))
