@@ -48,7 +48,7 @@ from decentral.ablation.stats import mean_ci_band  # noqa: E402
 from decentral.evaluation.gait import circular_mean, flat_gait  # noqa: E402
 from decentral.evaluation.policy import load_trained_policy  # noqa: E402
 from decentral.config.seed_blocks import STANDARD_EPISODES, STANDARD_SEED  # noqa: E402
-from decentral.evaluation.rollout import run_episodes, summarise  # noqa: E402
+from decentral.evaluation.rollout import default_workers, run_episodes, summarise  # noqa: E402
 from decentral.io import atomic_write_text, save_png  # noqa: E402
 from envs.joint_walker.spec import AGENTS  # noqa: E402
 
@@ -73,7 +73,8 @@ FIGURES = {  # column -> (label, test of its p-value), as decentral.ablation.agg
 
 def evaluate_run(ref: RunRef, episodes: int, checkpoint: str | None = None, seed: int = STANDARD_SEED) -> dict:
     policy = load_trained_policy(ref.run_dir, checkpoint)
-    summary = summarise(run_episodes(policy, [seed + i for i in range(episodes)]))
+    summary = summarise(run_episodes(policy, [seed + i for i in range(episodes)],
+                                     workers=default_workers(episodes)))
     row = {"variant": ref.variant, "seed": ref.seed, "iteration": policy.iteration,
            "eval_return": summary["mean_return"], "distance": summary["mean_distance"],
            "fall_rate": summary["falls"] / summary["episodes"], "episodes": summary["episodes"]}

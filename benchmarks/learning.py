@@ -80,7 +80,7 @@ def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dic
     RUN/fresh_eval/ (keyed by the checkpoint's iteration, the seeds and the gait criteria's version)."""
     from decentral.evaluation.gait import GAIT_CRITERIA_VERSION, flat_gait, is_alternating
     from decentral.evaluation.policy import load_trained_policy
-    from decentral.evaluation.rollout import run_episodes, summarise
+    from decentral.evaluation.rollout import default_workers, run_episodes, summarise
 
     policy = load_trained_policy(run_dir, which)
     cache = run_dir / "fresh_eval" / (f"{policy.checkpoint.stem}_{policy.iteration}_{seed}_{episodes}"
@@ -89,7 +89,8 @@ def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dic
         cached = json.loads(cache.read_text())
         if set(FRESH_FIGURES) <= set(cached):  # an older cache lacks the measures added since: evaluated again
             return cached
-    summary = summarise(run_episodes(policy, [seed + i for i in range(episodes)]))
+    summary = summarise(run_episodes(policy, [seed + i for i in range(episodes)],
+                                     workers=default_workers(episodes)))
     result = {"checkpoint": policy.checkpoint.name, "iteration": policy.iteration, "seed": seed,
               "episodes": episodes, "mean_return": summary["mean_return"], "std_return": summary["std_return"],
               "falls": summary["falls"], "mean_distance": summary["mean_distance"],

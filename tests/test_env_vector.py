@@ -115,3 +115,37 @@ def test_workers_give_the_same_results():
     for x, y in zip(*results):
         np.testing.assert_array_equal(x, y)
     assert results[0][2].any()
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_walkers_without_lidar_rays_move_the_same(workers):
+    """`lidar_rays=False` (evaluations whose actors read no lidar) skips the ray casts: the physics, rewards and
+    every non-lidar entry are bitwise those with rays, across auto-resets and with a body; the lidar reads NaN."""
+    from envs.joint_walker.body import BodyRanges
+    from envs.joint_walker.spec import LIDAR
+
+    actions = _actions(150, 4, seed=3)
+    results = []
+    for rays in (True, False):
+        with JointWalkerVecEnv(4, seed=5, workers=workers, max_cycles=60, lidar_rays=rays,
+                               body=BodyRanges(friction=(0.6, 1.2), push_step=(5, 20), push_impulse=(10.0, 30.0))) as vec:
+            obs, state = vec.reset()
+            states, rewards, agent_obs = [state], [], [obs["hip_0"]]
+            for action in actions:
+                obs, state, rew, term, trunc, infos = vec.step(action)
+                states.append(state)
+                rewards.append(rew)
+                agent_obs.append(obs["hip_0"])
+            results.append((np.array(states), np.array(rewards), np.array(agent_obs)))
+    (states, rewards, agent_obs), (states_off, rewards_off, agent_obs_off) = results
+    others = [i for i in range(states.shape[-1]) if i not in LIDAR]
+    np.testing.assert_array_equal(states[..., others], states_off[..., others])
+    np.testing.assert_array_equal(rewards, rewards_off)
+    np.testing.assert_array_equal(agent_obs, agent_obs_off)
+    assert np.isnan(states_off[..., list(LIDAR)]).all()
+    assert np.isfinite(states[..., list(LIDAR)]).all() and (states[..., list(LIDAR)] < 1.0).any()  # rays hit
+
+
+def test_lidar_observations_need_the_rays():
+    with pytest.raises(ValueError, match="lidar_rays=False"):
+        JointWalkerVecEnv(2, lidar=True, lidar_rays=False)

@@ -28,6 +28,27 @@ def add_checkpoint_option(parser: argparse.ArgumentParser) -> None:
                              "checkpoint file (default: best where the run has one, else latest)")
 
 
+def add_workers_option(parser: argparse.ArgumentParser) -> None:
+    """`--workers N`: processes stepping the walkers' physics in a batched evaluation (`resolve_workers`)."""
+    parser.add_argument("--workers", type=int, default=None,
+                        help="processes stepping the walkers' physics (default: 2 where the machine has 2 or more "
+                             "cores and 20 or more episodes run, else 1; the physics bounds a batched evaluation, "
+                             "and the episodes are the same for any count)")
+
+
+def resolve_workers(workers: int | None, episodes: int) -> int:
+    """`--workers` as given (checked), or `decentral.evaluation.rollout.default_workers(episodes)`."""
+    from decentral.errors import UserError
+
+    if workers is None:
+        from decentral.evaluation.rollout import default_workers
+
+        return default_workers(episodes)
+    if not 1 <= workers <= 64:
+        raise UserError(f"--workers must be in [1, 64], got {workers}")
+    return workers
+
+
 MAX_EPISODES = 100_000
 SEED_MAX = 2**32 - 1  # what the environments' seeding accepts
 

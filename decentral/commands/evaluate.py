@@ -9,7 +9,7 @@ import os
 import sys
 from pathlib import Path
 
-from decentral.commands.common import add_checkpoint_option
+from decentral.commands.common import add_checkpoint_option, add_workers_option
 from decentral.errors import UserError
 from decentral.config.seed_blocks import STANDARD_EPISODES, STANDARD_SEED
 
@@ -46,10 +46,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--seed", type=int, default=STANDARD_SEED,
                         help=f"seed of the first episode; episode i uses seed+i (default {STANDARD_SEED:,}, the "
                              "held-out block of the standard evaluation)")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="processes stepping the walkers' physics (default: 2 where the machine has 2 or more "
-                             "cores and 20 or more episodes run, else 1; the physics bounds a batched evaluation, "
-                             "and the episodes are the same for any count)")
+    add_workers_option(parser)
     add_checkpoint_option(parser)
     parser.add_argument("--out", type=Path, default=None, metavar="DIR",
                         help="folder for the summary and figures (default: RUN_DIR/eval)")
@@ -95,13 +92,10 @@ def format_gait(gait: dict) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from decentral.commands.common import check_episode_options, lock_if_inside
+    from decentral.commands.common import check_episode_options, lock_if_inside, resolve_workers
 
     check_episode_options(args.episodes, args.seed)
-    if args.workers is None:  # on 2 idle cores 100 episodes take 12.8 s with 2, 19.8 s with 1 (throughput page)
-        args.workers = 2 if (os.cpu_count() or 1) >= 2 and args.episodes >= 20 else 1
-    if not 1 <= args.workers <= 64:
-        raise UserError(f"--workers must be in [1, 64], got {args.workers}")
+    args.workers = resolve_workers(args.workers, args.episodes)
     if args.render and args.video:
         raise UserError("--render shows the episodes in a window and --video records a GIF: use one at a time")
     from decentral.evaluation.policy import load_trained_policy

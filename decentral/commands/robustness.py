@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from decentral.commands.common import add_checkpoint_option
+from decentral.commands.common import add_checkpoint_option, add_workers_option
 from decentral.errors import UserError
 
 
@@ -46,6 +46,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--lesion-cases", default=DEFAULT_LESION_CASES, metavar="NAME,...",
                         help=f"cases the lesions run on (default {DEFAULT_LESION_CASES})")
     add_checkpoint_option(parser)
+    add_workers_option(parser)
     parser.add_argument("--out", type=Path, default=Path("runs/robustness"), metavar="DIR",
                         help="output folder (default runs/robustness)")
     parser.set_defaults(func=run)
@@ -83,7 +84,7 @@ def check_distinct_runs(run_dirs: list[Path]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from decentral.commands.common import MAX_EPISODES
+    from decentral.commands.common import MAX_EPISODES, resolve_workers
     from decentral.evaluation.checkpoint_choice import choose_checkpoint
     from decentral.evaluation.lesions import LESIONS
     from decentral.evaluation.policy import load_trained_policy
@@ -96,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
         raise UserError("give at least one RUN folder or --pretrained NAME")
     if not 1 <= args.episodes <= MAX_EPISODES:
         raise UserError(f"--episodes must be in [1, {MAX_EPISODES:,}], got {args.episodes}")
+    workers = resolve_workers(args.workers, 100)  # every case's episodes run in one batch
     cases = list(SUITE) if args.cases == "all" else _names(args.cases, SUITE, "--cases")
     lesion_cases = _names(args.lesion_cases, SUITE, "--lesion-cases")
     lesions = {"auto": None, "none": []}.get(args.lesions)
@@ -127,7 +129,8 @@ def run(args: argparse.Namespace) -> int:
     tables = []
     for i, target in enumerate(targets):
         tables.append(evaluate_target(target, cases, lesions, lesion_cases, args.episodes, args.out / "per_run",
-                                      progress=lambda line, i=i: print(f"[{i + 1}/{len(targets)}] {line}", flush=True)))
+                                      progress=lambda line, i=i: print(f"[{i + 1}/{len(targets)}] {line}", flush=True),
+                                      workers=workers))
     paths = write_outputs(pd.concat(tables, ignore_index=True), args.out)
     print(Path(paths["summary"]).read_text(), end="")
     print(Path(paths["lesions"]).read_text(), end="")

@@ -42,6 +42,12 @@ class TrainedPolicy:
         # far below float32's resolution, so an episode is the same whether it runs alone or beside 99 others.
         self.actor.double()
 
+    @property
+    def reads_lidar(self) -> bool:
+        """Whether the actor reads the walker's lidar: the single-agent MLP reads the whole state, a per-joint
+        controller only with `env.lidar` (an evaluation without it skips the ray casts: `run_episodes`)."""
+        return not self.multi_agent or bool(self.config.env.lidar)
+
     def reset(self, seeds: list[int] | None = None) -> None:
         """A fresh recurrent state for a batch of episodes. With `brain.hidden_init: normal` episode i's initial
         state is drawn from its own seed `seeds[i]`, so a deterministic evaluation is reproducible and one

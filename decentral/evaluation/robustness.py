@@ -77,11 +77,16 @@ def policy_key(payload: dict) -> str:
     return digest.hexdigest()[:32]
 
 
-def episode_rows(policy: TrainedPolicy, target: RunTarget, lesion: str, case: Case, episodes: int) -> list[dict]:
+def episode_rows(policy: TrainedPolicy, target: RunTarget, lesion: str, cases: list[Case], episodes: int,
+                 workers: int = 1) -> list[dict]:
+    """Every case's `episodes` episodes in one batched evaluation (episode i of a case: terrain seed
+    `SUITE_SEED + i`, the case's body i): the batch mixes bodies, so the suite's ~40 cases are a few ticks of
+    100 walkers rather than ~40 small batches (the episodes are the same either way: run_episodes' bodies)."""
+    pairs = [(case, i) for case in cases for i in range(episodes)]
+    bodies = [case.body(i) for case, i in pairs]
+    traces = run_episodes(policy, [SUITE_SEED + i for _, i in pairs], bodies=bodies, workers=workers)
     rows = []
-    bodies = [case.body(i) for i in range(episodes)]
-    traces = run_episodes(policy, [SUITE_SEED + i for i in range(episodes)], bodies=bodies)  # all at once
-    for i, (body, episode) in enumerate(zip(bodies, traces)):
+    for (case, i), body, episode in zip(pairs, bodies, traces):
         gait = flat_gait(episode_gait(episode.joint_angles, episode.contacts))
         rows.append({"label": target.label, "seed": target.seed, "run": target.source, "lesion": lesion,
                      "case": case.name, "family": case.family, "strength": case.strength, "episode": i,
@@ -115,7 +120,8 @@ def read_cached_table(path: Path, cases: list[str], lesion_cases: list[str], epi
 
 
 def evaluate_target(target: RunTarget, cases: list[str], lesions: list[str] | None, lesion_cases: list[str],
-                    episodes: int, cache_dir: Path, progress: Callable[[str], None] = print) -> pd.DataFrame:
+                    episodes: int, cache_dir: Path, progress: Callable[[str], None] = print,
+                    workers: int = 1) -> pd.DataFrame:
     """Every episode of one run (intact on `cases`, each lesion on `lesion_cases`); cached in `cache_dir`.
 
     `lesions` None: every lesion that applies to the run's controller; a list: those (one that does not apply
@@ -138,8 +144,8 @@ def evaluate_target(target: RunTarget, cases: list[str], lesions: list[str] | No
     rows = []
     for lesion in [INTACT, *names]:
         with lesioned(policy, lesion):
-            for name in (cases if lesion == INTACT else lesion_cases):
-                rows += episode_rows(policy, target, lesion, SUITE[name], episodes)
+            chosen = cases if lesion == INTACT else lesion_cases
+            rows += episode_rows(policy, target, lesion, [SUITE[name] for name in chosen], episodes, workers)
     table = pd.DataFrame(rows)
     cache_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(cached, table.to_csv(index=False))

@@ -6,6 +6,7 @@ Both give the same episodes: `tests/test_evaluation_batched.py` checks them epis
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -92,6 +93,13 @@ def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, m
                         body=reset_infos[AGENTS[0]].get("body"))
 
 
+def default_workers(episodes: int) -> int:
+    """Physics processes for a batched evaluation of `episodes`: 2 on a machine with >= 2 cores for >= 20
+    episodes (on 2 idle cores the physics bounds it: docs/results/throughput.md), else 1 (a process costs ~1 s to
+    start)."""
+    return 2 if (os.cpu_count() or 1) >= 2 and episodes >= 20 else 1
+
+
 #: Episodes run at once by `run_episodes` (more only cost memory: the physics is stepped one walker at a time).
 EPISODE_BATCH = 100
 
@@ -127,7 +135,7 @@ def _run_batch(policy: TrainedPolicy, seeds: list[int], bodies: list[Body] | Non
         given = None if perturbed is None else list(bodies)
     n = len(seeds)
     env = JointWalkerVecEnv(n, workers=max(1, min(int(workers), n)), **{**options.as_kwargs(), "body": ranges},
-                            reference=load_reference(policy.config))
+                            reference=load_reference(policy.config), lidar_rays=policy.reads_lidar)
     try:
         obs, state = env.reset(seeds, given)
         reported = [None] * n

@@ -31,11 +31,12 @@ def main(argv: list[str] | None = None) -> int:
         raise UserError(f"--episodes must be in [1, 10000], got {args.episodes}")
 
     from decentral.evaluation.policy import load_trained_policy
-    from decentral.evaluation.rollout import run_episodes, summarise
+    from decentral.evaluation.rollout import default_workers, run_episodes, summarise
     from decentral.evaluation.standard import standard_line
 
     policy = load_trained_policy(args.run_dir, args.checkpoint)
-    summary = summarise(run_episodes(policy, [STANDARD_SEED + i for i in range(args.episodes)]))
+    summary = summarise(run_episodes(policy, [STANDARD_SEED + i for i in range(args.episodes)],
+                                     workers=default_workers(args.episodes)))
     config = policy.config
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                             cwd=PRETRAINED_DIR).stdout.strip() or "unknown"

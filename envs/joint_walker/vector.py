@@ -29,7 +29,7 @@ from . import rewards as R
 from .body import Body, BodyRanges, make_walker, resolve_body_ranges, seen
 from .parallel import DEFAULT_MAX_CYCLES, resolve_reference
 from .reference import ReferenceGait
-from .spec import AGENTS, GYM_OBS_DIM, HULL_VX, JOINT_ANGLE, JOINT_SPEED, JointWalkerSpec
+from .spec import AGENTS, GYM_OBS_DIM, HULL_VX, JOINT_ANGLE, JOINT_SPEED, LIDAR, JointWalkerSpec
 
 
 class WalkerBatch:
@@ -40,11 +40,18 @@ class WalkerBatch:
     """
 
     def __init__(self, n: int, hardcore: bool = False, max_cycles: int = DEFAULT_MAX_CYCLES,
-                 body: BodyRanges | None = None):
+                 body: BodyRanges | None = None, lidar_rays: bool = True):
         self.n = n
         self.max_cycles = int(max_cycles)
         self.perturbed = body is not None and not body.is_native
         self.envs = [make_walker(body or BodyRanges(), hardcore=hardcore) for _ in range(n)]
+        self.lidar_rays = bool(lidar_rays)
+        if not self.lidar_rays:
+            for env in self.envs:
+                # The ten ray casts are a third of a walker's step, and an evaluation whose actors read no lidar
+                # does not need them (the critic, which does, is not run). A ray cast only reads the world, so
+                # the physics is the same; the lidar entries read NaN, so that a reader of them cannot go unseen.
+                env.world.RayCast = _no_ray_cast
         self.steps = np.zeros(n, dtype=np.int64)
         self.returns = np.zeros(n, dtype=np.float64)
         self._last = np.zeros((n, GYM_OBS_DIM), dtype=np.float32)  # each walker's current observation, for
@@ -62,6 +69,10 @@ class WalkerBatch:
             obs[j] = env.reset(seed=seed)[0] if body is None else env.reset(seed=seed, body=body)[0]
             if self.perturbed:
                 shown[j] = seen(env, obs[j])
+        if not self.lidar_rays:
+            obs[:, LIDAR] = np.nan
+            if self.perturbed:
+                shown[:, LIDAR] = np.nan
         self.steps[:] = 0
         self.returns[:] = 0.0
         self._last, self._last_seen = obs, shown
@@ -105,6 +116,10 @@ class WalkerBatch:
             fell[j] = env.game_over or x < 0
             if self.perturbed:
                 stepped_seen[j] = seen(env, obs)
+        if not self.lidar_rays:
+            stepped[:, LIDAR] = np.nan
+            if self.perturbed:
+                stepped_seen[:, LIDAR] = np.nan
         self.steps += 1 if active is None else np.asarray(active, dtype=np.int64)
         self.returns += native
         stepped_steps = self.steps.copy()
@@ -129,6 +144,10 @@ class WalkerBatch:
                     next_seen[j] = seen(self.envs[j], next_obs[j])
                 self.steps[j] = 0
                 self.returns[j] = 0.0
+            if not self.lidar_rays:
+                next_obs[:, LIDAR] = np.nan
+                if self.perturbed:
+                    next_seen[:, LIDAR] = np.nan
         self._last, self._last_seen = next_obs, next_seen
         return (
             stepped,
@@ -152,9 +171,13 @@ class WalkerBatch:
             env.close()
 
 
-def _worker(conn, n: int, hardcore: bool, max_cycles: int, body: BodyRanges | None) -> None:
+def _no_ray_cast(*_args) -> None:
+    """`b2World.RayCast` of a walker whose lidar nobody reads (`WalkerBatch(lidar_rays=False)`)."""
+
+
+def _worker(conn, n: int, hardcore: bool, max_cycles: int, body: BodyRanges | None, lidar_rays: bool = True) -> None:
     """Worker process loop: owns a WalkerBatch, answers ("reset", seeds) / ("step", actions) / ("close", None)."""
-    batch = WalkerBatch(n, hardcore, max_cycles, body)
+    batch = WalkerBatch(n, hardcore, max_cycles, body, lidar_rays)
     try:
         while True:
             cmd, payload = conn.recv()
@@ -178,10 +201,12 @@ def _worker(conn, n: int, hardcore: bool, max_cycles: int, body: BodyRanges | No
 class _RemoteBatch:
     """A WalkerBatch in a worker process, driven over a pipe."""
 
-    def __init__(self, ctx, n: int, hardcore: bool, max_cycles: int, body: BodyRanges | None):
+    def __init__(self, ctx, n: int, hardcore: bool, max_cycles: int, body: BodyRanges | None,
+                 lidar_rays: bool = True):
         self.n = n
         self.conn, child = ctx.Pipe()
-        self.process = ctx.Process(target=_worker, args=(child, n, hardcore, max_cycles, body), daemon=True)
+        self.process = ctx.Process(target=_worker, args=(child, n, hardcore, max_cycles, body, lidar_rays),
+                                   daemon=True)
         self.process.start()
         child.close()
 
@@ -228,6 +253,9 @@ class JointWalkerVecEnv:
         leg_phase_offset: as for ``parallel_env``.
         body: as for ``parallel_env``: env ``j``'s bodies are the ones ``parallel_env(body=...)`` draws after
             ``reset(seed=seed + j)`` and the resets that follow.
+        lidar_rays: False skips the walkers' ten lidar ray casts (a third of a walker's step) and reports the
+            lidar entries of observations and state as NaN: for evaluations whose actors read no lidar (the
+            per-joint controllers without ``lidar``); the physics, rewards and every other entry are unchanged.
 
     ``step`` returns ``(obs, state, rewards, terminated, truncated, infos)``:
 
@@ -266,6 +294,7 @@ class JointWalkerVecEnv:
         leg_phase_offset: float = 0.0,
         body: BodyRanges | Mapping | None = None,
         start_method: str | None = None,
+        lidar_rays: bool = True,
     ):
         if int(num_envs) < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
@@ -293,13 +322,18 @@ class JointWalkerVecEnv:
 
         self._local: WalkerBatch | None = None
         self._remotes: list[_RemoteBatch] = []
+        if not lidar_rays and lidar:
+            raise ValueError("lidar_rays=False leaves the lidar unread, but lidar=True puts it in the agents' "
+                             "observations")
+        self.lidar_rays = bool(lidar_rays)
         if int(workers) == 1:
-            self._local = WalkerBatch(self.num_envs, hardcore, self._max_cycles, body_ranges)
+            self._local = WalkerBatch(self.num_envs, hardcore, self._max_cycles, body_ranges, self.lidar_rays)
         else:
             ctx = mp.get_context(start_method or "spawn")
             sizes = [len(c) for c in np.array_split(np.arange(self.num_envs), int(workers))]
             try:
-                self._remotes = [_RemoteBatch(ctx, n, hardcore, self._max_cycles, body_ranges) for n in sizes]
+                self._remotes = [_RemoteBatch(ctx, n, hardcore, self._max_cycles, body_ranges, self.lidar_rays)
+                                 for n in sizes]
             except BaseException:
                 self.close()
                 raise
