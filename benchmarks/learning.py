@@ -103,7 +103,7 @@ def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dic
 
 
 def per_run(label: str, run_dir: Path, at: list[int], threshold: float, fresh_episodes: int = 0,
-            fresh_seed: int = STANDARD_SEED) -> dict:
+            fresh_seed: int = STANDARD_SEED, fresh_checkpoints: tuple[str, ...] = ("best", "latest")) -> dict:
     data = pd.read_csv(run_dir / "metrics.csv")
     config = load_config(run_dir / "config.yaml")
     row = {"setting": label, "seed": int(config.run.seed), "run": str(run_dir),
@@ -116,7 +116,7 @@ def per_run(label: str, run_dir: Path, at: list[int], threshold: float, fresh_ep
     row["best_return"] = float(data["mean_return"].max())
     row.update(evaluation_figures(data, threshold))
     if fresh_episodes:
-        for which in ("best", "latest"):
+        for which in fresh_checkpoints:
             if which == "best" and not (run_dir / "checkpoints" / "best.pt").is_file():
                 continue  # trained without evaluations: no best.pt to evaluate (evaluate would use the latest)
             fresh = fresh_evaluation(run_dir, which, fresh_episodes, fresh_seed)
@@ -146,7 +146,10 @@ def to_markdown(table: pd.DataFrame, at: list[int], threshold: float) -> str:
 
 
 def _standard_cell(r, prefix: str) -> str:
-    """`268.6 [250.1, 287.0] (4/100 [1.6, 9.8]%); no`: a fresh evaluation's standard figures."""
+    """`268.6 [250.1, 287.0] (4/100 [1.6, 9.8]%); no`: a fresh evaluation's standard figures ("not run" where
+    `--fresh-checkpoints` left it out)."""
+    if r.get(f"{prefix}.mean_return") is None or r.get(f"{prefix}.mean_return") != r.get(f"{prefix}.mean_return"):
+        return "not run"
     low, high = r[f"{prefix}.return_ci95"] if isinstance(r.get(f"{prefix}.return_ci95"), list) else (math.nan,) * 2
     fall_low, fall_high = (r[f"{prefix}.fall_rate_ci95"] if isinstance(r.get(f"{prefix}.fall_rate_ci95"), list)
                            else (math.nan,) * 2)
@@ -232,11 +235,12 @@ def summary_markdown(table: pd.DataFrame, threshold: float) -> str:
         cells.append(f"{int((group['best_eval_return'] >= threshold).sum())}/{len(group)}")
         if "fresh_best.falls" in group:
             episodes = int(group["fresh_best.episodes"].sum())
-            cells.append(f"{int(group['fresh_best.falls'].sum())}/{episodes} / "
-                         f"{int(group['fresh_latest.falls'].sum())}/{episodes}")
-            solved = [int(group[f"fresh_{w}.solved"].fillna(False).astype(bool).sum()) if f"fresh_{w}.solved" in group
-                      else 0 for w in ("best", "latest")]
-            cells.append(f"{solved[0]}/{len(group)} / {solved[1]}/{len(group)}")
+            latest = (f"{int(group['fresh_latest.falls'].sum())}/{episodes}" if "fresh_latest.falls" in group
+                      else "not run")
+            cells.append(f"{int(group['fresh_best.falls'].sum())}/{episodes} / {latest}")
+            solved = [f"{int(group[f'fresh_{w}.solved'].fillna(False).astype(bool).sum())}/{len(group)}"
+                      if f"fresh_{w}.solved" in group else "not run" for w in ("best", "latest")]
+            cells.append(f"{solved[0]} / {solved[1]}")
             goal = group["fresh_best.alternating"].astype(bool) & (group["fresh_best.mean_return"] >= GOAL_RETURN)
             cells.append(f"{int(goal.sum())}/{len(group)}")
         else:
@@ -310,6 +314,8 @@ def main() -> None:
                         help="fresh deterministic episodes of best.pt and the final checkpoint per run (0: none)")
     parser.add_argument("--fresh-seed", type=int, default=STANDARD_SEED,
                         help="seed of the first fresh episode (default: the standard evaluation's held-out block)")
+    parser.add_argument("--fresh-checkpoints", nargs="+", choices=("best", "latest"), default=["best", "latest"],
+                        help="which checkpoints get the fresh evaluation (default both; best alone halves the time)")
     parser.add_argument("--keep-runs", type=Path, default=None, metavar="DIR",
                         help="also keep every run as a stripped run folder DIR/LABEL/seed_S (config, metrics, best.pt "
                              "and the final checkpoint without optimiser or critic, fresh evaluations): the study's "
@@ -322,7 +328,8 @@ def main() -> None:
     for text in args.runs:
         label, _, pattern = text.partition("=")
         runs[label] = [Path(p) for p in sorted(glob.glob(pattern)) if (Path(p) / "metrics.csv").is_file()]
-    table = pd.DataFrame([per_run(label, d, args.at, args.threshold, args.fresh_episodes, args.fresh_seed)
+    table = pd.DataFrame([per_run(label, d, args.at, args.threshold, args.fresh_episodes, args.fresh_seed,
+                                  tuple(args.fresh_checkpoints))
                           for label, dirs in runs.items() for d in dirs])
     curves = pd.concat([pd.read_csv(d / "metrics.csv")[["env_steps", "mean_return"]].assign(setting=label, run=str(d))
                         for label, dirs in runs.items() for d in dirs])
