@@ -13,7 +13,7 @@ import sys
 from decentral import __version__
 from decentral.errors import run_main
 
-COMMAND_MODULES = ("train", "evaluate", "inspect", "robustness", "ablate", "connectome", "reference", "bench")
+COMMAND_MODULES = ("train", "clone", "evaluate", "inspect", "robustness", "ablate", "connectome", "reference", "bench")
 
 
 def build_parser() -> argparse.ArgumentParser:
