@@ -31,6 +31,10 @@ class Episode:
     obs: dict[str, np.ndarray]
     labels: np.ndarray
     fell: bool = False
+    env: int = 0
+    """The rollout's environment it ran in."""
+    first: bool = True
+    """Whether it is the environment's first episode of the rollout (started from the rollout's seeded reset)."""
 
     def __len__(self) -> int:
         return int(self.labels.shape[0])
@@ -70,6 +74,7 @@ def collect(actor, env, beta: float, steps: int, seed: int, rng: np.random.Gener
     teacher = HeuristicTeacher(n)
     hidden = actor.union.initial_state(n)
     rows: list[list[tuple[dict, np.ndarray]]] = [[] for _ in range(n)]
+    first = np.ones(n, dtype=bool)
     episodes: list[Episode] = []
     stats = RolloutStats()
     for _ in range(steps):
@@ -89,20 +94,21 @@ def collect(actor, env, beta: float, steps: int, seed: int, rng: np.random.Gener
         if done.any():
             for j in np.flatnonzero(done):
                 fell = bool(infos["fell"][j])
-                episodes.append(_episode(rows[j], fell))
+                episodes.append(_episode(rows[j], fell, j, bool(first[j])))
                 rows[j] = []
+                first[j] = False
                 stats.episodes_finished += 1
                 stats.falls += fell
                 stats.returns.append(float(infos["episode_return"][j]))
             teacher.reset(done)
             hidden = actor.union.reset_state(hidden, torch.as_tensor(done))
-    episodes.extend(_episode(r, False) for r in rows if r)
+    episodes.extend(_episode(r, False, j, bool(first[j])) for j, r in enumerate(rows) if r)
     return episodes, stats
 
 
-def _episode(rows: list[tuple[dict, np.ndarray]], fell: bool) -> Episode:
+def _episode(rows: list[tuple[dict, np.ndarray]], fell: bool, env: int, first: bool) -> Episode:
     return Episode(obs={a: np.stack([o[a] for o, _ in rows]).astype(np.float32) for a in AGENTS},
-                   labels=np.stack([label for _, label in rows]).astype(np.float32), fell=fell)
+                   labels=np.stack([label for _, label in rows]).astype(np.float32), fell=fell, env=env, first=first)
 
 
 def padded(episodes: list[Episode]) -> tuple[dict[str, torch.Tensor], torch.Tensor, torch.Tensor]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 from pathlib import Path
 
 from decentral.commands.common import add_config_options
@@ -75,14 +76,26 @@ def run(args: argparse.Namespace) -> int:
             config, resume_from = point.config, point.checkpoint
         else:
             check_fresh_run_folder(run_dir, args.force)
+            from decentral.cloning.warm_start import read_init_checkpoint
+
+            read_init_checkpoint(config)  # a missing or foreign run.init_checkpoint fails before anything is built
         from decentral.runners.train_runner import DecentralRunner
 
         # Built before anything is deleted: building reads the wiring, the reference gait and starts the
         # environments, so a config that cannot train fails here with the earlier run still whole.
         runner = DecentralRunner(config, run_dir)
+        if not args.resume:
+            from decentral.cloning.warm_start import load_initial_actor
+
+            load_initial_actor(runner.alg.actor, config, runner.controller_spec, apply=False)  # fits, or fails now
         if not args.resume and args.force:
             remove_previous_outputs(run_dir)
         warn_unreached_phases(config)  # once everything is built: an error after it would make stderr two lines
+        if not args.resume:
+            from decentral.cloning.warm_start import frozen_start_note
+
+            if (note := frozen_start_note(config)) is not None:
+                print(f"decentral train: {note}", file=sys.stderr)
         last = runner.train(config.run.iterations, resume_from=resume_from)
     print(f"trained {runner.current_learning_iteration} iterations ({runner.env_steps} env steps) into {run_dir}; "
           f"last checkpoint {last}")

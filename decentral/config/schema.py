@@ -309,6 +309,11 @@ class RunConfig:
     """Export the trained policy (TorchScript and ONNX) at the end."""
     progress: bool = True
     """Show a progress bar."""
+    init_checkpoint: str = ""
+    """Start a fresh run's actor from this checkpoint's actor weights (a `.pt` file, or a run folder: its latest
+    checkpoint), e.g. one written by `decentral clone`; empty: a fresh initialisation. The controller must be
+    wired like this run's; the action std is the run's `ppo.init_noise_std`, the critic and optimiser start fresh.
+    A resumed run continues from its own checkpoint instead (`decentral.cloning.warm_start`)."""
 
 
 @dataclass

@@ -71,6 +71,9 @@ def validate(config: Config, source: str) -> None:
     if not 0.0 < config.brain.p_in <= 1.0:
         raise UserError(f"`brain.p_in` in {source} must be in (0, 1], got {config.brain.p_in}")
     check_ranges(config, source)
+    if config.run.init_checkpoint and config.run.init_checkpoint != config.run.init_checkpoint.strip():
+        raise UserError(f"`run.init_checkpoint` in {source} has leading or trailing spaces: "
+                        f"{quote(config.run.init_checkpoint)}")
     check_leg_neuropils(config, source)
     check_body(config, source)
     resolve_phase_starts(phases, config.env.num_envs * config.ppo.num_steps_per_env, config.run.iterations, source)

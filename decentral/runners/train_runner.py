@@ -175,6 +175,10 @@ class DecentralRunner:
             self.load_checkpoint(resume_from)
             tqdm.write(f"resuming {self.run_dir} from {resume_from.name} "
                        f"(iteration {self.current_learning_iteration})")
+        elif self.config.run.init_checkpoint:  # a fresh run from another checkpoint's actor (e.g. a clone)
+            from decentral.cloning.warm_start import load_initial_actor
+
+            tqdm.write(load_initial_actor(self.alg.actor, self.config, self.controller_spec))
         self.best = best_evaluation(self.run_dir) if resume_from is not None else None  # resume keeps the best
         # Only now: a resume whose checkpoint fails to load must leave the run's config.yaml as it was.
         save_config(self.config, self.run_dir / "config.yaml")
