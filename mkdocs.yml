@@ -72,6 +72,7 @@ nav:
       - Robustness and lesions: guides/robustness.md
       - Ablations: guides/ablations.md
       - Reward schedules: guides/schedules.md
+      - Behaviour cloning: guides/cloning.md
   - Concepts:
       - BrainRNN: concepts/brainrnn.md
       - Shared-critic PPO: concepts/ppo.md

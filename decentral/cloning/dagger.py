@@ -11,9 +11,11 @@ Iteration k (k = 0 .. iterations - 1):
 At the end the student alone drives held-out episodes too (beta 0, same seeds), labelled by the teacher: the
 error where the student's own mistakes take it, which the teacher-state error cannot show.
 
-Seeds: rollout k of `run.seed` s starts env j at `ROLLOUT_SEED + 100,000 s + 1,000 k + j`, the held-out episodes at
-`HELDOUT_SEED + j`; neither block meets training's evaluation (`run.eval_seed`) or the standard evaluation's
-(7,000,000 + i).
+Seeds: rollout k starts env j at `ROLLOUT_SEED + 1,024 k + j`, the held-out episodes at `HELDOUT_SEED + j`
+(`decentral.config.seed_blocks`); no other block meets them (training's `run.seed + j`, its evaluation's 1,000,000 + i,
+the robustness suite's 3,000,000 + i, the standard evaluation's 7,000,000 + i). `run.seed` seeds the controller's
+initialisation and the beta draws; two seeds see the same terrains, and different states once their students
+differ.
 
 The checkpoint (`checkpoints/model_0.pt`, iteration 0) is a stripped decentral checkpoint (the actor only, like a
 shipped controller): `decentral evaluate RUN_DIR` evaluates it, `decentral train --set run.init_checkpoint=...`
@@ -34,46 +36,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from decentral.cloning.settings import HELDOUT_SEED, ROLLOUT_SEED, MAX_ENVS, CloneSettings  # noqa: F401
 from decentral.config import Config
 from decentral.errors import UserError
 
-ROLLOUT_SEED = 3_000_000
-HELDOUT_SEED = 4_000_000
-MAX_ITERATIONS = 1000
-MAX_STEPS = 100_000
-
-
-@dataclass
-class CloneSettings:
-    """What `decentral clone` does (its options); the controller and the walker come from the config."""
-
-    iterations: int = 8
-    rollout_steps: int = 500
-    num_envs: int = 16
-    beta: float = 1.0
-    beta_decay: float = 0.5
-    epochs: int = 20
-    chunk: int = 32
-    batch: int = 32
-    learning_rate: float = 1e-3
-    heldout_envs: int = 16
-
-    def check(self) -> None:
-        ints = {"--iterations": (self.iterations, MAX_ITERATIONS), "--rollout-steps": (self.rollout_steps, MAX_STEPS),
-                "--num-envs": (self.num_envs, 1024), "--epochs": (self.epochs, 10_000),
-                "--chunk": (self.chunk, MAX_STEPS), "--batch": (self.batch, 100_000),
-                "--heldout-envs": (self.heldout_envs, 1024)}
-        for name, (value, limit) in ints.items():
-            if not 1 <= value <= limit:
-                raise UserError(f"{name} must be in [1, {limit:,}], got {value}")
-        for name, value in (("--beta", self.beta), ("--beta-decay", self.beta_decay)):
-            if not 0.0 <= value <= 1.0:
-                raise UserError(f"{name} must be in [0, 1], got {value}")
-        if not 0.0 < self.learning_rate <= 1.0:
-            raise UserError(f"--learning-rate must be in (0, 1], got {self.learning_rate}")
-
-    def beta_at(self, iteration: int) -> float:
-        return self.beta * self.beta_decay**iteration
 
 
 @dataclass
@@ -136,7 +102,7 @@ def clone(config: Config, run_dir: Path, settings: CloneSettings, progress: bool
         try:
             for k in range(settings.iterations):
                 beta = settings.beta_at(k)
-                seed = ROLLOUT_SEED + 100_000 * config.run.seed + 1_000 * k
+                seed = ROLLOUT_SEED + MAX_ENVS * k
                 episodes, stats = collect(actor, env, beta, settings.rollout_steps, seed, rng)
                 data.add(episodes)
                 teacher_steps += stats.teacher_steps

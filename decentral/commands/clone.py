@@ -13,7 +13,7 @@ CLONE_OUTPUTS = ("checkpoints", "config.yaml", "run_id", "cloning.json", "eval")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from decentral.cloning.dagger import CloneSettings
+    from decentral.cloning.settings import CloneSettings
 
     d = CloneSettings()
     parser = subparsers.add_parser(

@@ -3,7 +3,10 @@ estimate that was selected on it (episode i of a block uses seed `start + i`):
 
 - training: the env seeds of `run.seed` (`seed + j` for env j, then each env's own RNG);
 - evaluation during training, and so the choice of `best.pt`: `run.eval_seed` (default 1,000,000 + i);
-- the robustness suite: `decentral.evaluation.robustness_suite.SUITE_SEED`;
+- behaviour cloning (`decentral clone`): its rollouts 5,000,000 + 1,024 k + j (iteration k), its held-out
+  episodes 6,000,000 + j
+  (`decentral.cloning.settings`);
+- the robustness suite: `decentral.evaluation.robustness_suite.SUITE_SEED` (3,000,000 + i);
 - the standard evaluation (`decentral evaluate`'s default, every table's figure): `STANDARD_SEED` + i, which
   nothing else uses; `run.eval_seed`'s block may not overlap it (`decentral.config.validation`). The "fresh"
   block 2,000,000 + i of earlier tables was compared on for weeks and is retired.
