@@ -36,14 +36,16 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from decentral.cloning.settings import HELDOUT_SEED, ROLLOUT_SEED, MAX_ENVS, CloneSettings  # noqa: F401
+# CloneSettings is re-exported: `decentral.cloning.dagger` is where the loop and its settings are used together.
+from decentral.cloning.settings import HELDOUT_SEED, MAX_ENVS, ROLLOUT_SEED, CloneSettings  # noqa: F401
 from decentral.config import Config
 from decentral.errors import UserError
 
 
-
 @dataclass
 class CloneResult:
+    """What `clone` wrote and measured: the checkpoint, the final figures and one row per DAgger iteration."""
+
     checkpoint: Path
     figures: dict
     history: list[dict] = field(default_factory=list)
@@ -91,7 +93,7 @@ def clone(config: Config, run_dir: Path, settings: CloneSettings, progress: bool
     started = time.perf_counter()
     try:
         # Held-out teacher states: the teacher drives (beta 1), so the states are the teacher's own.
-        heldout, heldout_stats = collect(actor, heldout_env, 1.0, settings.rollout_steps, HELDOUT_SEED, rng)
+        heldout, _ = collect(actor, heldout_env, 1.0, settings.rollout_steps, HELDOUT_SEED, rng)
         scale = label_variance(heldout)
         log(f"held-out teacher states: {sum(len(e) for e in heldout):,} steps in {len(heldout)} episodes "
             f"(seeds {HELDOUT_SEED}+j); label variance {scale:.4f} (the error of the best constant action)")
