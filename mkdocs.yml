@@ -99,6 +99,7 @@ nav:
           - decentral.connectome: reference/api/connectome.md
           - decentral.controller: reference/api/controller.md
           - decentral.algorithms and storage: reference/api/algorithms.md
+          - decentral.assembly: reference/api/assembly.md
           - decentral.runners: reference/api/runners.md
           - decentral.evaluation: reference/api/evaluation.md
           - decentral.ablation: reference/api/ablation.md

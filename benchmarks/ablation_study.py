@@ -46,7 +46,7 @@ from decentral.ablation.aggregate import (  # noqa: E402
 from decentral.ablation.spec import load_ablation  # noqa: E402
 from decentral.ablation.stats import mean_ci_band  # noqa: E402
 from decentral.evaluation.gait import circular_mean, flat_gait  # noqa: E402
-from decentral.evaluation.policy import load_trained_policy  # noqa: E402
+from decentral.assembly.policy import load_trained_policy  # noqa: E402
 from decentral.config.seed_blocks import STANDARD_EPISODES, STANDARD_SEED  # noqa: E402
 from decentral.evaluation.rollout import run_episodes, summarise  # noqa: E402
 from decentral.io import atomic_write_text, save_png  # noqa: E402

@@ -60,7 +60,7 @@ def chain(folder: str, config_path: str) -> dict:
     from decentral.config import load_config
     from decentral.connectome import load_connectome, select_walker_wiring
     from decentral.controller.build import build_controller_spec
-    from decentral.runners.setup import walker_options
+    from decentral.assembly.parts import walker_options
     from envs.joint_walker.spec import AGENTS
 
     config = load_config(Path(config_path))

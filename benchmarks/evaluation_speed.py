@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> dict:
                         f"{args.rounds}")
     import torch
 
-    from decentral.evaluation.policy import load_trained_policy
+    from decentral.assembly.policy import load_trained_policy
     from decentral.evaluation.rollout import run_episode, run_episodes
     from decentral.pretrained import pretrained_run_dir
 

@@ -79,7 +79,7 @@ def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dic
     """`decentral evaluate`'s figures of `which` (best / latest) on seeds seed..seed+episodes-1, cached in
     RUN/fresh_eval/ (keyed by the checkpoint's iteration, the seeds and the gait criteria's version)."""
     from decentral.evaluation.gait import GAIT_CRITERIA_VERSION, flat_gait, is_alternating
-    from decentral.evaluation.policy import load_trained_policy
+    from decentral.assembly.policy import load_trained_policy
     from decentral.evaluation.rollout import run_episodes, summarise
 
     policy = load_trained_policy(run_dir, which)

@@ -1,7 +1,7 @@
 """What a frozen agent does: its fixed action, in place of the policy's.
 
 One function for the training environment (`decentral.adapters.rsl_vec_env`) and for evaluation
-(`decentral.evaluation.policy`), so a frozen agent acts the same in both; numpy only, so neither has to import
+(`decentral.assembly.policy`), so a frozen agent acts the same in both; numpy only, so neither has to import
 the training algorithms (`decentral.algorithms.frozen` keeps a frozen agent's parameters still during an update).
 """
 

@@ -20,8 +20,8 @@ from tensordict import TensorDict
 from decentral.config import load_config
 from decentral.controller.registry import CONTROLLERS
 from decentral.errors import UserError
-from decentral.evaluation.policy import build_actor, load_trained_policy
-from decentral.runners.setup import walker_options
+from decentral.assembly.policy import load_trained_policy
+from decentral.assembly.parts import assemble, walker_options
 from envs.joint_walker import AGENTS
 
 REPO = Path(__file__).resolve().parents[1]
@@ -37,7 +37,7 @@ def build(config):
     env_spec = walker_options(config).spec()
     obs_dims = {agent: env_spec.obs_dim(agent) for agent in AGENTS}
     spec = CONTROLLERS[config.brain.controller].build(config, obs_dims)
-    return spec, build_actor(config, spec), obs_dims, env_spec.state_dim
+    return spec, assemble(config, spec).build_actor(), obs_dims, env_spec.state_dim
 
 
 @pytest.fixture(scope="module")

@@ -16,9 +16,9 @@ from decentral.cli import main
 from decentral.config import load_config
 from decentral.controller.registry import CONTROLLERS, register_controller
 from decentral.controller.spec import ControllerSpec, controller_spec_from_dict
-from decentral.evaluation.policy import build_actor, load_trained_policy
+from decentral.assembly.policy import load_trained_policy
 from decentral.models.per_agent_actor import PerAgentActor
-from decentral.runners.setup import controller_spec_for, walker_options
+from decentral.assembly.parts import assemble, controller_spec_for, walker_options
 from envs.joint_walker import AGENTS
 
 
@@ -79,7 +79,7 @@ def test_a_registered_toy_controller_builds_and_acts(toy_controller):
     spec = controller_spec_for(config)
     assert isinstance(spec, ToyLinearSpec) and spec.agents == list(AGENTS) and spec.gain == 0.5
     assert controller_spec_from_dict(spec.to_dict()) == spec  # what a checkpoint stores comes back typed
-    actor = build_actor(config, spec)
+    actor = assemble(config, spec).build_actor()
     obs = TensorDict({agent: torch.randn(3, spec.obs_dims[agent]) for agent in AGENTS}, batch_size=[3])
     actions = actor(obs)
     assert actions.shape == (3, len(AGENTS)) and torch.isfinite(actions).all()

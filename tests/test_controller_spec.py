@@ -10,7 +10,7 @@ from decentral.controller.spec import (
     JointMLPControllerSpec,
     controller_spec_from_dict,
 )
-from decentral.runners.setup import controller_spec_for
+from decentral.assembly.parts import controller_spec_for
 
 
 @pytest.mark.parametrize("controller, cls", [("decentral", BrainRNNControllerSpec),

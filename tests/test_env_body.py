@@ -7,7 +7,7 @@ from gymnasium.envs.box2d.bipedal_walker import BipedalWalker
 
 from decentral.config import load_config
 from decentral.errors import UserError
-from decentral.runners.setup import make_vec_env, walker_options
+from decentral.assembly.parts import make_vec_env, walker_options
 from envs.joint_walker import AGENTS, JointWalkerVecEnv, parallel_env
 from envs.joint_walker.body import Body, BodyRanges, PerturbedWalker, make_walker
 

@@ -191,7 +191,7 @@ def _hip_gait(gait, cycles: int = 4):
 
 def test_the_shipped_alternating_gait_alternates_and_the_default_one_limps():
     from decentral.config import load_config
-    from decentral.runners.setup import load_reference
+    from decentral.assembly.parts import load_reference
 
     alternating = load_reference(load_config(None, ["env.reference=alternating"]))
     assert alternating.cycle_length == 63 and alternating.mean_forward_speed > 0.4

@@ -13,11 +13,11 @@ import torch
 
 from decentral.config import load_config
 from decentral.evaluation.lesions import lesioned
-from decentral.evaluation.policy import TrainedPolicy, build_actor, load_trained_policy
+from decentral.assembly.policy import TrainedPolicy, load_trained_policy
 from decentral.evaluation.rollout import run_episode, run_episodes, summarise
 from decentral.pretrained import pretrained_run_dir
-from decentral.runners.schedule import RewardSchedule
-from decentral.runners.setup import controller_spec_for
+from decentral.assembly.schedule import RewardSchedule
+from decentral.assembly.parts import assemble, controller_spec_for
 from envs.joint_walker.body import Body
 
 SEEDS = [7_000_000, 7_000_001, 7_000_002]
@@ -30,7 +30,7 @@ def _fresh_policy(sets: list[str], phase: int = -1, max_cycles: int = 300, path=
     torch.manual_seed(3)
     config = load_config(path, sets + [f"env.max_cycles={max_cycles}"])
     spec = controller_spec_for(config)
-    actor = build_actor(config, spec)
+    actor = assemble(config, spec).build_actor()
     actor.eval()
     learning = RewardSchedule.for_config(config).learning(phase % len(config.schedule.phases))
     return TrainedPolicy(config=config, actor=actor, multi_agent=spec is not None, learning=learning,

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from decentral.config import load_config
-from decentral.runners.setup import load_reference
+from decentral.assembly.parts import load_reference
 from decentral.runners.train_runner import DecentralRunner
+from decentral.training import training_runner
 
 KNEES, HIPS = [1, 3], [0, 2]  # columns of knee_0, knee_1 and hip_0, hip_1 in agent order
 # max_cycles 20: episodes end (and the reference phase restarts) inside a 16-step rollout.
@@ -40,7 +41,7 @@ def record_applied_actions(runner: DecentralRunner) -> list[tuple[np.ndarray, np
 
 
 def test_frozen_agents_hold_the_reference_action_in_training(tmp_path):
-    runner = DecentralRunner(load_config(None, TINY + [HIPS_FIRST, "run.iterations=3"]), tmp_path)
+    runner = training_runner(load_config(None, TINY + [HIPS_FIRST, "run.iterations=3"]), tmp_path)
     log = record_applied_actions(runner)
     runner.train(3)  # iterations 0 and 1: knees frozen; iteration 2 (64 >= 33 env steps): all learn
     reference = load_reference(runner.config).actions
@@ -63,12 +64,12 @@ def knees_frozen_run(tmp_path_factory) -> Path:
     """A one-iteration run whose checkpoint is in the hips-only phase (knees frozen)."""
     run_dir = tmp_path_factory.mktemp("knees_frozen")
     config = load_config(None, TINY + ["env.max_cycles=60", HIPS_FIRST, "run.iterations=1"])
-    DecentralRunner(config, run_dir).train(1)
+    training_runner(config, run_dir).train(1)
     return run_dir
 
 
 def test_frozen_agents_hold_the_reference_action_in_evaluation(knees_frozen_run):
-    from decentral.evaluation.policy import load_trained_policy
+    from decentral.assembly.policy import load_trained_policy
     from decentral.evaluation.rollout import run_episode
 
     policy = load_trained_policy(knees_frozen_run)
@@ -82,7 +83,7 @@ def test_frozen_agents_hold_the_reference_action_in_evaluation(knees_frozen_run)
 
 def test_evaluate_reports_the_per_joint_imitation_score(knees_frozen_run, capsys):
     from decentral.cli import main
-    from decentral.evaluation.policy import load_trained_policy
+    from decentral.assembly.policy import load_trained_policy
     from decentral.evaluation.rollout import run_episode
 
     assert main(["evaluate", str(knees_frozen_run), "--episodes", "2", "--seed", "3", "--json"]) == 0

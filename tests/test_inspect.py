@@ -13,7 +13,7 @@ import torch
 from decentral.evaluation.connectome_weights import initial_union, spearman
 from decentral.evaluation.inspection import readouts
 from decentral.evaluation.network_trace import record_episode, silenced
-from decentral.evaluation.policy import load_trained_policy
+from decentral.assembly.policy import load_trained_policy
 from decentral.evaluation.rollout import run_episode
 
 REPO = Path(__file__).resolve().parents[1]
@@ -121,7 +121,7 @@ def test_silencing_clamps_nodes_to_zero_and_restores_the_weights(own_run):
 
 
 def test_initial_weights_are_those_training_started_from(own_run):
-    from decentral.runners.checkpoint import load_checkpoint
+    from decentral.assembly.checkpoint import load_checkpoint
     from decentral.runners.train_runner import DecentralRunner
 
     policy = load_trained_policy(own_run, "latest")  # phase 1: every agent acts

@@ -16,14 +16,14 @@ import pandas as pd
 import pytest
 
 from decentral.config import load_config
-from decentral.runners.train_runner import DecentralRunner
+from decentral.training import training_runner
 
 SHAPED = ["shaped_return.hip_0", "shaped_return.knee_0", "shaped_return.hip_1", "shaped_return.knee_1"]
 
 
 def train(tmp_path, overrides: list[str]) -> pd.DataFrame:
     config = load_config("configs/default.yaml", ["run.progress=false", "run.export=false", *overrides])
-    runner = DecentralRunner(config, tmp_path)
+    runner = training_runner(config, tmp_path)
     runner.train(config.run.iterations)
     return pd.read_csv(tmp_path / "metrics.csv")
 

@@ -12,7 +12,7 @@ from pettingzoo.test import parallel_api_test
 
 from decentral.config import load_config
 from decentral.errors import UserError
-from decentral.runners.setup import walker_options
+from decentral.assembly.parts import walker_options
 from envs.joint_walker import AGENTS, JointWalkerVecEnv, parallel_env
 from envs.joint_walker.spec import JOINT_ANGLE, JOINT_SPEED, LEG_CONTACT, JointWalkerSpec
 
@@ -77,7 +77,7 @@ def test_the_pettingzoo_api_with_a_clock_per_leg():
 
 
 def test_the_leg_clock_config_builds_the_bilateral_controller_with_shifted_clocks():
-    from decentral.runners.setup import controller_spec_for
+    from decentral.assembly.parts import controller_spec_for
 
     config = load_config(CONFIGS / "leg_clock.yaml")
     spec = walker_options(config).spec()

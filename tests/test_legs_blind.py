@@ -12,10 +12,10 @@ import torch
 from decentral.ablation.spec import load_ablation
 from decentral.config import load_config
 from decentral.evaluation.lesions import lesion_names, lesioned
-from decentral.evaluation.policy import TrainedPolicy, build_actor
+from decentral.assembly.policy import TrainedPolicy
 from decentral.evaluation.rollout import run_episodes
-from decentral.runners.schedule import RewardSchedule
-from decentral.runners.setup import controller_spec_for, walker_options
+from decentral.assembly.schedule import RewardSchedule
+from decentral.assembly.parts import assemble, controller_spec_for, walker_options
 from envs.joint_walker.spec import HULL, JointWalkerSpec
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
@@ -52,7 +52,7 @@ def test_every_controller_acts_and_every_lesion_applies_at_k0(sets):
     torch.manual_seed(0)
     config = load_config(CONFIGS / "local.yaml", sets + ["env.max_cycles=40"])
     spec = controller_spec_for(config)
-    actor = build_actor(config, spec)
+    actor = assemble(config, spec).build_actor()
     policy = TrainedPolicy(config=config, actor=actor, multi_agent=spec is not None,
                            learning=RewardSchedule.for_config(config).learning(1), iteration=0, checkpoint=None)
     names = lesion_names(policy)

@@ -89,7 +89,7 @@ def test_train_force_with_a_config_that_cannot_train_keeps_the_earlier_run(tiny_
 def test_every_checkpoint_of_a_run_carries_the_runs_id(tiny_run):
     import torch
 
-    from decentral.runners.run_identity import read_run_id
+    from decentral.assembly.run_identity import read_run_id
 
     run_id = read_run_id(tiny_run)
     assert run_id is not None and len(run_id) == 32

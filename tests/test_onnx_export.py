@@ -19,7 +19,7 @@ from tensordict import TensorDict
 onnx = pytest.importorskip("onnx")
 ort = pytest.importorskip("onnxruntime")
 
-from decentral.evaluation.policy import load_trained_policy  # noqa: E402
+from decentral.assembly.policy import load_trained_policy  # noqa: E402
 from envs.joint_walker import AGENTS, parallel_env  # noqa: E402
 
 

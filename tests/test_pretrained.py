@@ -11,7 +11,7 @@ import json
 import pytest
 from conftest import run_cli
 
-from decentral.evaluation.policy import load_trained_policy
+from decentral.assembly.policy import load_trained_policy
 from decentral.evaluation.rollout import run_episode
 from decentral.pretrained import available, pretrained_run_dir
 

@@ -16,11 +16,11 @@ from decentral.connectome.sources import CONNECTOME_SOURCES, ConnectomeRequest
 from decentral.connectome.tables import TABLE_LAYOUTS, discover
 from decentral.errors import UserError
 from decentral.evaluation.lesions import INTACT, LESIONS, lesioned
-from decentral.evaluation.policy import TrainedPolicy, build_actor
+from decentral.assembly.policy import TrainedPolicy
 from decentral.evaluation.rollout import run_episodes
 from decentral.registries import registered_names
-from decentral.runners.schedule import RewardSchedule
-from decentral.runners.setup import controller_spec_for
+from decentral.assembly.schedule import RewardSchedule
+from decentral.assembly.parts import assemble, controller_spec_for
 from envs.joint_walker import AGENTS, JointWalkerVecEnv, parallel_env
 from envs.joint_walker.rewards import RewardWeights, WeightTable
 
@@ -31,7 +31,7 @@ def _policy(sets: list[str]) -> TrainedPolicy:
     torch.manual_seed(0)
     config = load_config(None, sets + ["env.max_cycles=40"])
     spec = controller_spec_for(config)
-    actor = build_actor(config, spec)
+    actor = assemble(config, spec).build_actor()
     return TrainedPolicy(config=config, actor=actor, multi_agent=spec is not None,
                          learning=RewardSchedule.for_config(config).learning(1), iteration=0, checkpoint=None)
 
@@ -44,7 +44,7 @@ def _acts(policy: TrainedPolicy) -> None:
         assert a.length > 0 and np.isfinite(a.native_return)
         assert np.all(np.abs(a.actions) <= 1.0) and np.isfinite(a.actions).all()
         np.testing.assert_array_equal(a.actions, b.actions)
-    clone = build_actor(policy.config, controller_spec_for(policy.config))
+    clone = assemble(policy.config).build_actor()
     clone.load_state_dict(policy.actor.state_dict())
 
 

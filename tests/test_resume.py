@@ -16,7 +16,8 @@ from conftest import one_line_error
 from conftest import run_cli as cli
 
 from decentral.errors import UserError
-from decentral.runners.resume import CHANGEABLE_ON_RESUME, resume_point
+from decentral.assembly.run_identity import CHANGEABLE_ON_RESUME
+from decentral.runners.resume import resume_point
 
 REPO = Path(__file__).resolve().parents[1]
 # Every hyperparameter below differs from configs/default.yaml, so a resume that fell back to it would show.

@@ -10,7 +10,7 @@ from tensordict import TensorDict
 
 from decentral.errors import UserError
 from decentral.evaluation.lesions import LESIONS, lesion_names, lesioned
-from decentral.evaluation.policy import load_trained_policy
+from decentral.assembly.policy import load_trained_policy
 from decentral.evaluation.robustness import ALL_CASES, INTACT, lesion_table, summary_table
 from decentral.evaluation.robustness_suite import SUITE, TRAINING_RANGES
 from envs.joint_walker import AGENTS, parallel_env
@@ -42,7 +42,7 @@ def test_silencing_coordination_makes_the_joint_networks_inputs_from_it_exactly_
     policy = load_trained_policy(tiny_run)
     union, actor = policy.actor.union, policy.actor
     obs, state = _observation(policy)
-    # A loaded policy acts in float64 (decentral.evaluation.policy: batch-size invariant episodes).
+    # A loaded policy acts in float64 (decentral.assembly.policy: batch-size invariant episodes).
     groups = TensorDict({a: torch.as_tensor(obs[a], dtype=torch.float64).reshape(1, -1) for a in AGENTS},
                         batch_size=[1])
     nodes = _coordination_nodes(policy)

@@ -10,7 +10,7 @@ import pytest
 from decentral.cli import main
 from decentral.config import load_config
 from decentral.errors import UserError
-from decentral.runners.schedule import RewardSchedule
+from decentral.assembly.schedule import RewardSchedule
 
 REPO = Path(__file__).resolve().parents[1]
 TINY = ["env.num_envs=2", "ppo.num_steps_per_env=16", "ppo.num_mini_batches=1", "ppo.num_learning_epochs=1",
@@ -40,10 +40,10 @@ def test_start_step_resolves_to_the_first_iteration_whose_env_step_count_reaches
 
 
 def test_training_switches_phase_at_that_iteration(tmp_path, capsys):
-    from decentral.runners.train_runner import DecentralRunner
+    from decentral.training import training_runner
 
     config = load_config(None, TINY + ["run.iterations=3", phases("start_iteration: 0", "start_step: 33")])
-    runner = DecentralRunner(config, tmp_path)
+    runner = training_runner(config, tmp_path)
     runner.train(config.run.iterations)
     with (tmp_path / "metrics.csv").open() as f:
         rows = list(csv.DictReader(f))

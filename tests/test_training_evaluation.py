@@ -15,7 +15,7 @@ import pytest
 import torch
 
 from decentral.cli import main
-from decentral.runners.evaluation import EVAL_COLUMNS
+from decentral.assembly.training_evaluation import EVAL_COLUMNS
 
 TINY = ["--set", "env.num_envs=4", "--set", "ppo.num_steps_per_env=16", "--set", "ppo.num_mini_batches=2",
         "--set", "ppo.num_learning_epochs=1", "--set", "run.progress=false", "--set", "env.max_cycles=60",
@@ -105,7 +105,7 @@ def test_every_controller_trains_the_same_with_evaluation_on_and_off(tmp_path, c
     ("2", 2, "model_2.pt (iteration 2): asked for"),
 ])
 def test_checkpoint_choices(evaluated_run, choice, iteration, reason):
-    from decentral.evaluation.checkpoint_choice import choose_checkpoint
+    from decentral.assembly.checkpoint_choice import choose_checkpoint
 
     chosen = choose_checkpoint(evaluated_run, choice)
     best = json.loads((evaluated_run / "checkpoints" / "best.json").read_text())["iteration"]
@@ -186,7 +186,7 @@ def test_metrics_of_an_older_run_gain_the_evaluation_columns(tmp_path):
 
 
 def test_best_by_ranks_alternating_evaluations_first():
-    from decentral.runners.evaluation import best_in_metrics
+    from decentral.assembly.training_evaluation import best_in_metrics
 
     metrics = pd.DataFrame({"iteration": [0, 49, 99, 149, 199],
                             "eval_return": [float("nan"), 300.0, 250.0, 280.0, 250.0],
@@ -201,10 +201,10 @@ def test_runner_keeps_the_best_alternating_evaluation(tmp_path, monkeypatch):
     """`run.best_by: alternating` in the runner: only the evaluation after 2 iterations is made to alternate (a
     tiny run's gait never does), so it is best.pt whatever the returns, and the rule re-applied to metrics.csv
     agrees."""
-    import decentral.evaluation.gait as gait
-    from decentral.runners.evaluation import best_in_metrics
+    import decentral.evaluation.during_training as during_training
+    from decentral.assembly.training_evaluation import best_in_metrics
 
-    real, calls = gait.flat_gait, []
+    real, calls = during_training.flat_gait, []
 
     def first_alternates(summary):
         row = real(summary)
@@ -212,7 +212,7 @@ def test_runner_keeps_the_best_alternating_evaluation(tmp_path, monkeypatch):
         row["alternating"] = 1.0 if len(calls) == 1 else 0.0
         return row
 
-    monkeypatch.setattr(gait, "flat_gait", first_alternates)
+    monkeypatch.setattr(during_training, "flat_gait", first_alternates)
     run_dir = tmp_path / "run"
     assert train(run_dir, "--set", "run.iterations=5", "--set", "run.eval_interval=2",
                  "--set", "run.best_by=alternating") == 0
@@ -223,14 +223,14 @@ def test_runner_keeps_the_best_alternating_evaluation(tmp_path, monkeypatch):
 
 
 def test_best_by_return_agrees_with_metrics(evaluated_run):
-    from decentral.runners.evaluation import best_in_metrics
+    from decentral.assembly.training_evaluation import best_in_metrics
 
     record = json.loads((evaluated_run / "checkpoints" / "best.json").read_text())
     assert best_in_metrics(pd.read_csv(evaluated_run / "metrics.csv"), "return") == record["iteration"]
 
 
 def test_a_best_pt_from_before_the_gait_measures_ranks_as_not_alternating():
-    from decentral.runners.evaluation import best_key
+    from decentral.assembly.training_evaluation import best_key
 
     old = {"mean_return": 250.0}  # best.pt's evaluation entry before the gait columns existed
     assert best_key(old, "alternating") == (False, 250.0) and best_key(old, "return") == (250.0,)

@@ -30,8 +30,8 @@ from decentral.config import Config, config_to_dict, load_config, save_config
 from decentral.errors import UserError
 from decentral.io import atomic_write_text
 from decentral.runners import run_lock
-from decentral.runners.checkpoint import CHECKPOINT_RE, latest_checkpoint
-from decentral.runners.resume import CHANGEABLE_ON_RESUME
+from decentral.assembly.checkpoint import CHECKPOINT_RE, latest_checkpoint
+from decentral.assembly.run_identity import CHANGEABLE_ON_RESUME
 
 # May differ between the asked config and a run folder's: what `train --resume` may change (the budget, how the
 # run is logged and saved, env worker processes), and `run.name`, which only names the default run folder (an

@@ -119,7 +119,7 @@ def check_variants(spec: AblationSpec) -> None:
     """Every run's config loads (keys and values, through `decentral.config`'s loader with the overlay and the
     seed applied), and every variant's controller, reference gait and PPO config can be built, before anything
     trains: a mistake fails at once, not hours into the sweep."""
-    from decentral.runners.setup import controller_spec_for, load_reference, rsl_train_cfg
+    from decentral.assembly.parts import assemble
 
     for name in spec.variants:
         try:
@@ -127,8 +127,7 @@ def check_variants(spec: AblationSpec) -> None:
         except UserError as error:
             raise UserError(f"variant `{name}` of {spec.path}: {error}") from None
         try:
-            rsl_train_cfg(configs[0], controller_spec_for(configs[0]))
-            load_reference(configs[0])
+            assemble(configs[0]).reference  # the controller and PPO config are built; the gait is read here
         except UserError as error:
             raise UserError(f"variant `{name}` of {spec.path}: {error}") from None
         except Exception as error:  # a value only the builder rejects: still one line, naming the variant

@@ -21,7 +21,7 @@ def config_from_args(args: argparse.Namespace) -> Config:
 
 
 def add_checkpoint_option(parser: argparse.ArgumentParser) -> None:
-    """`--checkpoint best|latest|ITERATION|PATH`, resolved by `decentral.evaluation.checkpoint_choice`."""
+    """`--checkpoint best|latest|ITERATION|PATH`, resolved by `decentral.assembly.checkpoint_choice`."""
     parser.add_argument("--checkpoint", default=None, metavar="best|latest|N|PATH",
                         help="which checkpoint: best (checkpoints/best.pt, the best evaluation during training), "
                              "latest (the newest checkpoints/model_N.pt), an iteration N (model_N.pt) or a "

@@ -104,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--workers must be in [1, 64], got {args.workers}")
     if args.render and args.video:
         raise UserError("--render shows the episodes in a window and --video records a GIF: use one at a time")
-    from decentral.evaluation.policy import load_trained_policy
+    from decentral.assembly.policy import load_trained_policy
     from decentral.io import check_writable_folder, prepare_output_folder
 
     if (args.run_dir is None) == (args.pretrained is None):
@@ -145,7 +145,7 @@ def _evaluate(args: argparse.Namespace, policy, out: Path) -> int:
     from decentral.evaluation.rollout import run_episode, run_episodes, summarise
     from decentral.evaluation.standard import standard_line
     from decentral.io import atomic_write_text
-    from decentral.runners.setup import load_reference
+    from decentral.assembly.parts import load_reference
 
     for note in policy.notes:
         print(f"decentral evaluate: note: {note}", file=sys.stderr)

@@ -73,8 +73,8 @@ def run_record(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from decentral.evaluation.policy import load_trained_policy
-    from decentral.runners.setup import walker_options
+    from decentral.assembly.policy import load_trained_policy
+    from decentral.assembly.parts import walker_options
     from envs.joint_walker.reference import record_gait
 
     check_record_options(args)

@@ -84,9 +84,9 @@ def check_distinct_runs(run_dirs: list[Path]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from decentral.commands.common import MAX_EPISODES
-    from decentral.evaluation.checkpoint_choice import choose_checkpoint
+    from decentral.assembly.checkpoint_choice import choose_checkpoint
     from decentral.evaluation.lesions import LESIONS
-    from decentral.evaluation.policy import load_trained_policy
+    from decentral.assembly.policy import load_trained_policy
     from decentral.evaluation.robustness import RunTarget, evaluate_target, label_of, policy_key, write_outputs
     from decentral.evaluation.robustness_suite import SUITE
     from decentral.io import check_writable_folder, prepare_output_folder

@@ -12,7 +12,7 @@ from decentral.errors import UserError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from decentral.runners.resume import CHANGEABLE_ON_RESUME
+    from decentral.assembly.run_identity import CHANGEABLE_ON_RESUME
 
     parser = subparsers.add_parser(
         "train", help="train a controller with shared-critic PPO",
@@ -45,7 +45,7 @@ PREVIOUS_OUTPUTS = ("checkpoints", "tensorboard", "exported", "eval", "inspect",
 
 
 def refuse_multi_process() -> None:
-    """No config key asks for multi-GPU training (`setup.rsl_train_cfg` passes rsl_rl `multi_gpu: None`), but a
+    """No config key asks for multi-GPU training (`assembly.parts.rsl_train_cfg` passes rsl_rl `multi_gpu: None`), but a
     `torchrun` launch (WORLD_SIZE > 1) would start several processes, each silently training its own copy
     into the same run folder, with no gradient all-reduce between them."""
     world = os.environ.get("WORLD_SIZE", "1").strip() or "1"
@@ -75,11 +75,11 @@ def run(args: argparse.Namespace) -> int:
             config, resume_from = point.config, point.checkpoint
         else:
             check_fresh_run_folder(run_dir, args.force)
-        from decentral.runners.train_runner import DecentralRunner
+        from decentral.training import training_runner
 
         # Built before anything is deleted: building reads the wiring, the reference gait and starts the
         # environments, so a config that cannot train fails here with the earlier run still whole.
-        runner = DecentralRunner(config, run_dir)
+        runner = training_runner(config, run_dir)
         if not args.resume and args.force:
             remove_previous_outputs(run_dir)
         warn_unreached_phases(config)  # once everything is built: an error after it would make stderr two lines

@@ -289,7 +289,7 @@ class RunConfig:
     """Write a checkpoint every this many iterations (and at the end, and on Ctrl-C)."""
     eval_interval: int = 50
     """Evaluate the deterministic policy every this many iterations and at the end (0: never); the best
-    evaluation so far is kept as `checkpoints/best.pt` (`decentral.runners.evaluation`)."""
+    evaluation so far is kept as `checkpoints/best.pt` (`decentral.evaluation.during_training`)."""
     eval_episodes: int = 20
     """Deterministic episodes per evaluation during training, run at once. `best.pt` is chosen on them: on 3
     (the default before the standard evaluation) neighbouring evaluations of one run read 317, 187, 203, 260,
@@ -297,7 +297,7 @@ class RunConfig:
     best_by: Literal["return", "alternating"] = "return"
     """What makes an evaluation the best so far (`checkpoints/best.pt`): `return`, the highest mean return;
     `alternating`, an evaluation whose gait alternates (issue 21's criteria, `decentral.evaluation.gait`) beats
-    one whose gait does not, and the mean return decides between two of a kind (`decentral.runners.evaluation
+    one whose gait does not, and the mean return decides between two of a kind (`decentral.assembly.training_evaluation
     .BEST_BY`). Training is the same under either; only which checkpoint becomes `best.pt` differs."""
     eval_seed: int = 1_000_000
     """Episode i of every evaluation during training uses seed eval_seed + i (training never seeds an episode

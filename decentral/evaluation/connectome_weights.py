@@ -14,15 +14,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import torch
-from rsl_rl.utils import resolve_class
-from tensordict import TensorDict
 
+from decentral.assembly.checkpoint import checkpoint_path, load_checkpoint
+from decentral.assembly.parts import parts_of_checkpoint
+from decentral.assembly.policy import TrainedPolicy, load_trained_policy
 from decentral.brain import BrainRNNUnion
-from decentral.controller.spec import controller_spec_from_dict
-from decentral.evaluation.policy import TrainedPolicy, load_trained_policy
-from decentral.runners.checkpoint import checkpoint_path, load_checkpoint
-from decentral.runners.setup import rsl_train_cfg, walker_options
-from envs.joint_walker import AGENTS
 
 
 @dataclass
@@ -50,15 +46,9 @@ def initial_union(policy: TrainedPolicy, run_dir: Path) -> tuple[BrainRNNUnion, 
     first = checkpoint_path(run_dir, 0)
     if first.is_file() and first != policy.checkpoint:
         return load_trained_policy(run_dir, first).actor.union, str(first)
-    payload = load_checkpoint(policy.checkpoint)
-    config, spec = policy.config, controller_spec_from_dict(payload["controller_spec"])
-    cfg = rsl_train_cfg(config, spec)
-    env_spec = walker_options(config).spec()
-    shapes = {agent: torch.zeros(1, env_spec.obs_dim(agent)) for agent in AGENTS}
-    shapes["state"] = torch.zeros(1, env_spec.state_dim)
-    actor_class, actor_cfg = resolve_class(cfg["actor"])
-    actor = actor_class(TensorDict(shapes, batch_size=[1]), cfg["obs_groups"], "actor", len(AGENTS), **actor_cfg)
-    return actor.union, f"rebuilt from {policy.checkpoint.name}'s controller spec (brain.seed {config.brain.seed})"
+    actor = parts_of_checkpoint(load_checkpoint(policy.checkpoint), policy.checkpoint).build_actor()
+    return actor.union, (f"rebuilt from {policy.checkpoint.name}'s controller spec "
+                         f"(brain.seed {policy.config.brain.seed})")
 
 
 def edge_weights(trained: BrainRNNUnion, initial: BrainRNNUnion) -> list[EdgeWeights]:

@@ -23,7 +23,7 @@ from decentral.errors import UserError
 from decentral.evaluation import inspect_figures as figures
 from decentral.evaluation.connectome_weights import edge_weights, initial_union, spearman, weight_summary
 from decentral.evaluation.network_trace import NetworkTrace, record_episode, union_of
-from decentral.evaluation.policy import TrainedPolicy, load_trained_policy
+from decentral.assembly.policy import TrainedPolicy, load_trained_policy
 from decentral.io import atomic_write_text, prepare_output_folder
 from envs.joint_walker import AGENTS
 

@@ -30,7 +30,7 @@ import torch
 from decentral.brain import BrainRNNUnion
 from decentral.errors import UserError
 from decentral.evaluation.network_trace import union_of
-from decentral.evaluation.policy import TrainedPolicy
+from decentral.assembly.policy import TrainedPolicy
 from envs.joint_walker import AGENTS
 from envs.joint_walker.spec import LEG_SWAP
 

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from decentral.assembly.parts import load_reference, walker_options
+from decentral.assembly.policy import TrainedPolicy
 from decentral.brain import BrainRNNUnion
 from decentral.errors import UserError
-from decentral.evaluation.policy import TrainedPolicy
-from decentral.runners.setup import load_reference, walker_options
 from envs.joint_walker import AGENTS, parallel_env
 from envs.joint_walker.spec import JOINT_ANGLE, JOINT_SPEED, LEG_CONTACT
 

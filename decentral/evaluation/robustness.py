@@ -32,7 +32,7 @@ import pandas as pd
 
 from decentral.evaluation.gait import alternating_of_flat, episode_gait, flat_gait
 from decentral.evaluation.lesions import INTACT, lesion_names, lesioned
-from decentral.evaluation.policy import TrainedPolicy
+from decentral.assembly.policy import TrainedPolicy
 from decentral.evaluation.robustness_suite import FAMILY_AXIS, FAMILY_NATIVE, SUITE, SUITE_SEED, Case
 from decentral.evaluation.rollout import run_episodes
 from decentral.io import atomic_write_text

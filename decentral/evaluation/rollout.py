@@ -10,10 +10,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from decentral.assembly.parts import load_reference, walker_options
+from decentral.assembly.policy import TrainedPolicy
 from decentral.evaluation.gait import GAIT_KIND, episode_gait, summarise_gait
-from decentral.evaluation.policy import TrainedPolicy
 from decentral.evaluation.standard import standard_figures
-from decentral.runners.setup import load_reference, walker_options
 from envs.joint_walker import AGENTS, JointWalkerVecEnv, parallel_env
 from envs.joint_walker.body import Body, BodyRanges
 from envs.joint_walker.spec import JOINT_ANGLE, JOINT_SPEED, LEG_CONTACT

@@ -64,7 +64,7 @@ def strip_run_folder(run_dir: Path, target: Path) -> Path:
     `checkpoints/best.json`, `fresh_eval/` and, stripped (`strip_checkpoint`), `checkpoints/best.pt` and the final
     `checkpoints/model_N.pt`: what re-makes the study's tables and re-evaluates its checkpoints. Written into a
     temporary folder beside `target`, then renamed onto it (an older copy is replaced)."""
-    from decentral.runners.checkpoint import best_checkpoint_path, latest_checkpoint
+    from decentral.assembly.checkpoint import best_checkpoint_path, latest_checkpoint
 
     run_dir, target = Path(run_dir), Path(target)
     final = latest_checkpoint(run_dir)

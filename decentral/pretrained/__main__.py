@@ -30,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     if not 1 <= args.episodes <= 10_000:
         raise UserError(f"--episodes must be in [1, 10000], got {args.episodes}")
 
-    from decentral.evaluation.policy import load_trained_policy
+    from decentral.assembly.policy import load_trained_policy
     from decentral.evaluation.rollout import run_episodes, summarise
     from decentral.evaluation.standard import standard_line
 

@@ -15,13 +15,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from decentral.assembly.run_identity import CHANGEABLE_ON_RESUME
 from decentral.config import Config, config_from_dict, config_with_overrides, load_config, read_yaml
 from decentral.errors import UserError
 
-#: Config keys a resume may change: the budget, how progress is shown and saved, and how many processes step
-#: the environments (same results for any count: tests/test_env_vector.py), nothing that changes what is learned.
-CHANGEABLE_ON_RESUME = ("run.iterations", "run.progress", "run.save_interval", "run.torch_threads", "run.export",
-                        "env.workers", "run.eval_interval", "run.eval_episodes")
 
 
 @dataclass(frozen=True)
@@ -93,7 +90,7 @@ def own_config(run_dir: Path, stored: dict, checkpoint: Path) -> tuple[dict, str
 def _check_same_controller(run_dir: Path, checkpoint: Path, kind: str, oldest: Path) -> None:
     """The newest checkpoint must be of the run's controller: the one its config.yaml names, and the one its
     first checkpoint holds (a folder another controller's run was trained into mixes the two runs)."""
-    from decentral.runners.checkpoint import load_checkpoint
+    from decentral.assembly.checkpoint import load_checkpoint
 
     path = Path(run_dir) / "config.yaml"
     if path.is_file():
@@ -116,8 +113,8 @@ def resume_point(run_dir: Path, config_file: str | Path | None, overrides: list[
     the run's config only in `CHANGEABLE_ON_RESUME` keys, whose values then apply; so repeating the original
     command line with a larger `run.iterations` resumes.
     """
-    from decentral.runners.checkpoint import best_evaluation, checkpoints_newest_first, load_checkpoint  # torch
-    from decentral.runners.run_identity import check_checkpoint_identity
+    from decentral.assembly.checkpoint import best_evaluation, checkpoints_newest_first, load_checkpoint  # torch
+    from decentral.assembly.run_identity import check_checkpoint_identity
     from decentral.runners.metrics import check_metrics_file
 
     run_dir = Path(run_dir)

@@ -5,7 +5,7 @@ One iteration, top to bottom (`train`, then `rollout_and_update`):
 2. roll out `num_steps_per_env` steps in every environment (`alg.act` -> `env.step` -> `alg.process_env_step`);
 3. compute per-agent returns and advantages (`alg.compute_returns`) and update (`alg.update`);
 4. every `eval_interval` iterations and at the end, evaluate the deterministic policy on seeds training never
-   uses (`decentral.runners.evaluation`) and keep the best so far as `checkpoints/best.pt`;
+   uses (the evaluator it is given: `decentral.evaluation.during_training`) and keep the best so far as `checkpoints/best.pt`;
 5. log a row to `metrics.csv` / TensorBoard, advance the progress bar, checkpoint every `save_interval`.
 
 The algorithm, storage, models and observation normalisation come from rsl_rl (plus the vector-reward
@@ -24,7 +24,9 @@ import statistics
 import threading
 import time
 from collections import deque
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -32,11 +34,7 @@ from rsl_rl.utils import resolve_callable
 from tqdm import tqdm
 
 from decentral.adapters.rsl_vec_env import JointWalkerRslEnv
-from decentral.io import atomic_path
-from decentral.config import Config, save_config
-from decentral.controller.spec import ControllerSpec, controller_spec_from_dict
-from decentral.errors import UserError
-from decentral.runners.checkpoint import (
+from decentral.assembly.checkpoint import (
     best_evaluation,
     check_state_dict,
     checkpoint_path,
@@ -48,47 +46,61 @@ from decentral.runners.checkpoint import (
     save_checkpoint,
     set_rng_state,
 )
-from decentral.runners.evaluation import EVAL_COLUMNS, TrainingEvaluation, TrainingEvaluator, best_key
+from decentral.assembly.parts import RunParts, assemble
+from decentral.assembly.run_identity import check_checkpoint_identity, new_run_id, read_run_id, write_run_id
+from decentral.assembly.training_evaluation import EVAL_COLUMNS, TrainingEvaluation, best_key
+from decentral.config import Config, save_config
+from decentral.controller.spec import ControllerSpec
+from decentral.errors import UserError
+from decentral.io import atomic_path
 from decentral.runners import run_lock
-from decentral.runners.run_identity import check_checkpoint_identity, new_run_id, read_run_id, write_run_id
 from decentral.runners.metrics import MetricsLogger
-from decentral.runners.schedule import RewardSchedule
-from decentral.runners.setup import controller_spec_for, make_vec_env, rsl_train_cfg
 from envs.joint_walker import AGENTS
+
+#: What evaluates the policy during training (`decentral.evaluation.during_training.TrainingEvaluator`), built
+#: from the run's parts: `due(iterations_done, total)` and `evaluate(actor, learning, iteration, env_steps)`.
+#: The runner is handed one (`decentral.training.training_runner`) rather than importing the evaluation.
+EvaluatorFactory = Callable[[RunParts], Any]
 
 
 class DecentralRunner:
-    """Builds the run from a `Config` (environments, controller, algorithm) and trains it into `run_dir`."""
+    """Builds the run from a `Config` (its parts: `decentral.assembly.parts.assemble`; environments, controller,
+    algorithm) and trains it into `run_dir`.
+
+    `controller_spec`: rebuild that controller (a spec or its `to_dict`) instead of one from the config's wiring.
+    `evaluator`: builds the evaluation during training from the run's parts (`decentral.training.training_runner`
+    passes `decentral.evaluation.during_training.TrainingEvaluator`); without one, `train` needs
+    `run.eval_interval: 0`.
+    """
 
     def __init__(self, config: Config, run_dir: Path | None, controller_spec: ControllerSpec | dict | None = None,
-                 num_envs: int | None = None) -> None:
+                 num_envs: int | None = None, evaluator: EvaluatorFactory | None = None) -> None:
         torch.set_num_threads(config.run.torch_threads)
         torch.manual_seed(config.run.seed)
         np.random.seed(config.run.seed)
         self.config = config
         self.run_dir = Path(run_dir) if run_dir is not None else None
         self.controller_kind = config.brain.controller
-        self.controller_spec = (controller_spec_from_dict(controller_spec) if controller_spec is not None
-                                else controller_spec_for(config))
-        multi_agent = self.controller_spec is not None
-        env = JointWalkerRslEnv(make_vec_env(config, num_envs=num_envs), multi_agent=multi_agent,
+        self.parts = assemble(config, controller_spec, num_envs=num_envs)
+        self.controller_spec = self.parts.controller_spec
+        env = JointWalkerRslEnv(self.parts.vec_env(num_envs=num_envs), multi_agent=self.parts.multi_agent,
                                 frozen_action=config.schedule.frozen_action)
         env.reset(seed=config.run.seed)
         self.env = env
-        self.cfg = rsl_train_cfg(config, self.controller_spec)
+        self.cfg = self.parts.train_cfg
         alg_class = resolve_callable(self.cfg["algorithm"]["class_name"])
         with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints every model it builds
             self.alg = alg_class.construct_algorithm(env.get_observations(), env, self.cfg, "cpu")
         self.current_learning_iteration = 0
-        self.schedule = RewardSchedule.for_config(config, num_envs=env.num_envs)  # phase starts in iterations
+        self.schedule = self.parts.schedule  # phase starts in iterations, for this runner's env count
         self.phase: int | None = None
         self.env_steps = 0
         self.returns_window: deque[float] = deque(maxlen=100)
-        self.evaluator = TrainingEvaluator(config, self.controller_spec) if config.run.eval_interval else None
+        self.evaluator = evaluator(self.parts) if evaluator is not None and config.run.eval_interval else None
         self.best: dict | None = None
         """The evaluation figures of `checkpoints/best.pt` (the best evaluation so far), None before the first."""
         self.run_id: str | None = None
-        """This run's id (`decentral.runners.run_identity`), stored in every checkpoint; None for an older run."""
+        """This run's id (`decentral.assembly.run_identity`), stored in every checkpoint; None for an older run."""
 
     # -- schedule ---------------------------------------------------------------------------------
 
@@ -165,6 +177,9 @@ class DecentralRunner:
             return self._train_locked(total_iterations, resume, resume_from)
 
     def _train_locked(self, total_iterations: int, resume: bool, resume_from: Path | None) -> Path | None:
+        if self.config.run.eval_interval and self.evaluator is None:
+            raise ValueError(f"run.eval_interval is {self.config.run.eval_interval} but this runner has no evaluator: "
+                             f"build it with decentral.training.training_runner (or set run.eval_interval: 0)")
         # Only under the lock: another writer's temporary files are not stale.
         remove_stale_temp_files(self.run_dir)  # left by a process killed mid-write (kill -9)
         if resume_from is None and resume:
@@ -298,9 +313,8 @@ class DecentralRunner:
         folder.mkdir(parents=True, exist_ok=True)
         policy = self.alg.get_policy()
         from decentral.export.onnx_policy import export_policy_onnx, observation_layout
-        from decentral.runners.setup import load_reference, walker_options
 
-        layout = observation_layout(walker_options(self.config).spec(), load_reference(self.config).cycle_length)
+        layout = observation_layout(self.parts.walker.spec(), self.parts.reference.cycle_length)
         export_policy_onnx(policy, self.controller_kind, self.controller_spec, folder / "policy.onnx", layout)
         target = folder / "policy.pt"
         module = policy.as_jit().to("cpu").eval()

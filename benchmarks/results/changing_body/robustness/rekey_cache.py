@@ -5,8 +5,8 @@ episodes)."""
 import hashlib, json, sys
 from pathlib import Path
 import pandas as pd
-from decentral.evaluation.checkpoint_choice import choose_checkpoint
-from decentral.evaluation.policy import load_trained_policy
+from decentral.assembly.checkpoint_choice import choose_checkpoint
+from decentral.assembly.policy import load_trained_policy
 from decentral.evaluation.lesions import lesion_names
 from decentral.evaluation.robustness import SUITE_VERSION, policy_key
 from decentral.evaluation.robustness_suite import SUITE

@@ -1,12 +1,26 @@
-"""Config -> the objects of a run: the environments, the controller spec and rsl_rl's train config."""
+"""Config -> the parts of a run: the walker options and reference gait, the controller spec, rsl_rl's train config
+(actor, critic, algorithm) and the reward schedule; the one place a run is assembled, for training and for anything
+that rebuilds a run from a checkpoint (its stored config and controller spec: `parts_of_checkpoint`).
+
+    parts = assemble(config)                      # a new run: the controller spec is built from the config
+    parts = parts_of_checkpoint(payload, path)    # a trained run: the spec the checkpoint stores
+    env, actor = parts.vec_env(), parts.build_actor()
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import functools
+from dataclasses import dataclass
 from pathlib import Path
 
-from decentral.config import Config
-from decentral.controller.spec import ControllerSpec
+import torch
+from rsl_rl.utils import resolve_class
+from tensordict import TensorDict
+
+from decentral.assembly.schedule import RewardSchedule
+from decentral.config import Config, config_from_dict
+from decentral.controller.spec import ControllerSpec, controller_spec_from_dict
 from decentral.errors import UserError
 from envs.joint_walker.body import BodyRanges
 from envs.joint_walker import (
@@ -68,6 +82,81 @@ def controller_spec_for(config: Config) -> ControllerSpec | None:
 
     spec = walker_options(config).spec()
     return CONTROLLERS[config.brain.controller].build(config, {agent: spec.obs_dim(agent) for agent in AGENTS})
+
+
+@dataclass(frozen=True)
+class RunParts:
+    """What a run is built from, all derived from its config (and, for a trained run, its stored controller spec)."""
+
+    config: Config
+    walker: WalkerOptions
+    """The environment options (`walker_options`)."""
+    controller_spec: ControllerSpec | None
+    """The controller's wiring and sizes (None: rsl_rl's single-agent MLP, the `mlp` baseline)."""
+    train_cfg: dict
+    """rsl_rl's train config: the actor, critic and algorithm classes and settings (`rsl_train_cfg`)."""
+    schedule: RewardSchedule
+    """Which agents learn, and with which reward weights, at each iteration."""
+
+    @property
+    def multi_agent(self) -> bool:
+        """One agent per joint (a controller spec), not the single-agent baseline."""
+        return self.controller_spec is not None
+
+    @functools.cached_property
+    def reference(self):
+        """The reference gait (`env.reference`), read once."""
+        return load_reference(self.config)
+
+    def vec_env(self, num_envs: int | None = None, seed: int | None = None) -> JointWalkerVecEnv:
+        """The batched training walker (`env.num_envs` copies unless `num_envs`; seed `run.seed` unless `seed`)."""
+        return make_vec_env(self.config, num_envs=num_envs, seed=seed)
+
+    def build_actor(self, source: str = "the controller spec") -> torch.nn.Module:
+        """A fresh actor, as training builds it (its initial weights; a trained run then loads its state)."""
+        env_spec = self.walker.spec()
+        # The models only need the observation shapes to be built.
+        shapes = {agent: torch.zeros(1, env_spec.obs_dim(agent)) for agent in AGENTS}
+        shapes["state"] = torch.zeros(1, env_spec.state_dim)
+        obs = TensorDict(shapes, batch_size=[1])
+        actor_class, actor_cfg = resolve_class(self.train_cfg["actor"])
+        try:
+            return actor_class(obs, self.train_cfg["obs_groups"], "actor", len(AGENTS), **actor_cfg)
+        except (KeyError, TypeError, ValueError, IndexError, RuntimeError) as error:  # a damaged spec
+            raise UserError(f"{source} does not build a controller "
+                            f"({type(error).__name__}: {' '.join(str(error).split())[:200]})") from None
+
+
+def assemble(config: Config, controller_spec: ControllerSpec | dict | None = None,
+             num_envs: int | None = None) -> RunParts:
+    """The parts of the run `config` describes. `controller_spec` (a spec or its `to_dict`): rebuild that
+    controller instead of building one from the config's wiring (None: built from `brain.controller`).
+    `num_envs`: the environments the schedule's phase starts are resolved for (default `env.num_envs`)."""
+    if isinstance(controller_spec, dict):
+        controller_spec = controller_spec_from_dict(controller_spec)
+    if controller_spec is None:
+        controller_spec = controller_spec_for(config)
+    return RunParts(config=config, walker=walker_options(config), controller_spec=controller_spec,
+                    train_cfg=rsl_train_cfg(config, controller_spec),
+                    schedule=RewardSchedule.for_config(config, num_envs=num_envs))
+
+
+def parts_of_checkpoint(payload: dict, path: Path) -> RunParts:
+    """The parts of the run a checkpoint (`payload`, read from `path` by `checkpoint.load_checkpoint`) was trained
+    as: its stored config and controller spec, each checked, with one-line errors naming the file."""
+    from decentral.controller.registry import is_single_agent
+
+    config = config_from_dict(payload["config"], source=f"{path} (stored config)")
+    try:
+        spec = controller_spec_from_dict(payload["controller_spec"])
+    except (KeyError, TypeError, ValueError) as error:
+        raise UserError(f"checkpoint {path}: `controller_spec` cannot be read ({type(error).__name__}: "
+                        f"{' '.join(str(error).split())[:200]})") from None
+    if (spec is None) != is_single_agent(config.brain.controller):
+        raise UserError(f"checkpoint {path}: `controller_spec` does not fit its `{config.brain.controller}` "
+                        f"controller")
+    return RunParts(config=config, walker=walker_options(config), controller_spec=spec,
+                    train_cfg=rsl_train_cfg(config, spec), schedule=RewardSchedule.for_config(config))
 
 
 def rsl_train_cfg(config: Config, controller_spec: ControllerSpec | None) -> dict:

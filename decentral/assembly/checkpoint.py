@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from decentral.assembly.run_identity import check_checkpoint_identity
 from decentral.errors import UserError
 from decentral.io import atomic_path
 
@@ -239,8 +240,6 @@ def save_best_checkpoint(run_dir: Path, payload: dict, evaluation: dict) -> Path
 def best_evaluation(run_dir: Path) -> dict | None:
     """The evaluation figures stored in the run's `best.pt` (checked: `check_best_evaluation`), or None when it has
     none. A best.pt of another run (`run_identity`) is refused: a resume would take its figures as its best."""
-    from decentral.runners.run_identity import check_checkpoint_identity
-
     path = best_checkpoint_path(run_dir)
     if not path.is_file():
         return None

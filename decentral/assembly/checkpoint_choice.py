@@ -12,8 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from decentral.assembly.run_identity import check_checkpoint_identity
 from decentral.errors import UserError
-from decentral.runners.checkpoint import (
+from decentral.assembly.checkpoint import (
     best_checkpoint_path,
     check_checkpoint_in_run,
     checkpoint_path,
@@ -94,11 +95,9 @@ def _iteration_range(run_dir: Path) -> str:
 
 def choose_checkpoint(run_dir: Path | None, choice: str | Path | None = None) -> ChosenCheckpoint:
     """The checkpoint `choice` names in `run_dir` (see the module docstring); one-line errors otherwise, also for
-    a checkpoint that is in the folder but another run's (`decentral.runners.run_identity`)."""
+    a checkpoint that is in the folder but another run's (`decentral.assembly.run_identity`)."""
     chosen = _choose(run_dir, choice)
     if run_dir is not None:
-        from decentral.runners.run_identity import check_checkpoint_identity
-
         check_checkpoint_identity(run_dir, chosen.path, chosen.payload)
     return chosen
 

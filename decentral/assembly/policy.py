@@ -1,4 +1,5 @@
-"""A trained policy rebuilt from a run folder's checkpoint, acting deterministically in one environment."""
+"""A trained policy rebuilt from a run folder's checkpoint (its parts: `decentral.assembly.parts`), acting
+deterministically in one environment or a batch of them."""
 
 from __future__ import annotations
 
@@ -7,16 +8,14 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from rsl_rl.utils import resolve_class
 from tensordict import TensorDict
 
-from decentral.config import Config, config_from_dict
-from decentral.controller.spec import controller_spec_from_dict
+from decentral.assembly.checkpoint import check_state_dict
+from decentral.assembly.checkpoint_choice import choose_checkpoint
+from decentral.assembly.parts import parts_of_checkpoint
+from decentral.config import Config
 from decentral.errors import UserError
 from decentral.frozen_actions import hold_frozen_actions
-from decentral.runners.checkpoint import check_state_dict
-from decentral.runners.schedule import RewardSchedule
-from decentral.runners.setup import rsl_train_cfg, walker_options
 from envs.joint_walker import AGENTS
 
 
@@ -71,52 +70,25 @@ class TrainedPolicy:
         return np.clip(actions, -1.0, 1.0)
 
 
-def build_actor(config: Config, spec, source: str = "the controller spec") -> torch.nn.Module:
-    """A fresh actor for `config` and controller spec (None: the single-agent MLP), as training builds it."""
-    cfg = rsl_train_cfg(config, spec)
-    env_spec = walker_options(config).spec()
-    # The models only need the observation shapes to be built.
-    shapes = {agent: torch.zeros(1, env_spec.obs_dim(agent)) for agent in AGENTS}
-    shapes["state"] = torch.zeros(1, env_spec.state_dim)
-    obs = TensorDict(shapes, batch_size=[1])
-    actor_class, actor_cfg = resolve_class(cfg["actor"])
-    try:
-        return actor_class(obs, cfg["obs_groups"], "actor", len(AGENTS), **actor_cfg)
-    except (KeyError, TypeError, ValueError, IndexError, RuntimeError) as error:  # a damaged spec
-        raise UserError(f"{source} does not build a controller "
-                        f"({type(error).__name__}: {' '.join(str(error).split())[:200]})") from None
-
-
 def load_trained_policy(run_dir: Path | None, checkpoint: Path | str | None = None) -> TrainedPolicy:
     """The deterministic policy of a run's checkpoint: `checkpoint` is a `--checkpoint` choice (best, latest,
-    an iteration number or a file; `decentral.evaluation.checkpoint_choice`), None for the run's default."""
-    from decentral.controller.registry import is_single_agent
-    from decentral.evaluation.checkpoint_choice import choose_checkpoint
-
+    an iteration number or a file; `decentral.assembly.checkpoint_choice`), None for the run's default."""
     chosen = choose_checkpoint(run_dir, checkpoint)
     payload, path = chosen.payload, chosen.path
-    config = config_from_dict(payload["config"], source=f"{path} (stored config)")
-    try:
-        spec = controller_spec_from_dict(payload["controller_spec"])
-    except (KeyError, TypeError, ValueError) as error:
-        raise UserError(f"checkpoint {path}: `controller_spec` cannot be read ({type(error).__name__}: "
-                        f"{' '.join(str(error).split())[:200]})") from None
-    if (spec is None) != is_single_agent(config.brain.controller):
-        raise UserError(f"checkpoint {path}: `controller_spec` does not fit its `{config.brain.controller}` "
-                        f"controller")
-    actor = build_actor(config, spec, source=f"checkpoint {path}: its controller spec")
+    parts = parts_of_checkpoint(payload, path)
+    config = parts.config
+    actor = parts.build_actor(source=f"checkpoint {path}: its controller spec")
     check_state_dict(path, actor, payload["algorithm"]["actor_state_dict"], "actor_state_dict")
     actor.load_state_dict(payload["algorithm"]["actor_state_dict"])
     actor.eval()
     if hasattr(actor, "untie"):  # a bilateral controller: lesions and silencing must reach one leg only
         actor.untie()
-    schedule = RewardSchedule.for_config(config)
     phase = payload.get("phase")
     if phase is not None and (isinstance(phase, bool) or not isinstance(phase, int)
                               or not 0 <= phase < len(config.schedule.phases)):
         raise UserError(f"checkpoint {path}: `phase` {str(phase)[:50]} is not a phase of its schedule "
                         f"(0-{len(config.schedule.phases) - 1})")
-    learning = schedule.learning(phase if phase is not None else 0)
-    return TrainedPolicy(config=config, actor=actor, multi_agent=spec is not None, learning=learning,
+    learning = parts.schedule.learning(phase if phase is not None else 0)
+    return TrainedPolicy(config=config, actor=actor, multi_agent=parts.multi_agent, learning=learning,
                          iteration=int(payload["iteration"]), checkpoint=chosen.path, notes=chosen.notes,
                          choice=chosen.reason)

@@ -5,7 +5,7 @@ A checkpoint is this run's when
 
 - its run id, if it has one, is the folder's (a folder without `run_id` accepts no checkpoint with one), and
 - its stored config is the folder's `config.yaml` in every key a resume may not change
-  (`decentral.runners.resume.CHANGEABLE_ON_RESUME`): another seed, wiring or controller is another run.
+  (`CHANGEABLE_ON_RESUME`): another seed, wiring or controller is another run.
 
 The second check is what covers runs from before run ids existed (and the shipped controllers): a checkpoint
 without an id is accepted where its config agrees. The id is `uuid4` (os.urandom), which touches none of the RNGs
@@ -19,7 +19,14 @@ import re
 import uuid
 from pathlib import Path
 
+from decentral.config import read_yaml
 from decentral.errors import UserError
+
+#: Config keys a resume may change: the budget, how progress is shown and saved, and how many processes step
+#: the environments (same results for any count: tests/test_env_vector.py), nothing that changes what is learned.
+#: A checkpoint whose config differs from its run folder's in any other key is another run's.
+CHANGEABLE_ON_RESUME = ("run.iterations", "run.progress", "run.save_interval", "run.torch_threads", "run.export",
+                        "env.workers", "run.eval_interval", "run.eval_episodes")
 
 RUN_ID_NAME = "run_id"
 RUN_ID_RE = re.compile(r"[0-9a-f]{32}")
@@ -72,9 +79,6 @@ def _plain(value):
 
 def check_checkpoint_identity(run_dir: str | Path, path: str | Path, payload: dict) -> None:
     """Raise a one-line `UserError` unless the checkpoint `payload` (read from `path`) is `run_dir`'s."""
-    from decentral.config import read_yaml
-    from decentral.runners.resume import CHANGEABLE_ON_RESUME
-
     run_dir = Path(run_dir)
     hint = "pass the run folder the checkpoint belongs to (or remove the copied-in file)"
     folder_id, checkpoint_id = read_run_id(run_dir), payload.get("run_id")

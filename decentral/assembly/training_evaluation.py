@@ -1,23 +1,14 @@
-"""Evaluation during training: deterministic episodes of the current policy, and the best checkpoint so far.
+"""The figures of an evaluation during training, and which evaluation is the best so far (`run.best_by`).
 
-Every `run.eval_interval` iterations and once at the end, the runner copies the actor's weights into an
-evaluation actor of its own (so the training actor's recurrent state is untouched) and runs
-`run.eval_episodes` deterministic episodes with `decentral evaluate`'s code (`evaluation.rollout.run_episodes`,
-all at once) on seeds `run.eval_seed + i`, which training never uses. The RNG states of torch, numpy and Python are saved
-before and restored after, so a run trains identically with evaluation on or off.
+What the runner logs in metrics.csv (`EVAL_COLUMNS`) and stores in `checkpoints/best.pt`, and what the evaluator
+(`decentral.evaluation.during_training`) returns: a `TrainingEvaluation`. It lives here, below both, so that
+neither imports the other.
 """
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
-
-import numpy as np
-import torch
-
-from decentral.config import Config
-from decentral.runners.checkpoint import rng_state, set_rng_state
 
 #: Gait measures of an evaluation kept in metrics.csv (`decentral.evaluation.gait.flat_gait` names), so that
 #: learning and ablation tables can show how the gait changed over training.
@@ -89,47 +80,3 @@ class TrainingEvaluation:
                 f"deterministic episodes, seeds {self.seed}-{self.seed + self.episodes - 1}), falls {self.falls}, "
                 f"distance {self.mean_distance:.1f} ({self.seconds:.1f} s)")
 
-
-class TrainingEvaluator:
-    """Evaluates the runner's actor in place; built once per run (the evaluation actor is reused)."""
-
-    def __init__(self, config: Config, controller_spec) -> None:
-        from decentral.evaluation.policy import build_actor
-
-        self.config = config
-        self.multi_agent = controller_spec is not None
-        # Built inside the RNG guard too: building an actor draws its initial weights (the MLP controllers from
-        # torch's global RNG), which would otherwise make a run train differently with evaluation on and off.
-        saved = rng_state()
-        try:
-            self.actor = build_actor(config, controller_spec)
-        finally:
-            set_rng_state(saved)
-        self.actor.eval()
-
-    def due(self, iterations_done: int, total_iterations: int) -> bool:
-        interval = self.config.run.eval_interval
-        return interval > 0 and (iterations_done % interval == 0 or iterations_done == total_iterations)
-
-    def evaluate(self, actor: torch.nn.Module, learning: np.ndarray, iteration: int,
-                 env_steps: int) -> TrainingEvaluation:
-        from decentral.evaluation.gait import flat_gait
-        from decentral.evaluation.policy import TrainedPolicy
-        from decentral.evaluation.rollout import run_episodes, summarise
-
-        start = time.perf_counter()
-        saved = rng_state()
-        try:
-            self.actor.load_state_dict(actor.state_dict())
-            policy = TrainedPolicy(config=self.config, actor=self.actor, multi_agent=self.multi_agent,
-                                   learning=np.array(learning, copy=True), iteration=iteration, checkpoint=None)
-            seed = self.config.run.eval_seed
-            episodes = run_episodes(policy, [seed + i for i in range(self.config.run.eval_episodes)])
-        finally:
-            set_rng_state(saved)
-        summary = summarise(episodes)
-        return TrainingEvaluation(iteration=iteration, env_steps=env_steps, mean_return=summary["mean_return"],
-                                  std_return=summary["std_return"], falls=summary["falls"],
-                                  mean_distance=summary["mean_distance"], mean_length=summary["mean_length"],
-                                  episodes=summary["episodes"], seed=seed, seconds=time.perf_counter() - start,
-                                  returns=summary["returns"], gait=flat_gait(summary["gait"]))
