@@ -16,8 +16,10 @@ def _modules_after_import(module: str) -> set[str]:
 
 def test_config_imports_only_the_layers_below_it():
     loaded = _modules_after_import("decentral.config")
+    # envs.declarations: the reward terms and body parameters, declared once (plain Python, no environment).
     assert loaded <= {"decentral", "decentral.config", "decentral.errors", "decentral.registries",
-                      "decentral.schedule_phases"} | {m for m in loaded if m.startswith("decentral.config.")}, loaded
+                      "decentral.schedule_phases", "envs", "envs.declarations"} | {
+        m for m in loaded if m.startswith("decentral.config.")}, loaded
     assert "torch" not in loaded
 
 

@@ -24,6 +24,8 @@ def describe_config() -> str:
     rows = ["| key | type | default | meaning |", "|---|---|---|---|"]
 
     def field_docs(cls: type) -> dict[str, str]:
+        if hasattr(cls, "__field_docs__"):  # a section declared elsewhere (`envs.declarations`)
+            return {key: " ".join(text.split()) for key, text in cls.__field_docs__.items()}
         tree = ast.parse(inspect.getsource(cls))
         body = tree.body[0].body  # type: ignore[attr-defined]
         docs = {}

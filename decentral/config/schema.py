@@ -4,8 +4,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, make_dataclass
 from typing import Literal
+
+from envs.declarations import BODY_PARAMETERS, REWARD_TERMS
 
 
 @dataclass
@@ -83,29 +85,34 @@ class BrainConfig:
     """Seed for input-node choice and weight initialisation."""
 
 
-@dataclass
-class BodyConfig:
-    """The body drawn at every episode's reset (`envs.joint_walker.body`); every default is the native walker, and
-    native ranges leave the walker unchanged. A range is [low, high], drawn uniformly, each segment / joint on its own."""
+def _declared(name: str, doc: str, fields: list[tuple[str, type, object, str]]) -> type:
+    """A config section whose keys are declared elsewhere (`envs.declarations`): `(key, type, default, doc)` each,
+    in order; the docs' configuration table reads the docs from `__field_docs__`."""
+    def default(value):
+        if isinstance(value, list):
+            return field(default_factory=lambda: list(value))
+        return field(default=value)
 
-    length_scale: list[float] = field(default_factory=lambda: [1.0, 1.0])
-    """Length scale of each leg segment (upper and lower leg of both legs)."""
-    width_scale: list[float] = field(default_factory=lambda: [1.0, 1.0])
-    """Width scale of each leg segment (the mass follows the area)."""
-    strength_scale: list[float] = field(default_factory=lambda: [1.0, 1.0])
-    """Motor torque scale of each joint."""
-    friction_scale: list[float] = field(default_factory=lambda: [1.0, 1.0])
-    """Ground friction scale."""
-    hull_mass_scale: list[float] = field(default_factory=lambda: [1.0, 1.0])
-    """Hull mass scale."""
-    push_impulse: list[float] = field(default_factory=lambda: [0.0, 0.0])
-    """Horizontal impulse on the hull once per episode, N s (+ forward; the hull is ~5.4 kg)."""
-    push_step: list[int] = field(default_factory=lambda: [100, 400])
-    """Step at which the push comes (drawn in [low, high])."""
-    obs_noise: float = 0.0
-    """Standard deviation of Gaussian noise on every continuous observation entry."""
-    action_delay: int = 0
-    """Steps between an action and its effect."""
+    cls = make_dataclass(name, [(key, kind, default(value)) for key, kind, value, _ in fields])
+    cls.__module__ = __name__  # make_dataclass names the caller only from Python 3.12 on
+    cls.__doc__ = doc
+    cls.__field_docs__ = {key: text for key, _, _, text in fields}
+    return cls
+
+
+def _body_key(parameter) -> tuple[str, type, object, str]:
+    number = int if parameter.integer else float
+    if parameter.drawn:
+        return parameter.config_key, list[number], list(parameter.config_default), parameter.doc
+    return parameter.config_key, number, parameter.config_default, parameter.doc
+
+
+BodyConfig = _declared(
+    "BodyConfig",
+    """The body drawn at every episode's reset (`envs.joint_walker.body`); every default is the native walker, and
+    native ranges leave the walker unchanged. A range is [low, high], drawn uniformly, each segment / joint on its
+    own. One key per `envs.declarations.BODY_PARAMETERS` entry.""",
+    [_body_key(parameter) for parameter in BODY_PARAMETERS])
 
 
 @dataclass
@@ -148,46 +155,11 @@ class EnvConfig:
                 if getattr(self, key)]
 
 
-@dataclass
-class RewardConfig:
-    """Default per-agent reward weights (report 3.2.2); schedule phases may override them per joint."""
-
-    native: float = 1.0
-    """Weight of BipedalWalker's own (shared) reward: forward progress, torque cost, fall penalty."""
-    goal: float = 0.0
-    """w_G: weight of the goal reward (equation 2)."""
-    imitation: float = 0.0
-    """w_I: weight of the imitation reward (equation 1)."""
-    pose: float = 0.7
-    """w_P: pose term inside the imitation reward."""
-    velocity: float = 0.3
-    """w_V: velocity term inside the imitation reward."""
-    limit: float = 0.0
-    """Gait term: penalty per step on each joint's agent while its joint is within 0.05 rad of a joint limit
-    (`envs.joint_walker.gait_terms`; the limp pins one hip there)."""
-    alternation: float = 0.0
-    """Gait term: shared bonus each time the hips pass each other (hip_0 - hip_1 changes side by more than
-    0.25 rad), which a limping walker never does."""
-    offset: float = 0.0
-    """Gait term: shared penalty per step of the hips' running offset, |moving average of hip_0 - hip_1| over
-    about a second (rad): a walk whose front leg stays in front pays it at every step, an alternating one ~0."""
-    stride: float = 0.0
-    """Gait term: shared reward per step for legs that take turns in front while the walker moves forward:
-    min(moving average of hip_0's lead over hip_1, of hip_1's lead over hip_0) over about a second (rad), times
-    the hull's forward speed as a fraction of 0.3 (observation units, capped at 1). ~0 for a front leg that stays
-    in front, for legs in phase, for standing and for legs scissored in place."""
-    flight: float = 0.0
-    """Gait term: shared penalty per step with neither lower leg on the ground (a leap; a walk always has a foot
-    down)."""
-    footfall: float = 0.0
-    """Gait term: shared reward per step for feet that take turns on the ground in time with the reference phase
-    (leg 0 in the first half of each cycle, leg 1 in the second): sin(2 pi phase) x (contact_0 - contact_1) x the
-    hull's forward speed as a fraction of 0.3 (capped at 1). Pair it with `env.include_phase_in_obs: true`, so
-    that the agents see the clock."""
-    hip_tracking: float = 0.0
-    """Gait term: shared reward per step for tracking the reference gait's hip_0 - hip_1 at the step's phase with a
-    narrow kernel, exp(-((d - d_ref) / 0.15 rad)^2): a front leg that stays 0.7 rad ahead earns nothing of it, where
-    eq. 1's pose term still pays 0.63."""
+RewardConfig = _declared(
+    "RewardConfig",
+    """Default per-agent reward weights (report 3.2.2); schedule phases may override them per joint. One key per
+    `envs.declarations.REWARD_TERMS` entry (the gait terms: `envs.joint_walker.gait_terms`).""",
+    [(term.name, float, term.default, term.doc) for term in REWARD_TERMS])
 
 
 @dataclass

@@ -19,6 +19,7 @@ from decentral.config.seed_blocks import RESERVED, STANDARD_SEED
 from decentral.errors import UserError
 from decentral.registries import registered_entry, registered_names
 from decentral.schedule_phases import resolve_phase_starts
+from envs.declarations import BODY_PARAMETERS, REWARD_TERMS
 
 
 def validate(config: Config, source: str) -> None:
@@ -159,14 +160,9 @@ RANGES: dict[str, tuple[typing.Callable[[float], bool], str]] = {
     "ppo.entropy_coef": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
     "ppo.max_grad_norm": (lambda v: 0 < v < math.inf, "a finite number > 0"),
     "ppo.init_noise_std": (lambda v: 0 < v < math.inf, "a finite number > 0"),
-    "reward.limit": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a penalty weight)"),
-    "reward.alternation": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a bonus weight)"),
-    "reward.offset": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a penalty weight)"),
-    "reward.stride": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a reward weight)"),
-    "reward.flight": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a penalty weight)"),
-    "reward.footfall": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a reward weight)"),
-    "reward.hip_tracking": (lambda v: 0 <= v < math.inf, "a finite number >= 0 (a reward weight)"),
     "ppo.mirror_loss_coef": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
+    # The gait terms' weights (`envs.declarations.REWARD_TERMS`); the base terms take any finite weight.
+    **{f"reward.{term.name}": term.valid_range for term in REWARD_TERMS if term.valid_range is not None},
 }
 
 
@@ -256,38 +252,20 @@ def check_leg_neuropils(config: Config, source: str) -> None:
                         f"those) to neuropil names, got {quote(legs)}")
 
 
-MIN_SEGMENT_SCALE = 0.01
-# env.body's ranges: key -> (predicate on each end, what is expected)
-BODY_RANGES: dict[str, tuple[typing.Callable[[float], bool], str]] = {
-    # Box2D asserts (`area > b2_epsilon`) on a leg box scaled to almost nothing: the lower end is what it builds.
-    "length_scale": (lambda v: MIN_SEGMENT_SCALE <= v < math.inf, f"finite scales >= {MIN_SEGMENT_SCALE} (a leg "
-                     f"segment needs a size Box2D can build)"),
-    "width_scale": (lambda v: MIN_SEGMENT_SCALE <= v < math.inf, f"finite scales >= {MIN_SEGMENT_SCALE} (a leg "
-                    f"segment needs a size Box2D can build)"),
-    "strength_scale": (lambda v: 0 <= v < math.inf, "finite scales >= 0"),
-    "friction_scale": (lambda v: 0 <= v < math.inf, "finite scales >= 0"),
-    "hull_mass_scale": (lambda v: 0 < v < math.inf, "finite scales > 0"),
-    "push_impulse": (lambda v: -math.inf < v < math.inf, "finite impulses (N s)"),
-    "push_step": (lambda v: 0 <= v <= 1_000_000, "steps in [0, 1,000,000]"),
-}
-MAX_ACTION_DELAY = 1000
-
-
 def check_body(config: Config, source: str) -> None:
-    """`env.body`: every range [low, high] with low <= high and ends the walker can have."""
+    """`env.body`: every range [low, high] with low <= high, and every value one the walker can have
+    (`envs.declarations.BODY_PARAMETERS`, which the body's own checks read too)."""
     body = config.env.body
-    for name, (ok, expected) in BODY_RANGES.items():
-        key, value = f"env.body.{name}", getattr(body, name)
+    for parameter in BODY_PARAMETERS:
+        key, value = f"env.body.{parameter.config_key}", getattr(body, parameter.config_key)
+        if not parameter.drawn:
+            if not parameter.check(value):
+                raise UserError(f"`{key}` in {source} must be {parameter.expected}, got {quote(value)}")
+            continue
         if len(value) != 2 or not value[0] <= value[1]:
             raise UserError(f"`{key}` in {source} must be a range [low, high] with low <= high, got {quote(value)}")
-        if not all(ok(v) for v in value):
-            raise UserError(f"`{key}` in {source} must be {expected}, got {quote(value)}")
-    if not 0 <= body.obs_noise < math.inf:
-        raise UserError(f"`env.body.obs_noise` in {source} must be a finite standard deviation >= 0, "
-                        f"got {quote(body.obs_noise)}")
-    if not 0 <= body.action_delay <= MAX_ACTION_DELAY:
-        raise UserError(f"`env.body.action_delay` in {source} must be a number of steps in [0, {MAX_ACTION_DELAY}], "
-                        f"got {quote(body.action_delay)}")
+        if not all(parameter.check(v) for v in value):
+            raise UserError(f"`{key}` in {source}: both ends must be {parameter.expected}, got {quote(value)}")
 
 
 # Keys whose value names an entry of a registry (`decentral.registries`, filled by the component that owns

@@ -39,54 +39,33 @@ from __future__ import annotations
 import dataclasses
 from collections import deque
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 
 import numpy as np
+
+from envs.declarations import BODY_PARAMETERS
 
 from .spec import AGENTS, LEG_CONTACT
 
 SEGMENTS = ("upper_0", "lower_0", "upper_1", "lower_1")  # gymnasium's walker.legs order = the joint driving each
 BODY_STREAM = 0xB0D7  # mixed into the reset seed: the body generator is not the terrain's
 
-# Scales, per part; the order of the tuples is SEGMENTS (sizes) or AGENTS (strength).
-_PER_PART = ("length", "width", "strength")
-_SCALARS = ("friction", "hull_mass", "push_impulse", "obs_noise")
+# The parameters, each declared once (`envs.declarations.BODY_PARAMETERS`, which the config's `env.body.*` keys
+# and their validation read too); a per-part one has 4 values, in SEGMENTS (sizes) or AGENTS (strength) order.
+_PARAMETERS = {parameter.name: parameter for parameter in BODY_PARAMETERS}
+_PER_PART = tuple(name for name, p in _PARAMETERS.items() if p.parts)
 
 
-@dataclass(frozen=True)
-class Body:
-    """One episode's body and disturbances (the defaults are the native walker)."""
-
-    length: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
-    """Length scale per leg segment (SEGMENTS order)."""
-    width: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
-    """Width scale per leg segment."""
-    strength: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
-    """Motor torque scale per joint (AGENTS order)."""
-    friction: float = 1.0
-    """Ground friction scale."""
-    hull_mass: float = 1.0
-    """Hull mass scale."""
-    push_step: int = -1
-    """Step (0 = the first) before whose physics the push is applied; -1: no push."""
-    push_impulse: float = 0.0
-    """Horizontal impulse on the hull, N s (+ forward; the hull's mass is ~5.4 kg)."""
-    obs_noise: float = 0.0
-    """Standard deviation of Gaussian noise added to the observation's continuous entries."""
-    action_delay: int = 0
-    """Steps between an action and its effect (the first steps apply zero actions)."""
-
+class _BodyMethods:
     def __post_init__(self) -> None:
-        for name in _PER_PART:
-            value = tuple(float(v) for v in getattr(self, name))
-            if len(value) != 4:
-                raise ValueError(f"body {name} needs 4 values (one per {'joint' if name == 'strength' else 'segment'})"
-                                 f", got {len(value)}")
-            object.__setattr__(self, name, value)
-        for name in _SCALARS:
-            object.__setattr__(self, name, float(getattr(self, name)))
-        object.__setattr__(self, "push_step", int(self.push_step))
-        object.__setattr__(self, "action_delay", int(self.action_delay))
+        for p in BODY_PARAMETERS:
+            value = getattr(self, p.name)
+            if p.parts:
+                value = tuple(float(v) for v in value)
+                if len(value) != 4:
+                    raise ValueError(f"body {p.name} needs 4 values (one per {p.parts}), got {len(value)}")
+            else:
+                value = int(value) if p.integer else float(value)
+            object.__setattr__(self, p.name, value)
         check_body_values(dataclasses.asdict(self))
 
     @property
@@ -98,41 +77,41 @@ class Body:
         return dataclasses.replace(self, push_step=-1) == Body() if self.push_impulse == 0 else False
 
     def as_dict(self) -> dict:
-        """Plain JSON-able values, parts named (`length.upper_0`, `strength.knee_1`, ...)."""
+        """Plain JSON-able values, parts named (`length.upper_0`, `strength.knee_1`, ...): the per-part values, then
+        the other numbers, then the integers."""
         out: dict = {}
         for name in _PER_PART:
-            names = AGENTS if name == "strength" else SEGMENTS
+            names = AGENTS if _PARAMETERS[name].parts == "joint" else SEGMENTS
             out.update({f"{name}.{part}": round(v, 6) for part, v in zip(names, getattr(self, name))})
-        for name in (*_SCALARS, "push_step", "action_delay"):
-            value = getattr(self, name)
-            out[name] = round(value, 6) if isinstance(value, float) else value
+        for integers in (False, True):
+            for p in BODY_PARAMETERS:
+                if not p.parts and p.integer == integers:
+                    value = getattr(self, p.name)
+                    out[p.name] = round(value, 6) if isinstance(value, float) else value
         return out
 
 
-def check_body_values(values: Mapping) -> None:
-    """ValueError naming the first value a body cannot have (a size <= 0, a negative strength, friction, ...)."""
-    def bad(name, value, expected):
-        raise ValueError(f"body {name} = {value!r}: expected {expected}")
+Body = dataclasses.make_dataclass(
+    "Body", [(p.name, tuple[float, ...] if p.parts else int if p.integer else float,
+              dataclasses.field(default=(float(p.native),) * 4 if p.parts else p.native)) for p in BODY_PARAMETERS],
+    bases=(_BodyMethods,), frozen=True)
+Body.__module__ = __name__  # make_dataclass names the caller only from Python 3.12 on (pickling needs it)
+Body.__doc__ = """One episode's body and disturbances, one field per `envs.declarations.BODY_PARAMETERS` entry (the
+defaults are the native walker): a length and a width scale per leg segment (SEGMENTS order), a motor strength scale
+per joint (AGENTS order), ground friction and hull mass scales, a push (`push_impulse` N s, + forward, before the
+physics of step `push_step`, 0 = the first; -1: no push), observation noise (a standard deviation) and an action
+delay (steps; the first steps apply zero actions)."""
 
-    for name in ("length", "width"):
-        for v in np.ravel(values[name]):
-            if not np.isfinite(v) or v <= 0:
-                bad(name, float(v), "a scale > 0 (a leg segment needs a size)")
-    for v in np.ravel(values["strength"]):
-        if not np.isfinite(v) or v < 0:
-            bad("strength", float(v), "a scale >= 0")
-    for name, expected in (("friction", "a scale >= 0"), ("obs_noise", "a standard deviation >= 0")):
-        for v in np.ravel(values[name]):
-            if not np.isfinite(v) or v < 0:
-                bad(name, float(v), expected)
-    for v in np.ravel(values["hull_mass"]):
-        if not np.isfinite(v) or v <= 0:
-            bad("hull_mass", float(v), "a scale > 0")
-    for v in np.ravel(values["push_impulse"]):
-        if not np.isfinite(v):
-            bad("push_impulse", float(v), "a finite impulse")
-    if int(np.min(values["action_delay"])) < 0:
-        bad("action_delay", values["action_delay"], "a number of steps >= 0")
+
+def check_body_values(values: Mapping) -> None:
+    """ValueError naming the first value a body cannot have (`envs.declarations.BODY_PARAMETERS`' checks, which the
+    config's validation applies too); a `push_step` of -1 is no push."""
+    for p in BODY_PARAMETERS:
+        for v in np.ravel(values[p.name]):
+            if p.name == "push_step" and v == -1:
+                continue
+            if not p.check(float(v)):
+                raise ValueError(f"body {p.name} = {float(v)!r}: expected {p.expected}")
 
 
 Interval = tuple[float, float]
@@ -145,41 +124,25 @@ def _interval(value, name: str) -> Interval:
     return lo, hi
 
 
-@dataclass(frozen=True)
-class BodyRanges:
-    """Where each episode's body is drawn from: uniform in each interval, each segment and joint on its own.
-
-    A per-part field is one interval for every part or four (SEGMENTS / AGENTS order); a number is a fixed value.
-    `push_step` is drawn as an integer in [low, high]; `obs_noise` and `action_delay` are fixed values.
-    """
-
-    length: tuple[Interval, ...] = ((1.0, 1.0),) * 4
-    width: tuple[Interval, ...] = ((1.0, 1.0),) * 4
-    strength: tuple[Interval, ...] = ((1.0, 1.0),) * 4
-    friction: Interval = (1.0, 1.0)
-    hull_mass: Interval = (1.0, 1.0)
-    push_step: tuple[int, int] = (-1, -1)
-    push_impulse: Interval = (0.0, 0.0)
-    obs_noise: float = 0.0
-    action_delay: int = 0
-
+class _BodyRangesMethods:
     def __post_init__(self) -> None:
-        for name in _PER_PART:
-            value = getattr(self, name)
-            parts = [value] if np.isscalar(value) or (len(value) == 2 and np.isscalar(value[0])) else list(value)
-            if len(parts) == 1:
-                parts = parts * 4
-            if len(parts) != 4:
-                raise ValueError(f"body range {name}: one [low, high] or four (one per part), got {len(parts)}")
-            object.__setattr__(self, name, tuple(_interval(p, name) for p in parts))
-        for name in ("friction", "hull_mass", "push_impulse"):
-            object.__setattr__(self, name, _interval(getattr(self, name), name))
-        lo, hi = _interval(self.push_step, "push_step")
-        object.__setattr__(self, "push_step", (int(lo), int(hi)))
-        object.__setattr__(self, "obs_noise", float(self.obs_noise))
-        object.__setattr__(self, "action_delay", int(self.action_delay))
-        check_body_values({name: np.array(getattr(self, name), dtype=float) for name in
-                           (*_PER_PART, "friction", "hull_mass", "push_impulse", "obs_noise", "action_delay")})
+        for p in BODY_PARAMETERS:
+            value = getattr(self, p.name)
+            if p.parts:
+                parts = [value] if np.isscalar(value) or (len(value) == 2 and np.isscalar(value[0])) else list(value)
+                if len(parts) == 1:
+                    parts = parts * 4
+                if len(parts) != 4:
+                    raise ValueError(f"body range {p.name}: one [low, high] or four (one per part), got {len(parts)}")
+                value = tuple(_interval(part, p.name) for part in parts)
+            elif p.drawn:
+                value = _interval(value, p.name)
+                if p.integer:
+                    value = (int(value[0]), int(value[1]))
+            else:
+                value = int(value) if p.integer else float(value)
+            object.__setattr__(self, p.name, value)
+        check_body_values({p.name: np.array(getattr(self, p.name), dtype=float) for p in BODY_PARAMETERS})
 
     @property
     def is_native(self) -> bool:
@@ -191,24 +154,24 @@ class BodyRanges:
     @classmethod
     def fixed(cls, body: Body) -> BodyRanges:
         """Ranges that give `body` at every reset."""
-        return cls(length=tuple((v, v) for v in body.length), width=tuple((v, v) for v in body.width),
-                   strength=tuple((v, v) for v in body.strength), friction=body.friction, hull_mass=body.hull_mass,
-                   push_step=(max(body.push_step, -1),) * 2, push_impulse=body.push_impulse,
-                   obs_noise=body.obs_noise, action_delay=body.action_delay)
+        def interval(p):
+            value = getattr(body, p.name)
+            if p.parts:
+                return tuple((v, v) for v in value)
+            return (value, value) if p.drawn else value
+
+        return cls(**{p.name: interval(p) for p in BODY_PARAMETERS})
 
     @classmethod
     def from_mapping(cls, values: Mapping) -> BodyRanges:
         """From config-style keys (`length_scale: [0.8, 1.2]`, ...; see `decentral.config.schema.BodyConfig`)."""
-        return cls(length=tuple(values["length_scale"]), width=tuple(values["width_scale"]),
-                   strength=tuple(values["strength_scale"]), friction=tuple(values["friction_scale"]),
-                   hull_mass=tuple(values["hull_mass_scale"]), push_step=tuple(values["push_step"]),
-                   push_impulse=tuple(values["push_impulse"]), obs_noise=values["obs_noise"],
-                   action_delay=values["action_delay"])
+        return cls(**{p.name: tuple(values[p.config_key]) if p.drawn else values[p.config_key]
+                      for p in BODY_PARAMETERS})
 
     def sample(self, rng: np.random.Generator, outside: BodyRanges | None = None) -> Body:
         """One body. With `outside` (wider ranges), each value is drawn from where `outside` extends beyond
         this one's interval (the lower or the upper band, by their widths), i.e. out of the training range;
-        a value whose interval `outside` does not extend stays in this one."""
+        a value whose interval `outside` does not extend stays in this one. Drawn in `BODY_PARAMETERS` order."""
         def draw(interval: Interval, wide: Interval | None) -> float:
             lo, hi = interval
             if wide is not None:
@@ -218,16 +181,39 @@ class BodyRanges:
                     return float(lo - (below - u)) if u < below else float(hi + (u - below))
             return float(rng.uniform(lo, hi)) if hi > lo else lo
 
-        parts = {name: tuple(draw(iv, getattr(outside, name)[k] if outside else None)
-                             for k, iv in enumerate(getattr(self, name))) for name in _PER_PART}
-        scalars = {name: draw(getattr(self, name), getattr(outside, name) if outside else None)
-                   for name in ("friction", "hull_mass", "push_impulse")}
-        lo, hi = self.push_step
-        push_step = int(rng.integers(lo, hi + 1)) if hi > lo else lo
-        if scalars["push_impulse"] == 0.0:
-            push_step = -1
-        return Body(**parts, **scalars, push_step=push_step, obs_noise=self.obs_noise,
-                    action_delay=self.action_delay)
+        values = {}
+        for p in BODY_PARAMETERS:
+            own, wide = getattr(self, p.name), getattr(outside, p.name) if outside else None
+            if p.parts:
+                values[p.name] = tuple(draw(iv, wide[k] if wide else None) for k, iv in enumerate(own))
+            elif p.drawn and p.integer:  # push_step: a step in [low, high], never out of the training range
+                lo, hi = own
+                values[p.name] = int(rng.integers(lo, hi + 1)) if hi > lo else lo
+            elif p.drawn:
+                values[p.name] = draw(own, wide)
+            else:
+                values[p.name] = own
+        if values["push_impulse"] == 0.0:  # a push of impulse 0 is no push
+            values["push_step"] = -1
+        return Body(**values)
+
+
+def _range_default(p):
+    if p.parts:
+        return ((float(p.native), float(p.native)),) * 4
+    return (p.native, p.native) if p.drawn else p.native
+
+
+BodyRanges = dataclasses.make_dataclass(
+    "BodyRanges", [(p.name, tuple if p.drawn else int if p.integer else float,
+                    dataclasses.field(default=_range_default(p))) for p in BODY_PARAMETERS],
+    bases=(_BodyRangesMethods,), frozen=True)
+BodyRanges.__module__ = __name__  # make_dataclass names the caller only from Python 3.12 on (pickling needs it)
+BodyRanges.__doc__ = """Where each episode's body is drawn from: uniform in each interval, each segment and joint on
+its own; one field per `envs.declarations.BODY_PARAMETERS` entry.
+
+A per-part field is one interval for every part or four (SEGMENTS / AGENTS order); a number is a fixed value.
+`push_step` is drawn as an integer in [low, high]; `obs_noise` and `action_delay` are fixed values."""
 
 
 def resolve_body_ranges(body: BodyRanges | Body | Mapping | None) -> BodyRanges:

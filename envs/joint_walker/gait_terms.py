@@ -54,8 +54,10 @@ The hips pass each other when hip_0 - hip_1 goes from below -CROSSING_BAND to ab
 band keeps a jitter around equal angles from earning anything); `HipCrossingTracker` remembers each
 environment's last side and starts each episode from its first observation.
 
-Both env paths compute the seven signals through one `GaitSignals` (a batch of environments; the single-env path
-is a batch of one), and `rewards.gait_rewards` weighs them.
+Both env paths compute the signals through one `GaitSignals` (a batch of environments; the single-env path is a
+batch of one), and `rewards.gait_rewards` weighs them. Each gait term is declared once, in
+`envs.declarations.REWARD_TERMS` (its weight, default, valid range and doc), and names its signal in `SIGNALS`
+here: a new term is its signal and that one entry.
 """
 
 from __future__ import annotations
@@ -63,6 +65,8 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+
+from envs.declarations import GAIT_TERMS
 
 from .spec import HULL_VX, JOINT_ANGLE, LEG_CONTACT
 
@@ -151,14 +155,14 @@ class HipOffsetTracker:
     """Per environment: an exponential moving average of hip_0 - hip_1 (rad), smoothing factor 1 / OFFSET_STEPS,
     started at each episode's first observation."""
 
-    def __init__(self, num_envs: int) -> None:
+    def __init__(self, num_envs: int, reference=None) -> None:
         self.mean = np.zeros(num_envs, dtype=np.float64)
 
     def reset(self, obs: np.ndarray, envs: np.ndarray | None = None) -> None:
         """Start new episodes from their first observations (all envs, or those where `envs` is True)."""
         _restart(self.mean, hip_difference(obs), envs)
 
-    def step(self, obs: np.ndarray) -> np.ndarray:
+    def step(self, obs: np.ndarray, phase: np.ndarray | None = None) -> np.ndarray:
         """|running mean of hip_0 - hip_1| per environment after the step to observation `obs` (rad)."""
         self.mean += (hip_difference(obs) - self.mean) / OFFSET_STEPS
         return np.abs(self.mean)
@@ -167,7 +171,7 @@ class HipOffsetTracker:
 class HipCrossingTracker:
     """Per environment: which side of the other hip hip_0 was on last (+1 in front, -1 behind, 0 not yet)."""
 
-    def __init__(self, num_envs: int) -> None:
+    def __init__(self, num_envs: int, reference=None) -> None:
         self.side = np.zeros(num_envs, dtype=np.int64)
 
     @staticmethod
@@ -179,7 +183,7 @@ class HipCrossingTracker:
         """Start new episodes from their first observations (all envs, or those where `envs` is True)."""
         _restart(self.side, self._side(obs), envs)
 
-    def step(self, obs: np.ndarray) -> np.ndarray:
+    def step(self, obs: np.ndarray, phase: np.ndarray | None = None) -> np.ndarray:
         """1.0 per environment whose step (observation `obs`, one row per env) completes a crossing of the hips."""
         side = self._side(obs)
         crossed = (side != 0) & (self.side != 0) & (side != self.side)
@@ -191,7 +195,7 @@ class HipStrideTracker:
     """Per environment: moving averages (smoothing factor 1 / OFFSET_STEPS) of hip_0's lead over hip_1 and of
     hip_1's lead over hip_0 (rad), started at each episode's first observation."""
 
-    def __init__(self, num_envs: int) -> None:
+    def __init__(self, num_envs: int, reference=None) -> None:
         self.leads = np.zeros((num_envs, 2), dtype=np.float64)
 
     @staticmethod
@@ -203,40 +207,84 @@ class HipStrideTracker:
         """Start new episodes from their first observations (all envs, or those where `envs` is True)."""
         _restart(self.leads, self._leads(obs), envs)
 
-    def step(self, obs: np.ndarray) -> np.ndarray:
+    def step(self, obs: np.ndarray, phase: np.ndarray | None = None) -> np.ndarray:
         """min(lead_0, lead_1) x clip(v_x / STRIDE_SPEED, 0, 1) per environment after the step to `obs` (rad)."""
         self.leads += (self._leads(obs) - self.leads) / OFFSET_STEPS
         forward = np.clip(np.asarray(obs, dtype=np.float64)[:, HULL_VX] / STRIDE_SPEED, 0.0, 1.0)
         return self.leads.min(axis=1) * forward
 
 
-class GaitSignals:
-    """The gait terms' signals for a batch of environments, from each step's observations: the joints at a limit
-    and in flight, read off the observation, and the trackers of the crossings, the offset and the stride, which
-    restart with each episode."""
+class HipTrackingSignal:
+    """Per environment: `hip_tracking` against the reference gait's hip_0 - hip_1 at each step's phase (no signal
+    without a reference)."""
 
     def __init__(self, num_envs: int, reference=None) -> None:
-        self._trackers = {"alternation": HipCrossingTracker(num_envs), "offset": HipOffsetTracker(num_envs),
-                          "stride": HipStrideTracker(num_envs)}
-        # The reference gait's hip_0 - hip_1 per phase index, for hip_tracking (None: no reference, no signal).
+        # The reference gait's hip_0 - hip_1 per phase index.
         self._reference_difference = None if reference is None else (
             reference.joint_angles[:, 0].astype(np.float64) - reference.joint_angles[:, 2])
 
     def reset(self, obs: np.ndarray, envs: np.ndarray | None = None) -> None:
+        """Nothing to restart: the signal depends on the step alone."""
+
+    def step(self, obs: np.ndarray, phase: np.ndarray) -> np.ndarray | None:
+        if self._reference_difference is None:
+            return None
+        cycle = len(self._reference_difference)
+        index = np.rint(np.asarray(phase, dtype=np.float64) * cycle).astype(np.int64) % cycle  # phase = p / T
+        return hip_tracking(obs, self._reference_difference[index])
+
+
+def stateless(signal):
+    """A signal class for `signal(obs, phase)`, a function of each step's observation and phase alone."""
+
+    class Stateless:
+        def __init__(self, num_envs: int, reference=None) -> None:
+            pass
+
+        def reset(self, obs: np.ndarray, envs: np.ndarray | None = None) -> None:
+            """Nothing to restart."""
+
+        def step(self, obs: np.ndarray, phase: np.ndarray) -> np.ndarray:
+            return signal(obs, phase)
+
+    Stateless.__name__ = Stateless.__qualname__ = f"Stateless[{getattr(signal, '__name__', 'signal')}]"
+    return Stateless
+
+
+#: Signal name (a gait term's `signal` in `envs.declarations.REWARD_TERMS`) -> its class, built as
+#: `Signal(num_envs, reference)` for a batch of environments, with `reset(obs, envs)` at each episode's start
+#: and `step(obs, phase)` giving the signal after each step: ``(n, 4)`` per joint or ``(n,)`` shared, or None
+#: where there is none (`hip_tracking` without a reference).
+SIGNALS = {
+    "at_limit": stateless(lambda obs, phase: at_limit(np.asarray(obs)[:, JOINT_ANGLE])),
+    "alternation": HipCrossingTracker,
+    "offset": HipOffsetTracker,
+    "stride": HipStrideTracker,
+    "flight": stateless(lambda obs, phase: in_flight(obs)),
+    "footfall": stateless(footfall),
+    "hip_tracking": HipTrackingSignal,
+}
+
+
+class GaitSignals:
+    """The gait terms' signals for a batch of environments, from each step's observations: one `SIGNALS` entry per
+    gait term of `envs.declarations.GAIT_TERMS` (the trackers among them restart with each episode)."""
+
+    def __init__(self, num_envs: int, reference=None) -> None:
+        self._signals = {term.signal: SIGNALS[term.signal](num_envs, reference) for term in GAIT_TERMS}
+
+    def reset(self, obs: np.ndarray, envs: np.ndarray | None = None) -> None:
         """Start new episodes from their first observations (all envs, or those where `envs` is True)."""
-        for tracker in self._trackers.values():
-            tracker.reset(obs, envs)
+        for signal in self._signals.values():
+            signal.reset(obs, envs)
 
     def step(self, obs: np.ndarray, phase: np.ndarray) -> dict[str, np.ndarray]:
         """The signals after the step to observation `obs` (one row per env) at reference phase `phase` ``(n,)``:
         ``at_limit`` ``(n, 4)`` per joint, ``alternation``, ``offset``, ``stride``, ``flight``, ``footfall`` and (with
         a reference) ``hip_tracking`` ``(n,)`` shared (the module docstring's terms)."""
-        signals = {"at_limit": at_limit(np.asarray(obs)[:, JOINT_ANGLE])}
-        signals.update((name, tracker.step(obs)) for name, tracker in self._trackers.items())
-        signals["flight"] = in_flight(obs)
-        signals["footfall"] = footfall(obs, phase)
-        if self._reference_difference is not None:
-            cycle = len(self._reference_difference)
-            index = np.rint(np.asarray(phase, dtype=np.float64) * cycle).astype(np.int64) % cycle  # phase = p / T
-            signals["hip_tracking"] = hip_tracking(obs, self._reference_difference[index])
+        signals = {}
+        for name, signal in self._signals.items():
+            value = signal.step(obs, phase)
+            if value is not None:
+                signals[name] = value
         return signals

@@ -212,7 +212,7 @@ class JointWalkerParallelEnv(ParallelEnv):
             }
             for i, a in enumerate(AGENTS)
         }
-        if self._table.gait:  # off by default: the rewards above are then exactly the native / eq. 1-2 terms
+        if self._table.gait_on:  # off by default: the rewards above are then exactly the native / eq. 1-2 terms
             signals = self._gait.step(obs[None], np.array([phase]))  # a batch of one environment
             gait = R.gait_rewards(self._table, signals)[0]
             for i, a in enumerate(AGENTS):

@@ -39,35 +39,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, field, fields, make_dataclass
 
 import numpy as np
+
+from envs.declarations import GAIT_TERMS, REWARD_TERMS
 
 from .spec import AGENTS, HULL_VX, JOINT_ANGLE, JOINT_SPEED
 
 
-@dataclass(frozen=True)
-class RewardWeights:
-    """Weights of one agent's reward terms (see the module docstring).
-
-    The default is the native BipedalWalker task. The report's best imitation
-    settings were ``imitation`` in [0.7, 0.9], ``goal`` in [0.1, 0.3],
-    ``pose = 0.7``, ``velocity = 0.3`` (see :data:`SEED_IMITATION_WEIGHTS`).
-    """
-
-    native: float = 1.0
-    goal: float = 0.0
-    imitation: float = 0.0
-    pose: float = 0.7
-    velocity: float = 0.3
-    limit: float = 0.0
-    alternation: float = 0.0
-    offset: float = 0.0
-    stride: float = 0.0
-    flight: float = 0.0
-    footfall: float = 0.0
-    hip_tracking: float = 0.0
-
+class _RewardWeightsMethods:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
@@ -91,6 +72,19 @@ class RewardWeights:
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
+
+
+RewardWeights = make_dataclass(
+    "RewardWeights", [(term.name, float, field(default=term.default)) for term in REWARD_TERMS],
+    bases=(_RewardWeightsMethods,), frozen=True)
+RewardWeights.__module__ = __name__  # make_dataclass names the caller only from Python 3.12 on (pickling needs it)
+RewardWeights.__doc__ = """Weights of one agent's reward terms (see the module docstring), one field per
+:data:`envs.declarations.REWARD_TERMS` entry, in that order, with its default.
+
+The default is the native BipedalWalker task. The report's best imitation
+settings were ``imitation`` in [0.7, 0.9], ``goal`` in [0.1, 0.3],
+``pose = 0.7``, ``velocity = 0.3`` (see :data:`SEED_IMITATION_WEIGHTS`).
+"""
 
 
 #: The report's best imitation setting (section 3.2.2), middle of its ranges, no native reward.
@@ -128,11 +122,10 @@ def resolve_weights(
 
 
 class WeightTable:
-    """Per-agent weights as arrays in AGENTS order, pre-multiplied for the hot path."""
+    """Per-agent weights as arrays in AGENTS order, pre-multiplied for the hot path: `native`, `goal`, `pose` and
+    `velocity` (the base terms), and `gait[name]` for every gait term of :data:`envs.declarations.GAIT_TERMS`."""
 
-    __slots__ = ("native", "goal", "pose", "velocity", "limit", "alternation", "offset", "stride", "flight", "footfall",
-                 "hip_tracking", "gait",
-                 "weights", "rows")
+    __slots__ = ("native", "goal", "pose", "velocity", "gait", "gait_on", "weights", "rows")
 
     def __init__(self, weights: Mapping[str, RewardWeights]):
         self.weights = dict(weights)
@@ -142,15 +135,8 @@ class WeightTable:
         # w_I * w_P and w_I * w_V: the imitation weight folds into the two terms.
         self.pose = np.array([x.imitation * x.pose for x in w])
         self.velocity = np.array([x.imitation * x.velocity for x in w])
-        self.limit = np.array([x.limit for x in w])
-        self.alternation = np.array([x.alternation for x in w])
-        self.offset = np.array([x.offset for x in w])
-        self.stride = np.array([x.stride for x in w])
-        self.flight = np.array([x.flight for x in w])
-        self.footfall = np.array([x.footfall for x in w])
-        self.hip_tracking = np.array([x.hip_tracking for x in w])
-        self.gait = bool(self.limit.any() or self.alternation.any() or self.offset.any() or self.stride.any()
-                         or self.flight.any() or self.footfall.any() or self.hip_tracking.any())
+        self.gait = {term.name: np.array([getattr(x, term.name) for x in w]) for term in GAIT_TERMS}
+        self.gait_on = any(bool(weight.any()) for weight in self.gait.values())
         """Whether any gait term is on (off: the rewards are computed exactly as without them)."""
         # The same numbers as Python floats, one (native, goal, pose, velocity) row per agent,
         # for the single-environment path.
@@ -191,16 +177,20 @@ def combine(
 
 
 def gait_rewards(table: WeightTable, signals: Mapping[str, np.ndarray]) -> np.ndarray:
-    """The gait terms ``(n, 4)``: ``-w_limit * L_i + w_alternation * A - w_offset * O + w_stride * S - w_flight
-    * F + w_footfall * C + w_hip_tracking * H`` from the signals of :class:`envs.joint_walker.gait_terms.GaitSignals` (per-joint
-    ``at_limit`` ``(n, 4)``, shared ``alternation``, ``offset``, ``stride``, ``flight`` and ``footfall``
-    ``(n,)``)."""
-    def shared(name: str) -> np.ndarray:
-        return np.asarray(signals[name], dtype=np.float64)[:, None]
-
-    return (-table.limit * signals["at_limit"] + table.alternation * shared("alternation")
-            - table.offset * shared("offset") + table.stride * shared("stride") - table.flight * shared("flight")
-            + table.footfall * shared("footfall") + table.hip_tracking * shared("hip_tracking"))
+    """The gait terms ``(n, 4)``, in :data:`envs.declarations.GAIT_TERMS` order: ``-w_limit * L_i + w_alternation
+    * A - w_offset * O + w_stride * S - w_flight * F + w_footfall * C + w_hip_tracking * H`` (a penalty subtracted,
+    a bonus or reward added) from the signals of :class:`envs.joint_walker.gait_terms.GaitSignals` (per joint
+    ``(n, 4)`` like ``at_limit``, or shared ``(n,)``)."""
+    total = None
+    for term in GAIT_TERMS:
+        signal = np.asarray(signals[term.signal], dtype=np.float64)
+        if signal.ndim == 1:  # shared by every agent
+            signal = signal[:, None]
+        weight = table.gait[term.name]
+        # -(w * s) is (-w) * s exactly, and a - b is a + (-b): the same sums, bit for bit, as writing them out.
+        weighted = (-weight if term.sign < 0 else weight) * signal
+        total = weighted if total is None else total + weighted
+    return total
 
 
 _JOINT_ANGLE = tuple(JOINT_ANGLE.tolist())

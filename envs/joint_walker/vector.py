@@ -397,7 +397,7 @@ class JointWalkerVecEnv:
         vel = R.velocity_reward(stepped[:, JOINT_SPEED], self._ref_speeds[p])
         rewards = R.combine(self._table, native, goal, pose, vel)
         gait_infos = {}
-        if self._table.gait:  # off by default: the rewards are then exactly the native / eq. 1-2 terms
+        if self._table.gait_on:  # off by default: the rewards are then exactly the native / eq. 1-2 terms
             signals = self._gait.step(stepped, stepped_phase)
             rewards = rewards + R.gait_rewards(self._table, signals)
             gait_infos = {f"reward_{name}": value for name, value in signals.items()}
