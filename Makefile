@@ -39,9 +39,10 @@ XDIST := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 test: install
 	$(BIN)/python -m pytest -q $(XDIST) --durations=15
 
-# The edit-test loop: everything but end-to-end runs, Ray and the slow learning checks (about a minute).
+# The edit-test loop: everything but end-to-end runs (tests/e2e/, and the tests elsewhere that use a training
+# fixture), Ray and the slow learning checks (about a minute).
 test-fast: install
-	$(BIN)/python -m pytest -q $(XDIST) -m "not e2e and not slow and not ray"
+	$(BIN)/python -m pytest -q $(XDIST) --ignore=tests/e2e -m "not e2e and not slow and not ray"
 
 clean-venv:
 	rm -rf $(VENV)

@@ -1,7 +1,7 @@
 """Evaluation speed: N deterministic episodes of one checkpoint, batched (`run_episodes`: one batched actor step
 per tick over a vector of walkers) against one at a time (`run_episode` in the PettingZoo env), side by side.
 
-Both run the same episodes (the same seeds; `tests/test_evaluation_batched.py` checks they are equal episode by
+Both run the same episodes (the same seeds; `tests/evaluation/test_evaluation_batched.py` checks they are equal episode by
 episode), so the ratio is the speed-up alone. The two are timed in alternation, `--rounds` times each, and each
 figure is its median over rounds (robust to a round where another process took the CPU). The batched path is
 bounded by the physics: every walker is stepped in Python, one after the other, until the longest episode ends.

@@ -95,7 +95,21 @@ def one_line_error(result) -> str:
     return result.stderr.strip()
 
 
-@pytest.fixture(scope="session")
+#: The fixtures that train a run (`training_fixture` registers them): a test that uses one is end-to-end.
+TRAINING_FIXTURES: set[str] = set()
+
+
+def training_fixture(*args, **kwargs):
+    """`pytest.fixture` for a fixture that trains a run: a test that uses it (directly or through another fixture)
+    is end-to-end wherever it lives. Fixtures of the modules in tests/e2e/ need not say so."""
+    def register(function):
+        TRAINING_FIXTURES.add(function.__name__)
+        return pytest.fixture(*args, **kwargs)(function)
+
+    return register
+
+
+@training_fixture(scope="session")
 def tiny_run(tmp_path_factory) -> Path:
     """A 2-iteration default run (hips first, then all), checkpoints 1 and 2, evaluated after each iteration
     (so it has best.pt and the eval columns) and exported. Shared: copy it before changing it."""
@@ -131,45 +145,39 @@ def pytest_configure(config):
         pass
 
 
-#: Modules whose tests train, start `decentral` processes or run many evaluation episodes: end-to-end (`e2e`).
-E2E_MODULES = {
-    "test_ablation_backends", "test_ablation_interrupt", "test_ablation_run_folder", "test_ablation_coordination_variants",
-    "test_train_cli", "test_resume", "test_training_evaluation", "test_mirror", "test_learning", "test_onnx_export",
-    "test_frozen_reference_actions", "test_run_folders", "test_render", "test_inspect", "test_evaluate_ablate",
-    "test_pretrained", "test_connectome_scaled", "test_schedule_steps", "test_runner_checks", "test_init_scaled",
-    "test_robustness", "test_ablation_keep_runs",
-}
-#: Fixtures that train a run: a test that uses one is end-to-end wherever it lives.
-E2E_FIXTURES = {"tiny_run", "own_run", "evaluated_run", "local_ablation", "trained", "run_copy", "knees_frozen_run"}
+#: Where the end-to-end tests live (`e2e`: they train, start `decentral` processes or run many evaluation episodes);
+#: the tests laid out like the package (tests/brain/, tests/envs/, ...) are the fast ones. A fast module's test
+#: that uses a training fixture (`TRAINING_FIXTURES`) is end-to-end too.
+E2E_FOLDER = Path(__file__).resolve().parent / "e2e"
 
 
 #: The slowest tests and modules, slowest first (measured with --durations; a module counts its module-scoped
 #: fixture): collected first, because xdist hands tests out in collection order and one long test collected last
 #: would run alone at the end. A module moves whole, so its module-scoped fixtures are still set up once.
 SLOWEST_FIRST = (
-    "tests/test_ablation_interrupt.py::test_one_ctrl_c_stops_the_ablation_and_the_same_command_continues_it[ray]",
-    "tests/test_ablation_backends.py",  # one xdist group: its local ablation, the Ray run beside it
-    "tests/test_ablation_interrupt.py",
-    "tests/test_learning.py",
-    "tests/test_robustness.py",
-    "tests/test_ablation_keep_runs.py",
-    "tests/test_init_scaled.py",
-    "tests/test_evaluate_ablate.py",
-    "tests/test_train_cli.py",
-    "tests/test_inspect.py",
+    "tests/e2e/test_ablation_interrupt.py::test_one_ctrl_c_stops_the_ablation_and_the_same_command_continues_it[ray]",
+    "tests/e2e/test_ablation_backends.py",  # one xdist group: its local ablation, the Ray run beside it
+    "tests/e2e/test_ablation_interrupt.py",
+    "tests/e2e/test_learning.py",
+    "tests/e2e/test_robustness.py",
+    "tests/e2e/test_ablation_keep_runs.py",
+    "tests/e2e/test_init_scaled.py",
+    "tests/e2e/test_evaluate_ablate.py",
+    "tests/e2e/test_train_cli.py",
+    "tests/e2e/test_inspect.py",
     "tests/test_docs.py",
-    "tests/test_render.py",
-    "tests/test_run_folders.py",
-    "tests/test_training_evaluation.py",
-    "tests/test_frozen_reference_actions.py",
-    "tests/test_resume.py",
-    "tests/test_gait.py",
-    "tests/test_mirror.py",
+    "tests/e2e/test_render.py",
+    "tests/e2e/test_run_folders.py",
+    "tests/e2e/test_training_evaluation.py",
+    "tests/e2e/test_frozen_reference_actions.py",
+    "tests/e2e/test_resume.py",
+    "tests/evaluation/test_gait.py",
+    "tests/e2e/test_mirror.py",
 )
 
 
 #: The xdist group of the tests that hold `one_local_ray`; it is also the group of that module's shared fixture.
-RAY_GROUP = "tests/test_ablation_backends.py"
+RAY_GROUP = "tests/e2e/test_ablation_backends.py"
 
 
 def _slowness_rank(nodeid: str) -> int:
@@ -185,10 +193,10 @@ def _uses_a_module_fixture(item) -> bool:
 
 
 def pytest_collection_modifyitems(config, items):
-    # `make test-fast` (-m "not e2e and not slow and not ray") leaves out what trains or starts processes.
+    # `make test-fast` (--ignore=tests/e2e -m "not e2e and not slow and not ray") leaves out what trains or starts
+    # processes.
     for item in items:
-        module = item.module.__name__.rsplit(".", 1)[-1] if item.module else ""
-        if module in E2E_MODULES or E2E_FIXTURES & set(getattr(item, "fixturenames", ())):
+        if E2E_FOLDER in Path(item.path).resolve().parents or TRAINING_FIXTURES & set(getattr(item, "fixturenames", ())):
             item.add_marker(pytest.mark.e2e)
         if "ray" in re.split(r"[_\[\]-]", item.name):  # test_..._ray_... or a [ray] parameter
             item.add_marker(pytest.mark.ray)

@@ -1,5 +1,5 @@
 """The walker selection and annotation as they were before issue 25's vectorisation, kept verbatim as the
-reference the vectorised code is tested against (tests/test_connectome_vectorised.py). Not used by the package.
+reference the vectorised code is tested against (tests/connectome/test_connectome_vectorised.py). Not used by the package.
 
 Copied from decentral/connectome/selection.py and annotate.py at commit b608114 (only the functions whose
 bodies changed; every helper they call is unchanged and imported from the package).

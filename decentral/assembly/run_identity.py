@@ -23,7 +23,7 @@ from decentral.config import read_yaml
 from decentral.errors import UserError
 
 #: Config keys a resume may change: the budget, how progress is shown and saved, and how many processes step
-#: the environments (same results for any count: tests/test_env_vector.py), nothing that changes what is learned.
+#: the environments (same results for any count: tests/envs/test_env_vector.py), nothing that changes what is learned.
 #: A checkpoint whose config differs from its run folder's in any other key is another run's.
 CHANGEABLE_ON_RESUME = ("run.iterations", "run.progress", "run.save_interval", "run.torch_threads", "run.export",
                         "env.workers", "run.eval_interval", "run.eval_episodes")

@@ -4,7 +4,7 @@ The whole tick (every layer, the delayed edges, the drive, the activation, the r
 backward through time over a whole sequence; the per-layer TorchScript ops of `decentral.brain.kernels` cost
 ~10 us each, ~1,300 per training mini-batch. The kernel reads the weights straight from a core's flat value
 vector, so it needs no materialised blocks either. `decentral.brain.core.LayeredCore` uses it for CPU tensors of
-float32 or float64 wherever it is available; the pure-PyTorch path stays the reference (tests/test_fused_tick.py).
+float32 or float64 wherever it is available; the pure-PyTorch path stays the reference (tests/brain/test_fused_tick.py).
 
 Build. The source needs no torch headers: ``g++`` (or ``$CXX``, or ``c++``) compiles it in about a second into
 ``$DECENTRAL_CACHE_DIR`` (default ``$XDG_CACHE_HOME/decentral``, i.e. ``~/.cache/decentral``), in a folder named

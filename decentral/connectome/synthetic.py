@@ -25,7 +25,7 @@ w = round(exp(N(mu, sigma))), mu = 1.152, sigma = 1.805, keeping w >= 5 (w > 100
 reciprocal edges shifted up and one-way edges down so reciprocal pairs are stronger, as in MANC.
 The files also hold sub-threshold contacts (1-4 synapses, about as many as real edges, as in a raw
 export); the loader's default `min_weight=5` drops them. Calibration targets and tolerances are in
-`CALIBRATION` (checked by tests/test_connectome_synthetic.py).
+`CALIBRATION` (checked by tests/connectome/test_connectome_synthetic.py).
 """
 
 from __future__ import annotations

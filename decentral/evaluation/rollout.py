@@ -2,7 +2,7 @@
 (`run_episode`: frames, a live window), or many at once in the batched walker (`run_episodes`: one batched actor
 step per tick over a vector of walkers, the same seeds, bodies and lesions; what evaluations use).
 
-Both give the same episodes: `tests/test_evaluation_batched.py` checks them episode by episode."""
+Both give the same episodes: `tests/evaluation/test_evaluation_batched.py` checks them episode by episode."""
 
 from __future__ import annotations
 

@@ -124,7 +124,7 @@ class JointWalkerSpec:
             this fraction of a cycle, ``sin, cos(2 pi (phase + offset))``, leg 0's the phase itself. At 0.5 on the
             bilateral controller (one hip and one knee network for both legs) leg 1 runs leg 0's program half a
             cycle later, so the legs alternate by construction once the policy uses its clock; a leg swap is then
-            a half-cycle shift of time (`tests/test_leg_clock.py`).
+            a half-cycle shift of time (`tests/controller/test_leg_clock.py`).
     """
 
     neighbourhood_k: int = 1

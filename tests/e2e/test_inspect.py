@@ -16,7 +16,7 @@ from decentral.evaluation.network_trace import record_episode, silenced
 from decentral.assembly.policy import load_trained_policy
 from decentral.evaluation.rollout import run_episode
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 TINY_CONFIG = """\
 brain: {{controller: {controller}}}
 env: {{num_envs: 4, max_cycles: 120}}

@@ -9,7 +9,7 @@ import pytest
 
 from decentral.cli import main
 
-EXCERPT = Path(__file__).parents[1].parent / "shared" / "connectome" / "manc_t1l_standard_leg"
+EXCERPT = Path(__file__).parents[2].parent / "shared" / "connectome" / "manc_t1l_standard_leg"
 
 
 def test_summary_synthetic_text(capsys):

@@ -112,7 +112,7 @@ def test_synth_cli_writes_the_scaled_files(tmp_path, capsys):
 
 
 def test_scale_benchmark_prints_each_stage_and_leaves_no_tables_behind(tmp_path):
-    repo = Path(__file__).resolve().parents[1]
+    repo = Path(__file__).resolve().parents[2]
     result = subprocess.run([sys.executable, str(repo / "benchmarks" / "connectome_scale.py"), "--sizes", "0.03"],
                             capture_output=True, text=True, cwd=repo, env={**os.environ, "TMPDIR": str(tmp_path)},
                             timeout=300)

@@ -22,7 +22,7 @@ from decentral.connectome.synthetic_scaled import write_scaled_connectome
 from decentral.connectome.tables import check_unique, row_keys
 from decentral.errors import UserError
 
-EXCERPT = Path(__file__).resolve().parents[2] / "shared" / "connectome" / "manc_t1l_standard_leg"
+EXCERPT = Path(__file__).resolve().parents[3] / "shared" / "connectome" / "manc_t1l_standard_leg"
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ import yaml
 from decentral.config import Config, config_from_dict, load_config, save_config, to_yaml
 from decentral.errors import UserError
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def test_defaults_round_trip_through_yaml(tmp_path):

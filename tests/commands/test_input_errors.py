@@ -56,7 +56,7 @@ def test_config_value_out_of_range(tmp_path, override, expected):
 ])
 def test_more_ranges_checked_at_load(override, expected):
     with pytest.raises(UserError) as info:
-        load_config(Path(__file__).resolve().parents[1] / "configs" / "default.yaml", [override])
+        load_config(Path(__file__).resolve().parents[2] / "configs" / "default.yaml", [override])
     assert expected in str(info.value) and override.split("=")[0].split("[")[0] in str(info.value)
 
 

@@ -18,7 +18,7 @@ from decentral.controller import build_controller_spec, load_wiring
 from decentral.errors import UserError
 from envs.joint_walker import AGENTS, JointWalkerSpec
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 EXCERPT = REPO.parent / "shared" / "connectome" / "manc_t1l_standard_leg"
 needs_excerpt = pytest.mark.skipif(not (EXCERPT / "neurons.csv").is_file(),
                                    reason=f"real MANC excerpt not present at {EXCERPT} (../shared is optional)")

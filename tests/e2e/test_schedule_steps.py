@@ -12,7 +12,7 @@ from decentral.config import load_config
 from decentral.errors import UserError
 from decentral.assembly.schedule import RewardSchedule
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 TINY = ["env.num_envs=2", "ppo.num_steps_per_env=16", "ppo.num_mini_batches=1", "ppo.num_learning_epochs=1",
         "run.progress=false", "run.export=false"]  # 32 env steps per iteration
 

@@ -17,7 +17,7 @@ from envs.joint_walker import (
 from envs.joint_walker import reference as ref_mod
 from envs.joint_walker.reference import estimate_cycle_length, gait_from_trajectory
 
-SHARED_REFERENCE = Path(__file__).resolve().parents[1] / ".." / "shared" / "reference"
+SHARED_REFERENCE = Path(__file__).resolve().parents[2] / ".." / "shared" / "reference"
 SEED_STATES = SHARED_REFERENCE / "BW_ref_states2.npy"
 SEED_ACTIONS = SHARED_REFERENCE / "BW_ref_actions2.npy"
 

@@ -12,7 +12,7 @@ from decentral.connectome import load_connectome, select_joint_subgraph, select_
 from decentral.connectome.stats import view_statistics
 from decentral.errors import UserError
 
-EXCERPT = Path(__file__).parents[1].parent / "shared" / "connectome" / "manc_t1l_standard_leg"
+EXCERPT = Path(__file__).parents[2].parent / "shared" / "connectome" / "manc_t1l_standard_leg"
 
 pytestmark = pytest.mark.skipif(
     not (EXCERPT / "neurons.csv").is_file(), reason=f"real MANC excerpt not present at {EXCERPT} (../shared is optional)"

@@ -10,7 +10,7 @@ from pathlib import Path
 from decentral.brain import BrainRNN
 from decentral.config import BrainConfig, Config, describe_config, load_config
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def test_the_main_run_config_is_the_dataclass_defaults():

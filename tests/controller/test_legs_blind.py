@@ -18,7 +18,7 @@ from decentral.assembly.schedule import RewardSchedule
 from decentral.assembly.parts import assemble, controller_spec_for, walker_options
 from envs.joint_walker.spec import HULL, JointWalkerSpec
 
-CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 LEG = {0: {4, 5, 6, 7, 8}, 1: {9, 10, 11, 12, 13}}  # each leg's joint angles, speeds and ground contact
 
 

@@ -17,7 +17,7 @@ from decentral.config import load_config
 from decentral.errors import UserError
 from envs.joint_walker import AGENTS, JointWalkerSpec
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def walker_observations(steps: int = 60) -> np.ndarray:

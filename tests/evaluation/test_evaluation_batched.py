@@ -67,7 +67,7 @@ def test_mlp_controllers_alone_and_batched(sets):
 
 
 def test_the_bilateral_controller_with_frozen_knees_alone_and_batched():
-    policy = _fresh_policy([], phase=0, path=Path(__file__).resolve().parents[1] / "configs" / "bilateral.yaml")
+    policy = _fresh_policy([], phase=0, path=Path(__file__).resolve().parents[2] / "configs" / "bilateral.yaml")
     assert not policy.learning.all()  # the knees hold the reference's action, batched too
     _assert_same_episodes(policy)
 

@@ -15,7 +15,7 @@ import pytest
 import torch
 from conftest import run_cli
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 TINY = ["--set", "env.num_envs=4", "--set", "env.max_cycles=60", "--set", "ppo.num_steps_per_env=16", "--set", "ppo.num_mini_batches=2",
         "--set", "ppo.num_learning_epochs=1", "--set", "run.progress=false",
         "--set", "schedule.phases=[{start_iteration: 0, learn: [hip]}, {start_iteration: 2, learn: [all]}]"]

@@ -19,7 +19,7 @@ from decentral.errors import UserError
 from decentral.assembly.run_identity import CHANGEABLE_ON_RESUME
 from decentral.runners.resume import resume_point
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 # Every hyperparameter below differs from configs/default.yaml, so a resume that fell back to it would show.
 FIRST_RUN = ["--set", "env.num_envs=4", "--set", "ppo.num_steps_per_env=16", "--set", "ppo.num_mini_batches=2",
              "--set", "ppo.num_learning_epochs=1", "--set", "ppo.learning_rate=1e-3", "--set", "run.progress=false",

@@ -64,4 +64,4 @@ def test_reference_record_writes_a_loadable_gait(own_run, tmp_path):
         assert result.returncode == 2 and "reference record:" in result.stderr and not out.exists()
 
 
-# The ablate tests are in tests/test_ablation_*.py.
+# The ablate tests are in tests/e2e/test_ablation_*.py.

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from conftest import TINY, one_line_error
+from conftest import TINY, one_line_error, training_fixture
 from conftest import run_cli as cli
 from tensordict import TensorDict
 
@@ -24,7 +24,7 @@ from decentral.assembly.policy import load_trained_policy
 from decentral.assembly.parts import assemble, walker_options
 from envs.joint_walker import AGENTS
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 BILATERAL = REPO / "configs" / "bilateral.yaml"
 SWAP = [AGENTS.index(f"{a[:-1]}{1 - int(a[-1])}") for a in AGENTS]  # hip_0 <-> hip_1, knee_0 <-> knee_1
 
@@ -172,7 +172,7 @@ def test_config_that_cannot_share_is_one_line(override, expected):
         bilateral_config(override)
 
 
-@pytest.fixture(scope="module")
+@training_fixture(scope="module")
 def trained(tmp_path_factory):
     run = tmp_path_factory.mktemp("bilateral") / "run"
     result = cli("train", "--config", str(BILATERAL), "--run-dir", str(run), *TINY, "--set", "run.iterations=2")

@@ -22,7 +22,7 @@ from conftest import run_cli
 
 from decentral.cli import main
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 TINY = ["--set", "env.num_envs=2", "--set", "ppo.num_steps_per_env=8", "--set", "ppo.num_mini_batches=1",
         "--set", "ppo.num_learning_epochs=1", "--set", "run.progress=false", "--set", "run.export=false",
         "--set", "brain.critic_hidden_dims=[16]", "--set", "run.iterations=2", "--set", "run.save_interval=1"]
