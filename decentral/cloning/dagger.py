@@ -53,7 +53,7 @@ class CloneResult:
 
 def all_learning_phase(config: Config) -> int:
     """A schedule phase in which every agent learns (the last such), for the checkpoint's `phase`."""
-    from decentral.runners.schedule import RewardSchedule
+    from decentral.assembly.schedule import RewardSchedule
 
     schedule = RewardSchedule.for_config(config)
     full = [i for i in range(len(config.schedule.phases)) if schedule.learning(i).all()]
@@ -72,8 +72,8 @@ def clone(config: Config, run_dir: Path, settings: CloneSettings, progress: bool
     from decentral.cloning.dataset import Dataset, collect
     from decentral.cloning.fit import action_error, fit, label_variance, update_normalizers
     from decentral.controller.registry import is_single_agent
-    from decentral.evaluation.policy import build_actor
-    from decentral.runners.setup import controller_spec_for, make_vec_env
+    from decentral.assembly.parts import assemble
+    from decentral.assembly.parts import controller_spec_for, make_vec_env
 
     settings.check()
     if is_single_agent(config.brain.controller):
@@ -84,7 +84,7 @@ def clone(config: Config, run_dir: Path, settings: CloneSettings, progress: bool
     torch.manual_seed(config.run.seed)
     rng = np.random.default_rng(config.run.seed)
     spec = controller_spec_for(config)
-    actor = build_actor(config, spec)
+    actor = assemble(config, spec).build_actor()
     actor.eval()
     optimizer = torch.optim.Adam([p for p in actor.parameters() if p.requires_grad], lr=settings.learning_rate)
     with contextlib.redirect_stdout(io.StringIO()):
@@ -155,8 +155,8 @@ def write_clone(run_dir: Path, config: Config, spec, actor, phase: int, settings
     the checkpoint before the figures that describe it."""
     from decentral.config import save_config
     from decentral.io import atomic_write_text
-    from decentral.runners.checkpoint import checkpoint_path, save_checkpoint
-    from decentral.runners.run_identity import new_run_id, write_run_id
+    from decentral.assembly.checkpoint import checkpoint_path, save_checkpoint
+    from decentral.assembly.run_identity import new_run_id, write_run_id
 
     run_id = new_run_id()
     save_config(config, run_dir / "config.yaml")

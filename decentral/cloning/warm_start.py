@@ -25,7 +25,7 @@ def init_checkpoint_path(config) -> Path | None:
         return None
     path = Path(text)
     if path.is_dir():
-        from decentral.runners.checkpoint import latest_checkpoint
+        from decentral.assembly.checkpoint import latest_checkpoint
 
         found = latest_checkpoint(path)
         if found is None:
@@ -40,7 +40,7 @@ def init_checkpoint_path(config) -> Path | None:
 
 def read_init_checkpoint(config) -> tuple[Path, dict] | None:
     """(path, payload) of `run.init_checkpoint`, checked as a decentral checkpoint of this run's controller kind."""
-    from decentral.runners.checkpoint import load_checkpoint
+    from decentral.assembly.checkpoint import load_checkpoint
 
     path = init_checkpoint_path(config)
     if path is None:
@@ -58,7 +58,7 @@ def load_initial_actor(actor, config, controller_spec, apply: bool = True) -> st
     import torch
 
     from decentral.controller.spec import controller_spec_from_dict
-    from decentral.runners.checkpoint import check_state_dict
+    from decentral.assembly.checkpoint import check_state_dict
 
     found = read_init_checkpoint(config)
     if found is None:
@@ -100,7 +100,7 @@ def frozen_start_note(config) -> str | None:
 
     if is_single_agent(config.brain.controller):
         return None
-    from decentral.runners.schedule import RewardSchedule
+    from decentral.assembly.schedule import RewardSchedule
 
     if RewardSchedule.for_config(config).learning(0).all():
         return None

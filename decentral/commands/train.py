@@ -13,7 +13,7 @@ from decentral.errors import UserError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from decentral.runners.resume import CHANGEABLE_ON_RESUME
+    from decentral.assembly.run_identity import CHANGEABLE_ON_RESUME
 
     parser = subparsers.add_parser(
         "train", help="train a controller with shared-critic PPO",
@@ -46,7 +46,7 @@ PREVIOUS_OUTPUTS = ("checkpoints", "tensorboard", "exported", "eval", "inspect",
 
 
 def refuse_multi_process() -> None:
-    """No config key asks for multi-GPU training (`setup.rsl_train_cfg` passes rsl_rl `multi_gpu: None`), but a
+    """No config key asks for multi-GPU training (`assembly.parts.rsl_train_cfg` passes rsl_rl `multi_gpu: None`), but a
     `torchrun` launch (WORLD_SIZE > 1) would start several processes, each silently training its own copy
     into the same run folder, with no gradient all-reduce between them."""
     world = os.environ.get("WORLD_SIZE", "1").strip() or "1"
@@ -79,11 +79,11 @@ def run(args: argparse.Namespace) -> int:
             from decentral.cloning.warm_start import read_init_checkpoint
 
             read_init_checkpoint(config)  # a missing or foreign run.init_checkpoint fails before anything is built
-        from decentral.runners.train_runner import DecentralRunner
+        from decentral.training import training_runner
 
         # Built before anything is deleted: building reads the wiring, the reference gait and starts the
         # environments, so a config that cannot train fails here with the earlier run still whole.
-        runner = DecentralRunner(config, run_dir)
+        runner = training_runner(config, run_dir)
         if not args.resume:
             from decentral.cloning.warm_start import load_initial_actor
 

@@ -2,7 +2,7 @@
 (`run_episode`: frames, a live window), or many at once in the batched walker (`run_episodes`: one batched actor
 step per tick over a vector of walkers, the same seeds, bodies and lesions; what evaluations use).
 
-Both give the same episodes: `tests/test_evaluation_batched.py` checks them episode by episode."""
+Both give the same episodes: `tests/evaluation/test_evaluation_batched.py` checks them episode by episode."""
 
 from __future__ import annotations
 
@@ -11,10 +11,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from decentral.assembly.parts import load_reference, walker_options
+from decentral.assembly.policy import TrainedPolicy
 from decentral.evaluation.gait import GAIT_KIND, episode_gait, summarise_gait
-from decentral.evaluation.policy import TrainedPolicy
 from decentral.evaluation.standard import standard_figures
-from decentral.runners.setup import load_reference, walker_options
 from envs.joint_walker import AGENTS, JointWalkerVecEnv, parallel_env
 from envs.joint_walker.body import Body, BodyRanges
 from envs.joint_walker.spec import JOINT_ANGLE, JOINT_SPEED, LEG_CONTACT
