@@ -69,10 +69,7 @@ class WalkerBatch:
             obs[j] = env.reset(seed=seed)[0] if body is None else env.reset(seed=seed, body=body)[0]
             if self.perturbed:
                 shown[j] = seen(env, obs[j])
-        if not self.lidar_rays:
-            obs[:, LIDAR] = np.nan
-            if self.perturbed:
-                shown[:, LIDAR] = np.nan
+        self._blank_unread_lidar(obs, shown)
         self.steps[:] = 0
         self.returns[:] = 0.0
         self._last, self._last_seen = obs, shown
@@ -116,10 +113,7 @@ class WalkerBatch:
             fell[j] = env.game_over or x < 0
             if self.perturbed:
                 stepped_seen[j] = seen(env, obs)
-        if not self.lidar_rays:
-            stepped[:, LIDAR] = np.nan
-            if self.perturbed:
-                stepped_seen[:, LIDAR] = np.nan
+        self._blank_unread_lidar(stepped, stepped_seen)
         self.steps += 1 if active is None else np.asarray(active, dtype=np.int64)
         self.returns += native
         stepped_steps = self.steps.copy()
@@ -144,10 +138,7 @@ class WalkerBatch:
                     next_seen[j] = seen(self.envs[j], next_obs[j])
                 self.steps[j] = 0
                 self.returns[j] = 0.0
-            if not self.lidar_rays:
-                next_obs[:, LIDAR] = np.nan
-                if self.perturbed:
-                    next_seen[:, LIDAR] = np.nan
+            self._blank_unread_lidar(next_obs, next_seen)  # the new episodes' first observations
         self._last, self._last_seen = next_obs, next_seen
         return (
             stepped,
@@ -165,6 +156,14 @@ class WalkerBatch:
             fell,
             episode_body,
         )
+
+    def _blank_unread_lidar(self, obs: np.ndarray, seen: np.ndarray) -> None:
+        """Without ray casts the lidar entries would read a stale 1.0: NaN instead, in the clean observations and
+        in what the networks see (the same array unless the body is perturbed)."""
+        if not self.lidar_rays:
+            obs[:, LIDAR] = np.nan
+            if seen is not obs:
+                seen[:, LIDAR] = np.nan
 
     def close(self) -> None:
         for env in self.envs:
