@@ -94,10 +94,11 @@ def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, m
 
 
 def default_workers(episodes: int) -> int:
-    """Physics processes for a batched evaluation of `episodes`: 2 on a machine with >= 2 cores for >= 20
-    episodes (on 2 idle cores the physics bounds it: docs/results/throughput.md), else 1 (a process costs ~1 s to
-    start)."""
-    return 2 if (os.cpu_count() or 1) >= 2 and episodes >= 20 else 1
+    """Physics processes for a batched evaluation of `episodes`: 2 on a machine with >= 4 cores for >= 20
+    episodes, else 1. Two workers and the main process (the actors, the rewards) need three cores: on the 2 cores
+    of the development machine 1 worker was faster with the project's walker tick (11.2 s against 13.5 s for 100
+    episodes, docs/results/throughput.md), and a process costs ~1 s to start."""
+    return 2 if (os.cpu_count() or 1) >= 4 and episodes >= 20 else 1
 
 
 #: Episodes run at once by `run_episodes` (more only cost memory: the physics is stepped one walker at a time).
@@ -135,7 +136,7 @@ def _run_batch(policy: TrainedPolicy, seeds: list[int], bodies: list[Body] | Non
         given = None if perturbed is None else list(bodies)
     n = len(seeds)
     env = JointWalkerVecEnv(n, workers=max(1, min(int(workers), n)), **{**options.as_kwargs(), "body": ranges},
-                            reference=load_reference(policy.config), lidar_rays=policy.reads_lidar)
+                            reference=load_reference(policy.config), lidar_rays=policy.reads_lidar, auto_reset=False)
     try:
         obs, state = env.reset(seeds, given)
         reported = [None] * n

@@ -412,10 +412,11 @@ def seen(walker, obs: np.ndarray) -> np.ndarray:
 
 
 def make_walker(ranges: BodyRanges, **walker_kwargs):
-    """A gymnasium BipedalWalker, wrapped in a `PerturbedWalker` unless `ranges` is native (then the plain one)."""
-    from gymnasium.envs.box2d.bipedal_walker import BipedalWalker
+    """A `Walker` (gymnasium's BipedalWalker with the project's faster, bitwise-equal step; `walker_kwargs` go to
+    it), wrapped in a `PerturbedWalker` unless `ranges` is native (then the plain one)."""
+    from .walker import Walker
 
-    walker = BipedalWalker(**walker_kwargs)
+    walker = Walker(**walker_kwargs)
     return walker if ranges.is_native else PerturbedWalker(walker, ranges)
 
 

@@ -254,9 +254,9 @@ def record_gait(
     recorded angles, speeds and actions come from the real physics, so they
     are consistent with each other.
     """
-    from gymnasium.envs.box2d.bipedal_walker import BipedalWalker
+    from .walker import Walker
 
-    env = BipedalWalker(hardcore=hardcore)
+    env = Walker(hardcore=hardcore)
     try:
         obs, _ = env.reset(seed=seed)
         states, actions = [obs], []

@@ -29,7 +29,7 @@ from . import rewards as R
 from .body import Body, BodyRanges, make_walker, resolve_body_ranges, seen
 from .parallel import DEFAULT_MAX_CYCLES, resolve_reference
 from .reference import ReferenceGait
-from .spec import AGENTS, GYM_OBS_DIM, HULL_VX, JOINT_ANGLE, JOINT_SPEED, LIDAR, JointWalkerSpec
+from .spec import AGENTS, GYM_OBS_DIM, HULL_VX, JOINT_ANGLE, JOINT_SPEED, JointWalkerSpec
 
 
 class WalkerBatch:
@@ -40,18 +40,14 @@ class WalkerBatch:
     """
 
     def __init__(self, n: int, hardcore: bool = False, max_cycles: int = DEFAULT_MAX_CYCLES,
-                 body: BodyRanges | None = None, lidar_rays: bool = True):
+                 body: BodyRanges | None = None, lidar_rays: bool = True, auto_reset: bool = True):
         self.n = n
+        self.auto_reset = bool(auto_reset)  # False: a finished walker stays at its episode's end (until `reset`)
         self.max_cycles = int(max_cycles)
         self.perturbed = body is not None and not body.is_native
-        self.envs = [make_walker(body or BodyRanges(), hardcore=hardcore) for _ in range(n)]
-        self.lidar_rays = bool(lidar_rays)
-        if not self.lidar_rays:
-            for env in self.envs:
-                # The ten ray casts are a third of a walker's step, and an evaluation whose actors read no lidar
-                # does not need them (the critic, which does, is not run). A ray cast only reads the world, so
-                # the physics is the same; the lidar entries read NaN, so that a reader of them cannot go unseen.
-                env.world.RayCast = _no_ray_cast
+        # Without ray casts (an evaluation whose actors read no lidar: the critic, which does, is not run) the
+        # walkers report NaN lidar, in the clean observations and in what the networks see.
+        self.envs = [make_walker(body or BodyRanges(), hardcore=hardcore, lidar_rays=lidar_rays) for _ in range(n)]
         self.steps = np.zeros(n, dtype=np.int64)
         self.returns = np.zeros(n, dtype=np.float64)
         self._last = np.zeros((n, GYM_OBS_DIM), dtype=np.float32)  # each walker's current observation, for
@@ -69,7 +65,6 @@ class WalkerBatch:
             obs[j] = env.reset(seed=seed)[0] if body is None else env.reset(seed=seed, body=body)[0]
             if self.perturbed:
                 shown[j] = seen(env, obs[j])
-        self._blank_unread_lidar(obs, shown)
         self.steps[:] = 0
         self.returns[:] = 0.0
         self._last, self._last_seen = obs, shown
@@ -113,7 +108,6 @@ class WalkerBatch:
             fell[j] = env.game_over or x < 0
             if self.perturbed:
                 stepped_seen[j] = seen(env, obs)
-        self._blank_unread_lidar(stepped, stepped_seen)
         self.steps += 1 if active is None else np.asarray(active, dtype=np.int64)
         self.returns += native
         stepped_steps = self.steps.copy()
@@ -125,7 +119,11 @@ class WalkerBatch:
         episode_length = np.full(n, -1, dtype=np.int64)
         next_obs, next_seen = stepped, stepped_seen
         episode_body = None
-        if done.any():
+        if done.any() and not self.auto_reset:  # an evaluation: the walkers stay at their episode's end
+            for j in np.flatnonzero(done):
+                episode_return[j] = self.returns[j]
+                episode_length[j] = self.steps[j]
+        elif done.any():
             next_obs = stepped.copy()
             next_seen = next_obs if not self.perturbed else stepped_seen.copy()
             if self.perturbed:
@@ -138,7 +136,6 @@ class WalkerBatch:
                     next_seen[j] = seen(self.envs[j], next_obs[j])
                 self.steps[j] = 0
                 self.returns[j] = 0.0
-            self._blank_unread_lidar(next_obs, next_seen)  # the new episodes' first observations
         self._last, self._last_seen = next_obs, next_seen
         return (
             stepped,
@@ -157,26 +154,15 @@ class WalkerBatch:
             episode_body,
         )
 
-    def _blank_unread_lidar(self, obs: np.ndarray, seen: np.ndarray) -> None:
-        """Without ray casts the lidar entries would read a stale 1.0: NaN instead, in the clean observations and
-        in what the networks see (the same array unless the body is perturbed)."""
-        if not self.lidar_rays:
-            obs[:, LIDAR] = np.nan
-            if seen is not obs:
-                seen[:, LIDAR] = np.nan
-
     def close(self) -> None:
         for env in self.envs:
             env.close()
 
 
-def _no_ray_cast(*_args) -> None:
-    """`b2World.RayCast` of a walker whose lidar nobody reads (`WalkerBatch(lidar_rays=False)`)."""
-
-
-def _worker(conn, n: int, hardcore: bool, max_cycles: int, body: BodyRanges | None, lidar_rays: bool = True) -> None:
+def _worker(conn, n: int, hardcore: bool, max_cycles: int, body: BodyRanges | None, lidar_rays: bool = True,
+            auto_reset: bool = True) -> None:
     """Worker process loop: owns a WalkerBatch, answers ("reset", seeds) / ("step", actions) / ("close", None)."""
-    batch = WalkerBatch(n, hardcore, max_cycles, body, lidar_rays)
+    batch = WalkerBatch(n, hardcore, max_cycles, body, lidar_rays, auto_reset)
     try:
         while True:
             cmd, payload = conn.recv()
@@ -201,11 +187,11 @@ class _RemoteBatch:
     """A WalkerBatch in a worker process, driven over a pipe."""
 
     def __init__(self, ctx, n: int, hardcore: bool, max_cycles: int, body: BodyRanges | None,
-                 lidar_rays: bool = True):
+                 lidar_rays: bool = True, auto_reset: bool = True):
         self.n = n
         self.conn, child = ctx.Pipe()
-        self.process = ctx.Process(target=_worker, args=(child, n, hardcore, max_cycles, body, lidar_rays),
-                                   daemon=True)
+        self.process = ctx.Process(target=_worker,
+                                   args=(child, n, hardcore, max_cycles, body, lidar_rays, auto_reset), daemon=True)
         self.process.start()
         child.close()
 
@@ -252,9 +238,12 @@ class JointWalkerVecEnv:
         leg_phase_offset: as for ``parallel_env``.
         body: as for ``parallel_env``: env ``j``'s bodies are the ones ``parallel_env(body=...)`` draws after
             ``reset(seed=seed + j)`` and the resets that follow.
-        lidar_rays: False skips the walkers' ten lidar ray casts (a third of a walker's step) and reports the
+        lidar_rays: False skips the walkers' ten lidar ray casts (~40% of a walker's step) and reports the
             lidar entries of observations and state as NaN: for evaluations whose actors read no lidar (the
             per-joint controllers without ``lidar``); the physics, rewards and every other entry are unchanged.
+        auto_reset: False leaves a finished env at its episode's end (its returned ``obs`` / ``state`` are the
+            final ones) instead of starting its next episode, which an evaluation never plays: stepping it again
+            before ``reset`` raises, so leave it out with ``active``.
 
     ``step`` returns ``(obs, state, rewards, terminated, truncated, infos)``:
 
@@ -294,6 +283,7 @@ class JointWalkerVecEnv:
         body: BodyRanges | Mapping | None = None,
         start_method: str | None = None,
         lidar_rays: bool = True,
+        auto_reset: bool = True,
     ):
         if int(num_envs) < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
@@ -316,6 +306,8 @@ class JointWalkerVecEnv:
         self._gait = gait_terms.GaitSignals(self.num_envs, self.reference)
         self._needs_reset = True
         self._seeded = False
+        self.auto_reset = bool(auto_reset)
+        self._ended = np.zeros(self.num_envs, dtype=bool)  # without auto-reset: envs whose episode ended
         self.body_ranges = resolve_body_ranges(body)
         body_ranges = None if self.body_ranges.is_native else self.body_ranges
 
@@ -326,13 +318,14 @@ class JointWalkerVecEnv:
                              "observations")
         self.lidar_rays = bool(lidar_rays)
         if int(workers) == 1:
-            self._local = WalkerBatch(self.num_envs, hardcore, self._max_cycles, body_ranges, self.lidar_rays)
+            self._local = WalkerBatch(self.num_envs, hardcore, self._max_cycles, body_ranges, self.lidar_rays,
+                                      auto_reset)
         else:
             ctx = mp.get_context(start_method or "spawn")
             sizes = [len(c) for c in np.array_split(np.arange(self.num_envs), int(workers))]
             try:
-                self._remotes = [_RemoteBatch(ctx, n, hardcore, self._max_cycles, body_ranges, self.lidar_rays)
-                                 for n in sizes]
+                self._remotes = [_RemoteBatch(ctx, n, hardcore, self._max_cycles, body_ranges, self.lidar_rays,
+                                              auto_reset) for n in sizes]
             except BaseException:
                 self.close()
                 raise
@@ -397,6 +390,7 @@ class JointWalkerVecEnv:
         self._obs = obs
         self._gait.reset(obs)
         self._needs_reset = False
+        self._ended[:] = False
         phase = self.reference.phase(self._steps)
         return self.spec.split_observation(shown, phase), self.spec.build_state(shown, phase)
 
@@ -410,6 +404,10 @@ class JointWalkerVecEnv:
         actions = np.asarray(actions, dtype=np.float32)
         if actions.shape != (self.num_envs, len(AGENTS)):
             raise ValueError(f"actions must have shape ({self.num_envs}, {len(AGENTS)}), got {actions.shape}")
+        stepping = self._ended if active is None else self._ended & np.asarray(active, dtype=bool)
+        if stepping.any():
+            raise RuntimeError(f"env {int(np.flatnonzero(stepping)[0])}'s episode has ended and auto_reset is off: "
+                               "reset() first, or leave it out with `active`")
         if self._local is not None:
             out = self._local.step(actions, active)
         else:
@@ -437,6 +435,8 @@ class JointWalkerVecEnv:
         finished = terminated | truncated
         if finished.any():
             self._gait.reset(next_obs, finished)
+            if not self.auto_reset:
+                self._ended |= finished
         rewards = rewards.astype(np.float32)
 
         self._steps = next_steps

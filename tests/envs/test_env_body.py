@@ -10,6 +10,7 @@ from decentral.errors import UserError
 from decentral.assembly.parts import make_vec_env, walker_options
 from envs.joint_walker import AGENTS, JointWalkerVecEnv, parallel_env
 from envs.joint_walker.body import Body, BodyRanges, PerturbedWalker, make_walker
+from envs.joint_walker.walker import Walker
 
 RANGES = BodyRanges(length=(0.8, 1.2), width=(0.8, 1.2), strength=(0.5, 1.0), friction=(0.5, 1.5),
                     hull_mass=(0.8, 1.2), push_step=(5, 30), push_impulse=(-5.0, 5.0), obs_noise=0.01)
@@ -143,7 +144,7 @@ def test_off_is_the_native_walker_bit_for_bit():
             break
     assert step > 20
     vec.close()
-    assert make_walker(BodyRanges(push_step=(10, 20))).__class__ is BipedalWalker  # a push of 0 is no push
+    assert make_walker(BodyRanges(push_step=(10, 20))).__class__ is Walker  # a push of 0 is no push: not wrapped
 
 
 def _config_body(config):

@@ -149,3 +149,36 @@ def test_walkers_without_lidar_rays_move_the_same(workers):
 def test_lidar_observations_need_the_rays():
     with pytest.raises(ValueError, match="lidar_rays=False"):
         JointWalkerVecEnv(2, lidar=True, lidar_rays=False)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_without_auto_reset_finished_walkers_stay_at_their_end(workers):
+    """`auto_reset=False` (an evaluation): an env that finishes returns its final observation, not a new episode's,
+    reports the same episode as with auto-reset, and cannot be stepped again before `reset` (leave it out with
+    `active`); the others go on bitwise as with auto-reset."""
+    actions = _actions(120, 4, seed=2)
+    runs = {}
+    for auto in (True, False):
+        with JointWalkerVecEnv(4, seed=9, workers=workers, max_cycles=50, auto_reset=auto) as vec:
+            obs, state = vec.reset()
+            running = np.ones(4, dtype=bool)
+            states, returns = [], np.full(4, np.nan)
+            for action in actions:
+                if not running.any():
+                    break
+                obs, state, _, term, trunc, infos = vec.step(action, active=running)
+                states.append(np.where(running[:, None], infos["final_state"], np.nan))
+                if not auto:
+                    # the returned state of a finished env is its final one
+                    np.testing.assert_array_equal(state[term | trunc], infos["final_state"][term | trunc])
+                returns[infos["_episode"]] = infos["episode_return"][infos["_episode"]]
+                running &= ~(term | trunc)
+            runs[auto] = (np.array(states), returns)
+            if not auto:
+                with pytest.raises(RuntimeError, match="auto_reset is off"):
+                    vec.step(actions[0])
+                vec.reset()
+                vec.step(actions[0])  # a reset starts them again
+    np.testing.assert_array_equal(runs[True][0], runs[False][0])
+    np.testing.assert_array_equal(runs[True][1], runs[False][1])
+    assert np.isfinite(runs[False][1]).all()
