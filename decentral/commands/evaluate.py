@@ -22,7 +22,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "the best evaluation during training, where the run has one, else the latest readable "
             "checkpoints/model_N.pt) for N episodes, all at once (one batched actor step per tick), and report "
             "the standard evaluation: by default 100 episodes on the held-out seeds 7,000,000 + i that training "
-            "and model selection never use, the mean return with its 95%% t-interval, the fall rate with its 95%% "
+            "and model selection never use, the mean return with its 95% t-interval, the fall rate with its 95% "
             "Wilson interval, the share of episodes >= 300 and whether it is solved (Gymnasium's "
             "reward_threshold: a mean >= 300 over 100 episodes); also the "
             "sample standard deviation over episodes, distance walked, episode "

@@ -25,7 +25,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "episodes (terrain seeds and bodies). For per-joint controllers, each test-time lesion that applies "
             "(coordination_silenced, coordination_deafened, <joint>_silenced, legs_swapped) runs on the lesion "
             "cases, paired with the intact episodes. Writes to --out: robustness.csv (one row per episode), "
-            "robustness.md and robustness_summary.csv (per label and case: mean over runs, 95%% t-interval, "
+            "robustness.md and robustness_summary.csv (per label and case: mean over runs, 95% t-interval, "
             "falls), lesions.md and lesions.csv (paired differences, Wilcoxon and paired t across runs), "
             "robustness.png (return vs strength per family, a line per run); per-run results are cached in "
             "OUT/per_run/ so a stopped command continues. A run's label is its folder's parent for seed_N "

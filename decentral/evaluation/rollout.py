@@ -96,8 +96,8 @@ def run_episode(policy: TrainedPolicy, seed: int, record_frames: bool = False, m
 def default_workers(episodes: int) -> int:
     """Physics processes for a batched evaluation of `episodes`: 2 on a machine with >= 4 cores for >= 20
     episodes, else 1. Two workers and the main process (the actors, the rewards) need three cores: on the 2 cores
-    of the development machine 1 worker was faster with the project's walker tick (11.2 s against 13.5 s for 100
-    episodes, docs/results/throughput.md), and a process costs ~1 s to start."""
+    of the development machine 1 worker was faster with the project's walker tick (medians of 12.6 s against 14.2 s
+    for 100 episodes, four alternating rounds: docs/results/throughput.md), and a process costs ~1 s to start."""
     return 2 if (os.cpu_count() or 1) >= 4 and episodes >= 20 else 1
 
 
