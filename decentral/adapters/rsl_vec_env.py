@@ -8,6 +8,10 @@ Observations are a TensorDict with one group per agent (`hip_0`, ...) for the de
   action at the current phase, or zero) before they reach the physics.
 - `multi_agent=False`: the single-agent walker for rsl_rl's own PPO and MLP (the baseline): the actor
   reads `state`, the reward is BipedalWalker's native one.
+
+With `teacher=True` (`ppo.teacher_coef > 0`) the observations also carry a `teacher` group: gymnasium's scripted
+walker's action for each environment's current state, its state machine stepped on every state the environment
+visits and restarted with each episode (`decentral.cloning.teacher_term`); no model reads it, the update does.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import torch
 from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
+from decentral.cloning.teacher_term import TEACHER_GROUP
 from decentral.frozen_actions import hold_frozen_actions
 from envs.joint_walker import AGENTS, JointWalkerVecEnv, RewardWeights
 
@@ -25,8 +30,13 @@ class JointWalkerRslEnv(VecEnv):
     """rsl_rl view of `JointWalkerVecEnv`."""
 
     def __init__(self, vec_env: JointWalkerVecEnv, multi_agent: bool = True, frozen_action: str = "reference",
-                 device: str = "cpu") -> None:
+                 device: str = "cpu", teacher: bool = False) -> None:
         self.vec = vec_env
+        self.teacher = None
+        if teacher:
+            from decentral.cloning.teacher import HeuristicTeacher
+
+            self.teacher = HeuristicTeacher(vec_env.num_envs)
         self.multi_agent = multi_agent
         self.frozen_action = frozen_action
         self.agents = list(AGENTS)
@@ -60,6 +70,8 @@ class JointWalkerRslEnv(VecEnv):
 
     def reset(self, seed: int | None = None) -> TensorDict:
         obs, state = self.vec.reset(seed=seed)
+        if self.teacher is not None:
+            self.teacher.reset()
         self.episode_length_buf.zero_()
         self._shaped[:] = 0.0
         self._obs = self._to_tensordict(obs, state)
@@ -86,6 +98,8 @@ class JointWalkerRslEnv(VecEnv):
             self.episode_shaped_returns.append(self._shaped[env].copy())
             self._shaped[env] = 0.0
         self.episode_length_buf[torch.as_tensor(done)] = 0
+        if self.teacher is not None:
+            self.teacher.reset(done)  # the finished envs' returned observation is their next episode's first
         self._obs = self._to_tensordict(obs, state)
         if self.multi_agent:
             reward = torch.as_tensor(rewards, dtype=torch.float32)
@@ -112,4 +126,6 @@ class JointWalkerRslEnv(VecEnv):
     def _to_tensordict(self, obs: dict[str, np.ndarray], state: np.ndarray) -> TensorDict:
         groups = {agent: torch.as_tensor(obs[agent], dtype=torch.float32) for agent in self.agents}
         groups["state"] = torch.as_tensor(state, dtype=torch.float32)
+        if self.teacher is not None:  # one label per state, each state labelled once (the teacher steps)
+            groups[TEACHER_GROUP] = torch.as_tensor(self.teacher.label(self.vec.gym_observation))
         return TensorDict(groups, batch_size=[self.num_envs], device=self.device)

@@ -11,7 +11,10 @@ state and outputs one value per agent. What changes relative to rsl_rl:
 - agents that do not learn yet (reward schedule) contribute no surrogate term, and everything that belongs
   to them (network, delayed edges into it, action std, observation normaliser) stays unchanged (`FrozenAgents`),
   and once they learn, their entries of shared tensors step like a fresh Adam's (`AgentEntrySteps`);
-- truncated episodes are bootstrapped from the critic's value of the state they ended in (`bootstrap_time_outs`).
+- truncated episodes are bootstrapped from the critic's value of the state they ended in (`bootstrap_time_outs`);
+- with `teacher_weight > 0` (`ppo.teacher_coef`, set by the runner each iteration as it decays) each mini-batch's
+  loss adds that weight times the cloning term toward the teacher's labels the rollout carries
+  (`decentral.cloning.teacher_term`).
 
 With one agent and all rewards equal this reduces exactly to rsl_rl's PPO update (tested).
 """
@@ -25,12 +28,13 @@ from typing import Protocol
 import torch
 import torch.nn as nn
 from rsl_rl.algorithms import PPO
-from rsl_rl.utils import resolve_class, resolve_obs_groups
+from rsl_rl.utils import resolve_class, resolve_obs_groups, unpad_trajectories
 from tensordict import TensorDict
 
 from decentral.algorithms.entry_steps import AgentEntrySteps
 from decentral.algorithms.frozen import FrozenAgents
 from decentral.algorithms.time_outs import bootstrap_time_outs
+from decentral.cloning.teacher_term import TEACHER_GROUP, teacher_loss
 from decentral.models.per_agent_actor import PerAgentActor
 from decentral.storage import ChunkBatch, VectorRolloutStorage
 
@@ -58,6 +62,8 @@ class VectorPPO(PPO):
         self._one_action_per_agent = torch.equal(self.agent_of_action, torch.arange(self.num_agents, device=self.device))
         self.learning = torch.ones(self.num_agents, dtype=torch.bool, device=self.device)
         """Which agents learn in the current schedule phase."""
+        self.teacher_weight = 0.0
+        """The cloning term's weight in the next update (0: none; the rollout must then carry teacher labels)."""
         # One multi-tensor step instead of a Python loop over ~60 parameters (torch picks the loop on CPU);
         # the same update rule, measured ~4x cheaper per step here.
         for group in self.optimizer.param_groups:
@@ -153,6 +159,15 @@ class VectorPPO(PPO):
             value_loss = value_losses.reshape(-1, self.num_agents).mean(0).sum()
 
             loss = surrogate_loss + self.value_loss_coef * value_loss - self.entropy_coef * entropy.mean()
+            if TEACHER_GROUP in batch.observations.keys():  # logged on, also once its weight has decayed to 0
+                with torch.set_grad_enabled(self.teacher_weight > 0.0):
+                    cloning = teacher_loss(self.actor.output_mean, _step_aligned(batch, TEACHER_GROUP))
+                if self.teacher_weight > 0.0:
+                    loss = loss + self.teacher_weight * cloning
+                totals["teacher"] += cloning.item()
+            elif self.teacher_weight > 0.0:
+                raise RuntimeError("teacher_weight > 0 but the rollout carries no teacher labels "
+                                   "(JointWalkerRslEnv(teacher=True))")
 
             self.optimizer.zero_grad()
             loss.backward()
@@ -209,6 +224,16 @@ class VectorPPO(PPO):
                                        device, chunk_length=cfg.get("bptt_chunk_length") or None)
         return alg_class(actor, critic, storage, agent_of_action=env.agent_of_action,
                          device=device, **alg_cfg, multi_gpu_cfg=cfg.get("multi_gpu"))
+
+
+def _step_aligned(batch, group: str) -> torch.Tensor:
+    """Observation group `group` of a mini-batch, laid out like its actions (and the actor's outputs): a chunked
+    batch's step observations, a recurrent batch's padded trajectories unpadded, a flat batch as it is."""
+    if isinstance(batch, ChunkBatch):
+        return batch.step_observations[group]
+    if batch.masks is not None:
+        return unpad_trajectories(batch.observations[group], batch.masks)
+    return batch.observations[group]
 
 
 def _normalise_per_agent(advantages: torch.Tensor) -> torch.Tensor:

@@ -8,5 +8,7 @@ One concept per module:
   every visited state labelled with the teacher's action, cut into episodes and aggregated;
 - `fit`: the action-mean regression (truncated backpropagation through the recurrent state) and the action error;
 - `dagger`: the loop (collect, aggregate, fit, decay beta) and the checkpoint it writes;
-- `warm_start`: `run.init_checkpoint`, PPO started from a cloned (or any) checkpoint's actor weights.
+- `warm_start`: `run.init_checkpoint`, PPO started from a cloned (or any) checkpoint's actor weights;
+- `teacher_term`: the cloning term PPO keeps while it trains on (`ppo.teacher_coef`, decaying), and the error
+  both fits use.
 """

@@ -17,15 +17,9 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
+from decentral.cloning.teacher_term import saturating_error
 from decentral.cloning.dataset import Episode, padded
 from envs.joint_walker import AGENTS
-
-
-def saturating_error(mean: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
-    """mean - label, with no error where a label at +-1 is overshot (the walker clips there)."""
-    err = mean - labels
-    err = torch.where(labels >= 1.0, err.clamp(max=0.0), err)
-    return torch.where(labels <= -1.0, err.clamp(min=0.0), err)
 
 
 def _means(actor, obs: dict[str, torch.Tensor], hidden: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

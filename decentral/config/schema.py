@@ -245,6 +245,13 @@ class PPOConfig:
     is made exactly symmetric with `brain.bilateral` instead."""
     mirror_loss_coef: float = 1.0
     """Weight of the mirror loss (`ppo.symmetry: mirror_loss`)."""
+    teacher_coef: float = 0.0
+    """Weight of a behaviour-cloning term in every PPO update (0: off): the mean squared error between the actor's
+    mean action and gymnasium's scripted walker's action on the states the rollout visited, the teacher's state
+    machine running alongside each environment (issue 36: a decaying cloning loss, so that PPO from a cloned
+    controller does not unlearn its gait; `decentral.cloning.teacher_term`). Per-joint controllers only."""
+    teacher_decay_steps: int = 1_000_000
+    """Env steps over which `ppo.teacher_coef` decays linearly to 0."""
 
 
 @dataclass

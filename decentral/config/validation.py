@@ -82,6 +82,9 @@ def validate(config: Config, source: str) -> None:
     check_schedule_fits_controller(config, source)
     check_bilateral(config, source)
     check_symmetry(config, source)
+    if config.ppo.teacher_coef > 0 and registered_entry("brain.controller", config.brain.controller).single_agent:
+        raise UserError(f"`ppo.teacher_coef` in {source} needs a per-joint controller (the cloning term is part of "
+                        f"the shared-critic PPO update), got `brain.controller: {config.brain.controller}`")
 
 
 def check_symmetry(config: Config, source: str) -> None:
@@ -164,6 +167,8 @@ RANGES: dict[str, tuple[typing.Callable[[float], bool], str]] = {
     "ppo.max_grad_norm": (lambda v: 0 < v < math.inf, "a finite number > 0"),
     "ppo.init_noise_std": (lambda v: 0 < v < math.inf, "a finite number > 0"),
     "ppo.mirror_loss_coef": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
+    "ppo.teacher_coef": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
+    "ppo.teacher_decay_steps": (lambda v: v >= 1, ">= 1"),
     # The gait terms' weights (`envs.declarations.REWARD_TERMS`); the base terms take any finite weight.
     **{f"reward.{term.name}": term.valid_range for term in REWARD_TERMS if term.valid_range is not None},
 }

@@ -49,6 +49,7 @@ from decentral.assembly.checkpoint import (
 from decentral.assembly.parts import RunParts, assemble
 from decentral.assembly.run_identity import check_checkpoint_identity, new_run_id, read_run_id, write_run_id
 from decentral.assembly.training_evaluation import EVAL_COLUMNS, TrainingEvaluation, best_key
+from decentral.cloning.teacher_term import teacher_weight
 from decentral.config import Config, save_config
 from decentral.controller.spec import ControllerSpec
 from decentral.errors import UserError
@@ -84,7 +85,7 @@ class DecentralRunner:
         self.parts = assemble(config, controller_spec, num_envs=num_envs)
         self.controller_spec = self.parts.controller_spec
         env = JointWalkerRslEnv(self.parts.vec_env(num_envs=num_envs), multi_agent=self.parts.multi_agent,
-                                frozen_action=config.schedule.frozen_action)
+                                frozen_action=config.schedule.frozen_action, teacher=config.ppo.teacher_coef > 0)
         env.reset(seed=config.run.seed)
         self.env = env
         self.cfg = self.parts.train_cfg
@@ -211,6 +212,9 @@ class DecentralRunner:
             while self.current_learning_iteration < total_iterations:
                 iteration = self.current_learning_iteration
                 self.apply_phase(iteration, metrics)
+                if self.env.teacher is not None:  # the cloning term, decaying with the env steps done
+                    self.alg.teacher_weight = teacher_weight(self.config.ppo.teacher_coef,
+                                                             self.config.ppo.teacher_decay_steps, self.env_steps)
                 obs, losses, collect_time, iteration_time = self.rollout_and_update(obs, between_steps=stop.check)
                 self._check_finite(iteration, losses)
                 batch = self.env.num_envs * self.cfg["num_steps_per_env"]
@@ -304,6 +308,8 @@ class DecentralRunner:
         for k, agent in enumerate(AGENTS):
             row[f"shaped_return.{agent}"] = float(shaped[:, k].mean()) if shaped is not None else float("nan")
         row.update({f"loss.{key}": value for key, value in losses.items()})
+        if self.env.teacher is not None:
+            row["teacher_weight"] = self.alg.teacher_weight
         row.update({column: "" for column in EVAL_COLUMNS})  # filled on the iterations that evaluate
         return row
 

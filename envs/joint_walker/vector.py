@@ -482,6 +482,12 @@ class JointWalkerVecEnv:
             start += remote.n
         return [remote.recv() for remote in self._remotes]
 
+    @property
+    def gym_observation(self) -> np.ndarray:
+        """``(num_envs, 24)``: each env's current gym observation, without observation noise (what a scripted
+        controller alongside the walkers reads, e.g. the cloning teacher)."""
+        return self._obs
+
     def reference_actions(self) -> np.ndarray:
         """``(num_envs, 4)``: the reference gait's action at each env's current phase (for frozen agents)."""
         return self.reference.actions[self.reference.phase_index(self._steps)]
