@@ -31,7 +31,7 @@ def add_checkpoint_option(parser: argparse.ArgumentParser) -> None:
 def add_workers_option(parser: argparse.ArgumentParser) -> None:
     """`--workers N`: processes stepping the walkers' physics in a batched evaluation (`resolve_workers`)."""
     parser.add_argument("--workers", type=int, default=None,
-                        help="processes stepping the walkers' physics (default: 2 where the machine has 2 or more "
+                        help="processes stepping the walkers' physics (default: 2 where the machine has 4 or more "
                              "cores and 20 or more episodes run, else 1; the physics bounds a batched evaluation, "
                              "and the episodes are the same for any count)")
 
