@@ -119,23 +119,21 @@ class WalkerBatch:
         episode_length = np.full(n, -1, dtype=np.int64)
         next_obs, next_seen = stepped, stepped_seen
         episode_body = None
-        if done.any() and not self.auto_reset:  # an evaluation: the walkers stay at their episode's end
-            for j in np.flatnonzero(done):
-                episode_return[j] = self.returns[j]
-                episode_length[j] = self.steps[j]
-        elif done.any():
-            next_obs = stepped.copy()
-            next_seen = next_obs if not self.perturbed else stepped_seen.copy()
+        finished = np.flatnonzero(done)
+        if finished.size:
+            episode_return[finished] = self.returns[finished]
+            episode_length[finished] = self.steps[finished]
             if self.perturbed:
                 episode_body = [self.envs[j].body.as_dict() if done[j] else None for j in range(n)]
-            for j in np.flatnonzero(done):
-                episode_return[j] = self.returns[j]
-                episode_length[j] = self.steps[j]
+        if finished.size and self.auto_reset:  # without it (an evaluation) a walker stays at its episode's end
+            next_obs = stepped.copy()
+            next_seen = next_obs if not self.perturbed else stepped_seen.copy()
+            for j in finished:
                 next_obs[j] = self.envs[j].reset()[0]
                 if self.perturbed:
                     next_seen[j] = seen(self.envs[j], next_obs[j])
-                self.steps[j] = 0
-                self.returns[j] = 0.0
+            self.steps[finished] = 0
+            self.returns[finished] = 0.0
         self._last, self._last_seen = next_obs, next_seen
         return (
             stepped,
