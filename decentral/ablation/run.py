@@ -18,7 +18,9 @@ that mask.
 from __future__ import annotations
 
 import json
+import os
 import signal
+import site
 import subprocess
 import sys
 import time
@@ -161,6 +163,38 @@ def _last_line(log: Path) -> str:
     return lines[-1] if lines else "(no output)"
 
 
+# The folder this process imported `decentral` (and its sibling `envs`) from.
+_CODE_ROOT = Path(__file__).resolve().parents[2]
+
+
+def same_code_python() -> list[str]:
+    """The interpreter for a run's process, without the working directory on its import path.
+
+    `python -m` puts the working directory first on `sys.path`: an ablation started from a checkout of
+    another version (or from a snapshot's venv with the working tree as cwd) would train every run on the
+    working directory's `decentral` while it schedules, reads and reports them with its own. `-P` (Python
+    3.11) leaves it out; `same_code_environment` names the folder this process imported from instead.
+    """
+    return [sys.executable, "-P"]
+
+
+def same_code_environment(environment: dict[str, str]) -> dict[str, str]:
+    """`environment` with this process's code root first on PYTHONPATH, so the child imports what we did.
+
+    Not when that root is a site-packages folder (an installed wheel): `-P` alone finds the same code there,
+    and a site folder ahead of the standard library could shadow it.
+    """
+    if str(_CODE_ROOT) in _site_folders():
+        return environment
+    paths = [str(_CODE_ROOT), *filter(None, environment.get("PYTHONPATH", "").split(os.pathsep))]
+    return {**environment, "PYTHONPATH": os.pathsep.join(dict.fromkeys(paths))}
+
+
+def _site_folders() -> set[str]:
+    folders = [*site.getsitepackages(), site.getusersitepackages()]
+    return {str(Path(folder).resolve()) for folder in folders}
+
+
 def train_one(job: RunJob, should_stop: Callable[[], bool] = lambda: False, cwd: str | None = None,
               poll_s: float = 0.25) -> RunResult:
     """Train (or resume) one run to its budget in a `decentral train` process; never raises for the run's own
@@ -187,10 +221,11 @@ def _train_locked(job: RunJob, action: str, should_stop: Callable[[], bool], cwd
     save_config(job.config, job.run_dir / "config.yaml")
     # A fresh run's folder holds this config.yaml and the log (and maybe rows of a run killed before its first
     # checkpoint): `--force` clears the earlier outputs, not the log.
-    command = [sys.executable, "-m", "decentral.cli", "train", "--config", str(job.run_dir / "config.yaml"),
+    command = [*same_code_python(), "-m", "decentral.cli", "train", "--config", str(job.run_dir / "config.yaml"),
                "--run-dir", str(job.run_dir), "--resume" if action == "resume" else "--force"]
     log = job.run_dir / "train.log"
     environment, lock_fds = run_lock.child_environment(job.run_dir)
+    environment = same_code_environment(environment)
     start = time.monotonic()
     with open(log, "a") as output:
         output.write(f"# {time.strftime('%Y-%m-%d %H:%M:%S')} {' '.join(command)}\n")

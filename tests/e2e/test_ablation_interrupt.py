@@ -1,5 +1,6 @@
 """One Ctrl-C (SIGINT) stops an ablation, local or on Ray: running runs save a checkpoint, queued ones never start,
-and the same command then reuses the finished runs and resumes the interrupted one."""
+and the same command then reuses the finished runs and resumes the interrupted one (a Ray ablation's runs are
+continued on the local backend)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import json
 import signal
 
 import pytest
-from ablation_tiny import cli, logged_iterations, start_cli, wait_for, write_ablation
+from ablation_tiny import logged_iterations, start_cli, wait_for, write_ablation
 from conftest import run_cli
 
 ITERATIONS = 12
@@ -54,9 +55,11 @@ def test_one_ctrl_c_stops_the_ablation_and_the_same_command_continues_it(tmp_pat
     if never_started is not None:
         assert not never_started.exists() or not (never_started / "train.log").exists()
 
-    # The Ctrl-C needs the ablation in a process of its own; the command that continues it does not, but a Ray
-    # started in the test's process would outlive the test (the runs are `decentral train` processes either way).
-    again = run_cli(*args) if backend == "local" else cli(*args)
+    # The Ctrl-C needs the ablation in a process of its own; the command that continues it does not. A run folder
+    # does not depend on the backend that trained it (the runs are `decentral train` processes either way), so
+    # the Ray ablation is continued on the local backend: a second Ray start would double the test's time
+    # (tests/e2e/test_ablation_backends.py checks Ray's runs against the local ones).
+    again = run_cli(*args[:-1], "local")
     assert again.returncode == 0, again.stdout + again.stderr
     assert f"full seed {1 if backend == 'ray' else 0}: resuming at iteration {saved} of {ITERATIONS}" in again.stdout
     if backend == "ray":
