@@ -62,3 +62,16 @@ def test_every_controller_acts_and_every_lesion_applies_at_k0(sets):
         with lesioned(policy, name):
             episodes = run_episodes(policy, [7_000_000, 7_000_001])
         assert all(e.length > 0 and np.isfinite(e.native_return) for e in episodes)
+
+
+def test_the_real_wiring_ablation_builds_every_variant_legs_blind(shared_dir, monkeypatch):
+    # configs/real_excerpt.yaml reads the excerpt relative to the working directory (the repository root).
+    monkeypatch.chdir(CONFIGS.parent)
+    spec = load_ablation(CONFIGS / "ablation_local_real.yaml")
+    assert set(spec.variants) == {"full", "no_coordination", "rewired"} and spec.seeds >= 5
+    for variant in spec.variants:
+        config = spec.config(variant, 0)
+        assert config.env.neighbourhood_k == 0 and config.run.iterations == 733
+        assert str(config.connectome.source).endswith("manc_t1l_standard_leg")
+        actor = assemble(config, controller_spec_for(config)).build_actor()
+        assert sum(p.numel() for p in actor.parameters()) > 0
