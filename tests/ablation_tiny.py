@@ -13,10 +13,12 @@ import pandas as pd
 
 REPO = Path(__file__).resolve().parents[1]
 # 4 envs x 16 steps = 64 env steps per iteration; episodes end every 16 steps, so returns are logged at once.
+# No export at the end: it took half of a tiny run's CPU (~7 of 15 s) and no ablation test reads it
+# (tests/e2e/test_onnx_export.py covers it).
 TINY_CONFIG = """\
 env: {num_envs: 4, max_cycles: 16}
 ppo: {num_steps_per_env: 16, num_mini_batches: 2, num_learning_epochs: 1}
-run: {iterations: 2, save_interval: 1, progress: false}
+run: {iterations: 2, save_interval: 1, progress: false, export: false}
 """
 STEPS_PER_ITERATION = 64
 TIME_COLUMNS = {"steps_per_s", "collect_s", "learn_s", "eval_s"}  # wall-clock measurements, never equal across runs

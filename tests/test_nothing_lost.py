@@ -293,7 +293,7 @@ def test_ablate_keep_runs_replaces_only_its_own_stripped_copy_and_checks_before_
     from conftest import run_cli
 
     spec = write_ablation(tmp_path / "spec", iterations=2, seeds=1, jobs=1,
-                          variants="  full: {run.export: false, run.eval_episodes: 1}\n")
+                          variants="  full: {run.eval_episodes: 1}\n")
     out, kept = tmp_path / "ablation", tmp_path / "kept"
     first = run_cli("ablate", "--config", spec, "--out", out, "--keep-runs", kept)
     assert first.returncode == 0, first.stderr

@@ -6,7 +6,7 @@ from conftest import run_cli
 
 def test_kept_runs_are_small_and_ablate_reuses_them_like_its_own(tmp_path):
     spec = write_ablation(tmp_path / "spec", iterations=2, seeds=1, jobs=1,
-                          variants="  full: {run.export: false, run.eval_episodes: 1}\n")
+                          variants="  full: {run.eval_episodes: 1}\n")
     kept = tmp_path / "kept"
     first = run_cli("ablate", "--config", spec, "--out", tmp_path / "ablation", "--keep-runs", kept)
     assert first.returncode == 0, first.stderr
