@@ -1,0 +1,106 @@
+"""A study's settings against its reference, seed for seed: the standard evaluation of `best.pt` and of the final
+checkpoint, falls, the training mean at the end, and the gait, each with Welch's interval, Welch's p and the
+exact permutation p (every relabelling of the seeds' means while there are at most 20,000).
+
+Reads the per-run table `benchmarks/learning.py` writes with `--fresh-episodes` (`learning_runs.csv`) and writes
+a Markdown table (the first setting is the reference unless `--reference` names another):
+
+    python benchmarks/study_table.py benchmarks/results/coordination_local/learning_runs.csv \
+        --out benchmarks/results/coordination_local/study_table.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
+
+from decentral.ablation.stats import mean_ci, permutation_p, welch  # noqa: E402
+from decentral.errors import UserError  # noqa: E402
+from decentral.io import atomic_write_text  # noqa: E402
+
+#: (column of learning_runs.csv, what the row says, decimals); the first must be present, the others may not be.
+FIGURES = (("fresh_best.mean_return", "best.pt, standard evaluation", 1),
+           ("fresh_latest.mean_return", "end, standard evaluation", 1),
+           ("fresh_best.fall_rate", "falls per episode, best.pt", 2),
+           ("final_training_mean", "training mean at the end (last 100 episodes)", 1),
+           ("fresh_best.hip_phase_R", "hip-hip phase locking R, best.pt", 2),
+           ("fresh_best.hip_cross_hz", "hips pass each other (per s), best.pt", 2))
+
+
+def read_runs(path: Path) -> pd.DataFrame:
+    try:
+        table = pd.read_csv(path)
+    except (OSError, ValueError, pd.errors.ParserError) as error:
+        raise UserError(f"{path} cannot be read as a learning_runs.csv ({type(error).__name__})") from None
+    for column in ("setting", "seed", FIGURES[0][0]):
+        if column not in table.columns:
+            raise UserError(f"{path} has no column {column} (made by benchmarks/learning.py with --fresh-episodes?)")
+    # The training mean at the end is the last `return_at_<steps>` column (learning.py's --at).
+    at = sorted((c for c in table.columns if c.startswith("return_at_")), key=lambda c: int(c.split("_")[-1]))
+    if at:
+        table["final_training_mean"] = table[at[-1]]
+    return table
+
+
+def _interval(values: np.ndarray, decimals: int) -> str:
+    interval = mean_ci(values)
+    if np.isnan(interval.low):
+        return f"{interval.mean:.{decimals}f}"
+    return f"{interval.mean:.{decimals}f} [{interval.low:.{decimals}f}, {interval.high:.{decimals}f}]"
+
+
+def comparison_table(table: pd.DataFrame, reference: str | None = None) -> str:
+    settings = list(dict.fromkeys(table["setting"]))
+    reference = reference or settings[0]
+    if reference not in settings:
+        raise UserError(f"no setting {reference!r} in the table (settings: {', '.join(settings)})")
+    by_setting = {s: table[table["setting"] == s].set_index("seed").sort_index() for s in settings}
+    seeds = {s: list(rows.index) for s, rows in by_setting.items()}
+    lines = [f"Each setting minus `{reference}`; per setting the mean over its seeds [95% Student-t interval], the "
+             "difference with Welch's 95% interval, Welch's p and the exact permutation p of the seeds' means.", "",
+             "| figure | setting | seeds | mean [95% CI] | minus reference [95% Welch CI] | p (Welch) | p (permutation) |",
+             "|---|---|---|---|---|---|---|"]
+    for column, label, decimals in FIGURES:
+        if column not in table.columns:
+            continue
+        base = by_setting[reference][column].to_numpy(np.float64)
+        for setting in settings:
+            values = by_setting[setting][column].to_numpy(np.float64)
+            row = [label, f"`{setting}`", ", ".join(str(int(s)) for s in seeds[setting]), _interval(values, decimals)]
+            if setting == reference:
+                row += ["", "", ""]
+            else:
+                difference, low, high, p = welch(values, base)
+                row += [f"{difference:+.{decimals}f} [{low:+.{decimals}f}, {high:+.{decimals}f}]", f"{p:.3f}",
+                        f"{permutation_p(values, base):.3f}"]
+            lines.append("| " + " | ".join(row) + " |")
+    unequal = {s for s in settings if seeds[s] != seeds[reference]}
+    if unequal:
+        lines += ["", f"Not the reference's seeds: {', '.join(sorted(unequal))}."]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("runs", type=Path, help="a learning_runs.csv of benchmarks/learning.py")
+    parser.add_argument("--out", type=Path, required=True, help="the Markdown file to write")
+    parser.add_argument("--reference", help="the setting the others are compared with (default: the first)")
+    args = parser.parse_args(argv)
+    try:
+        text = comparison_table(read_runs(args.runs), args.reference)
+    except UserError as error:
+        print(f"study_table.py: error: {error}", file=sys.stderr)
+        return 2
+    atomic_write_text(args.out, text)
+    print(text, end="")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
