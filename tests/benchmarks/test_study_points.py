@@ -2,35 +2,22 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pandas as pd
-import pytest
-
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "study_points.py"
 
 
-def _module():
-    spec = importlib.util.spec_from_file_location("study_points", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_writes_a_figure_of_every_setting(tmp_path):
+def test_writes_a_figure_of_every_setting(tmp_path, benchmark_script):
     runs = pd.DataFrame({"setting": ["full"] * 3 + ["none"] * 2, "seed": [0, 1, 2, 0, 1],
                          "fresh_best.mean_return": [250.0, 270.0, 205.0, 80.0, -5.0],
                          "fresh_best.hip_phase_R": [0.3, 0.85, 0.2, 0.5, 0.9]})
     runs.to_csv(tmp_path / "learning_runs.csv", index=False)
     out = tmp_path / "points.png"
-    assert _module().main([str(tmp_path / "learning_runs.csv"), "--out", str(out)]) == 0
+    assert benchmark_script("study_points").main([str(tmp_path / "learning_runs.csv"), "--out", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_a_table_without_fresh_evaluations_is_a_one_line_error(tmp_path, capsys):
+def test_a_table_without_fresh_evaluations_is_a_one_line_error(tmp_path, capsys, benchmark_script):
     pd.DataFrame({"setting": ["full"], "seed": [0], "best_return": [1.0]}).to_csv(tmp_path / "t.csv", index=False)
-    assert _module().main([str(tmp_path / "t.csv"), "--out", str(tmp_path / "p.png")]) == 2
+    assert benchmark_script("study_points").main([str(tmp_path / "t.csv"), "--out", str(tmp_path / "p.png")]) == 2
     err = capsys.readouterr().err
     assert "t.csv has no column fresh_best.mean_return" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "p.png").exists()

@@ -2,20 +2,11 @@
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "study_table.py"
-
-
-def _module():
-    spec = importlib.util.spec_from_file_location("study_table", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _runs(tmp_path: Path) -> Path:
@@ -28,9 +19,9 @@ def _runs(tmp_path: Path) -> Path:
     return tmp_path / "learning_runs.csv"
 
 
-def test_the_table_gives_welch_and_the_exact_permutation_p(tmp_path):
+def test_the_table_gives_welch_and_the_exact_permutation_p(tmp_path, benchmark_script):
     out = tmp_path / "table.md"
-    assert _module().main([str(_runs(tmp_path)), "--out", str(out)]) == 0
+    assert benchmark_script("study_table").main([str(_runs(tmp_path)), "--out", str(out)]) == 0
     rows = [line.split(" | ") for line in out.read_text().splitlines() if line.startswith("| best.pt")]
     none = next(row for row in rows if "`none`" in row[1])
     assert none[3].startswith("257.0 [") and none[4].startswith("+5.0 [")
@@ -40,8 +31,9 @@ def test_the_table_gives_welch_and_the_exact_permutation_p(tmp_path):
     assert "12.0" in training and "+2.0" in training  # the last --at column, not the first
 
 
-def test_an_unknown_reference_and_a_table_without_fresh_evaluations_are_one_line_errors(tmp_path, capsys):
-    module = _module()
+def test_an_unknown_reference_and_a_table_without_fresh_evaluations_are_one_line_errors(tmp_path, capsys,
+                                                                                          benchmark_script):
+    module = benchmark_script("study_table")
     assert module.main([str(_runs(tmp_path)), "--out", str(tmp_path / "t.md"), "--reference", "ful"]) == 2
     assert "no setting 'ful' in the table (settings: full, none)" in capsys.readouterr().err
     pd.DataFrame({"setting": ["full"], "seed": [0]}).to_csv(tmp_path / "bare.csv", index=False)
