@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import pandas as pd
+from benchmark_scripts import benchmark_script
 
 
-def test_writes_a_figure_of_every_setting(tmp_path, benchmark_script):
+def test_writes_a_figure_of_every_setting(tmp_path):
     runs = pd.DataFrame({"setting": ["full"] * 3 + ["none"] * 2, "seed": [0, 1, 2, 0, 1],
                          "fresh_best.mean_return": [250.0, 270.0, 205.0, 80.0, -5.0],
                          "fresh_best.hip_phase_R": [0.3, 0.85, 0.2, 0.5, 0.9]})
@@ -15,7 +16,7 @@ def test_writes_a_figure_of_every_setting(tmp_path, benchmark_script):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_a_table_without_fresh_evaluations_is_a_one_line_error(tmp_path, capsys, benchmark_script):
+def test_a_table_without_fresh_evaluations_is_a_one_line_error(tmp_path, capsys):
     pd.DataFrame({"setting": ["full"], "seed": [0], "best_return": [1.0]}).to_csv(tmp_path / "t.csv", index=False)
     assert benchmark_script("study_points").main([str(tmp_path / "t.csv"), "--out", str(tmp_path / "p.png")]) == 2
     err = capsys.readouterr().err

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from benchmark_scripts import benchmark_script
 
 
 
@@ -19,7 +20,7 @@ def _runs(tmp_path: Path) -> Path:
     return tmp_path / "learning_runs.csv"
 
 
-def test_the_table_gives_welch_and_the_exact_permutation_p(tmp_path, benchmark_script):
+def test_the_table_gives_welch_and_the_exact_permutation_p(tmp_path):
     out = tmp_path / "table.md"
     assert benchmark_script("study_table").main([str(_runs(tmp_path)), "--out", str(out)]) == 0
     rows = [line.split(" | ") for line in out.read_text().splitlines() if line.startswith("| best.pt")]
@@ -31,8 +32,7 @@ def test_the_table_gives_welch_and_the_exact_permutation_p(tmp_path, benchmark_s
     assert "12.0" in training and "+2.0" in training  # the last --at column, not the first
 
 
-def test_an_unknown_reference_and_a_table_without_fresh_evaluations_are_one_line_errors(tmp_path, capsys,
-                                                                                          benchmark_script):
+def test_an_unknown_reference_and_a_table_without_fresh_evaluations_are_one_line_errors(tmp_path, capsys):
     module = benchmark_script("study_table")
     assert module.main([str(_runs(tmp_path)), "--out", str(tmp_path / "t.md"), "--reference", "ful"]) == 2
     assert "no setting 'ful' in the table (settings: full, none)" in capsys.readouterr().err
