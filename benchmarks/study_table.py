@@ -20,6 +20,7 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
 
+from decentral.ablation.aggregate import format_interval, format_p  # noqa: E402
 from decentral.ablation.stats import mean_ci, permutation_p, welch  # noqa: E402
 from decentral.errors import UserError  # noqa: E402
 from decentral.io import atomic_write_text  # noqa: E402
@@ -50,9 +51,7 @@ def read_runs(path: Path) -> pd.DataFrame:
 
 def _interval(values: np.ndarray, decimals: int) -> str:
     interval = mean_ci(values)
-    if np.isnan(interval.low):
-        return f"{interval.mean:.{decimals}f}"
-    return f"{interval.mean:.{decimals}f} [{interval.low:.{decimals}f}, {interval.high:.{decimals}f}]"
+    return format_interval(interval.mean, interval.low, interval.high, decimals)
 
 
 def comparison_table(table: pd.DataFrame, reference: str | None = None) -> str:
@@ -64,7 +63,8 @@ def comparison_table(table: pd.DataFrame, reference: str | None = None) -> str:
     seeds = {s: list(rows.index) for s, rows in by_setting.items()}
     lines = [f"Each setting minus `{reference}`; per setting the mean over its seeds [95% Student-t interval], the "
              "difference with Welch's 95% interval, Welch's p and the exact permutation p of the seeds' means.", "",
-             "| figure | setting | seeds | mean [95% CI] | minus reference [95% Welch CI] | p (Welch) | p (permutation) |",
+             "| figure | setting | seeds | mean [95% CI] | minus reference [95% Welch CI] | p (Welch) "
+             "| p (permutation) |",
              "|---|---|---|---|---|---|---|"]
     for column, label, decimals in FIGURES:
         if column not in table.columns:
@@ -77,8 +77,8 @@ def comparison_table(table: pd.DataFrame, reference: str | None = None) -> str:
                 row += ["", "", ""]
             else:
                 difference, low, high, p = welch(values, base)
-                row += [f"{difference:+.{decimals}f} [{low:+.{decimals}f}, {high:+.{decimals}f}]", f"{p:.3f}",
-                        f"{permutation_p(values, base):.3f}"]
+                row += [f"{difference:+.{decimals}f} [{low:+.{decimals}f}, {high:+.{decimals}f}]", format_p(p),
+                        format_p(permutation_p(values, base))]
             lines.append("| " + " | ".join(row) + " |")
     unequal = {s for s in settings if seeds[s] != seeds[reference]}
     if unequal:

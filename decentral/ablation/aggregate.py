@@ -165,7 +165,8 @@ def _number(value: float, digits: int) -> str:
     return f"{value:,.{digits}f}"
 
 
-def _interval(mean: float, low: float, high: float, digits: int = 1) -> str:
+def format_interval(mean: float, low: float, high: float, digits: int = 1) -> str:
+    """`mean [low, high]` for a table cell (`n/a` for a missing mean, the mean alone without an interval)."""
     if mean != mean:
         return "n/a"
     if low != low:
@@ -173,7 +174,8 @@ def _interval(mean: float, low: float, high: float, digits: int = 1) -> str:
     return f"{_number(mean, digits)} [{_number(low, digits)}, {_number(high, digits)}]"
 
 
-def _p(value: float) -> str:
+def format_p(value: float) -> str:
+    """A p-value for a table cell: 3 decimals, scientific below 0.001."""
     if value != value:
         return "n/a"
     return f"{value:.3f}" if value >= 0.001 else f"{value:.1e}"
@@ -195,7 +197,7 @@ def to_markdown(variants: pd.DataFrame, comparisons: pd.DataFrame, threshold: fl
                  f"env steps to an evaluation of {threshold:g} (runs reaching it)"]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for _, r in variants.iterrows():
-        cells = [_interval(r[f"{f}_mean"], r[f"{f}_ci95_low"], r[f"{f}_ci95_high"], digits[f]) for f in figures]
+        cells = [format_interval(r[f"{f}_mean"], r[f"{f}_ci95_low"], r[f"{f}_ci95_high"], digits[f]) for f in figures]
         cells[2] += f" ({r['reached']}/{r['seeds']})"
         if evaluated:
             cells[5] += f" ({r['eval_reached']}/{r['seeds']})"
@@ -215,8 +217,8 @@ def to_markdown(variants: pd.DataFrame, comparisons: pd.DataFrame, threshold: fl
         ]
         for _, r in comparisons.iterrows():
             label = figures[r["figure"]][0]
-            cell = _interval(r["difference"], r["ci95_low"], r["ci95_high"], digits[r["figure"]])
-            lines.append(f"| {r['variant']} | {label} | {cell} | {_p(r['p_value'])} ({r['test']}) | "
+            cell = format_interval(r["difference"], r["ci95_low"], r["ci95_high"], digits[r["figure"]])
+            lines.append(f"| {r['variant']} | {label} | {cell} | {format_p(r['p_value'])} ({r['test']}) | "
                          f"{_seeds(r['seeds_for_80pct_power'])} |")
         lines += ["", "Interval: Welch-Satterthwaite t interval of the difference in mean. p: two-sided; `welch` = "
                       "Welch's t-test, `permutation` = exact permutation test of the difference in mean (all "

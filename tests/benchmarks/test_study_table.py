@@ -9,7 +9,6 @@ import pytest
 from benchmark_scripts import benchmark_script
 
 
-
 def _runs(tmp_path: Path) -> Path:
     # Five seeds each; `none` is `full` + 5 on every seed, so the groups never overlap.
     full = [250.0, 251.0, 252.0, 253.0, 254.0]
@@ -23,12 +22,13 @@ def _runs(tmp_path: Path) -> Path:
 def test_the_table_gives_welch_and_the_exact_permutation_p(tmp_path):
     out = tmp_path / "table.md"
     assert benchmark_script("study_table").main([str(_runs(tmp_path)), "--out", str(out)]) == 0
-    rows = [line.split(" | ") for line in out.read_text().splitlines() if line.startswith("| best.pt")]
+    lines = out.read_text().splitlines()
+    rows = [line.split(" | ") for line in lines if line.startswith("| best.pt")]
     none = next(row for row in rows if "`none`" in row[1])
     assert none[3].startswith("257.0 [") and none[4].startswith("+5.0 [")
     # Every one of the 252 relabellings of 5 + 5 seeds: only the observed split and its mirror are as extreme.
     assert float(none[6].rstrip(" |")) == pytest.approx(2 / 252, abs=5e-4)
-    training = next(line for line in out.read_text().splitlines() if line.startswith("| training mean") and "none" in line)
+    training = next(line for line in lines if line.startswith("| training mean") and "none" in line)
     assert "12.0" in training and "+2.0" in training  # the last --at column, not the first
 
 
