@@ -7,6 +7,10 @@ a Markdown table (the first setting is the reference unless `--reference` names 
 
     python benchmarks/study_table.py benchmarks/results/coordination_local/learning_runs.csv \
         --out benchmarks/results/coordination_local/study_table.md
+
+`--group-by COLUMN` compares groups of runs by another column of the table instead of by setting (e.g.
+`fresh_best.alternating`: the runs whose `best.pt` alternates against those whose does not); the groups then mix
+settings and seeds, so their difference is an observation across runs, not a controlled comparison.
 """
 
 from __future__ import annotations
@@ -54,16 +58,36 @@ def _interval(values: np.ndarray, decimals: int) -> str:
     return format_interval(interval.mean, interval.low, interval.high, decimals)
 
 
-def comparison_table(table: pd.DataFrame, reference: str | None = None) -> str:
+def group_runs(table: pd.DataFrame, column: str) -> pd.DataFrame:
+    """The table with `setting` replaced by `<column> = <value>`, so that the groups are compared as settings are."""
+    if column not in table.columns:
+        raise UserError(f"no column {column!r} to group by (columns: {', '.join(table.columns)})")
+    if table[column].isna().any():
+        raise UserError(f"column {column!r} has empty cells: every run needs a value to be grouped by")
+    values = table[column]
+    if values.dtype == bool or set(values.unique()) <= {0.0, 1.0}:
+        values = values.astype(bool)
+    grouped = table.copy()
+    grouped["setting"] = [f"{column} = {value}" for value in values]
+    return grouped
+
+
+def comparison_table(table: pd.DataFrame, reference: str | None = None, by_seed: bool = True) -> str:
+    """`by_seed`: each setting's runs are its seeds (the study's table); otherwise a group's runs are listed by
+    count (`--group-by`: a group mixes settings, so its seeds repeat)."""
     settings = list(dict.fromkeys(table["setting"]))
     reference = reference or settings[0]
     if reference not in settings:
         raise UserError(f"no setting {reference!r} in the table (settings: {', '.join(settings)})")
-    by_setting = {s: table[table["setting"] == s].set_index("seed").sort_index() for s in settings}
+    by_setting = {s: table[table["setting"] == s] for s in settings}
+    if by_seed:
+        by_setting = {s: rows.set_index("seed").sort_index() for s, rows in by_setting.items()}
     seeds = {s: list(rows.index) for s, rows in by_setting.items()}
-    lines = [f"Each setting minus `{reference}`; per setting the mean over its seeds [95% Student-t interval], the "
-             "difference with Welch's 95% interval, Welch's p and the exact permutation p of the seeds' means.", "",
-             "| figure | setting | seeds | mean [95% CI] | minus reference [95% Welch CI] | p (Welch) "
+    unit = "seeds" if by_seed else "runs"
+    lines = [f"Each setting minus `{reference}`; per setting the mean over its {unit} [95% Student-t interval], "
+             f"the difference with Welch's 95% interval, Welch's p and the permutation p of the {unit}' means "
+             "(exact up to 20,000 relabellings, else 20,000 drawn).", "",
+             f"| figure | setting | {unit} | mean [95% CI] | minus reference [95% Welch CI] | p (Welch) "
              "| p (permutation) |",
              "|---|---|---|---|---|---|---|"]
     for column, label, decimals in FIGURES:
@@ -72,7 +96,8 @@ def comparison_table(table: pd.DataFrame, reference: str | None = None) -> str:
         base = by_setting[reference][column].to_numpy(np.float64)
         for setting in settings:
             values = by_setting[setting][column].to_numpy(np.float64)
-            row = [label, f"`{setting}`", ", ".join(str(int(s)) for s in seeds[setting]), _interval(values, decimals)]
+            members = ", ".join(str(int(s)) for s in seeds[setting]) if by_seed else str(int(np.isfinite(values).sum()))
+            row = [label, f"`{setting}`", members, _interval(values, decimals)]
             if setting == reference:
                 row += ["", "", ""]
             else:
@@ -80,7 +105,7 @@ def comparison_table(table: pd.DataFrame, reference: str | None = None) -> str:
                 row += [f"{difference:+.{decimals}f} [{low:+.{decimals}f}, {high:+.{decimals}f}]", format_p(p),
                         format_p(permutation_p(values, base))]
             lines.append("| " + " | ".join(row) + " |")
-    unequal = {s for s in settings if seeds[s] != seeds[reference]}
+    unequal = {s for s in settings if seeds[s] != seeds[reference]} if by_seed else set()
     if unequal:
         lines += ["", f"Not the reference's seeds: {', '.join(sorted(unequal))}."]
     return "\n".join(lines) + "\n"
@@ -90,10 +115,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", type=Path, help="a learning_runs.csv of benchmarks/learning.py")
     parser.add_argument("--out", type=Path, required=True, help="the Markdown file to write")
-    parser.add_argument("--reference", help="the setting the others are compared with (default: the first)")
+    parser.add_argument("--reference", help="the setting the others are compared with (default: the first; with "
+                        "--group-by, `<column> = <value>`)")
+    parser.add_argument("--group-by", metavar="COLUMN", help="compare groups of runs by this column, not by setting")
     args = parser.parse_args(argv)
     try:
-        text = comparison_table(read_runs(args.runs), args.reference)
+        table = read_runs(args.runs)
+        if args.group_by:
+            table = group_runs(table, args.group_by)
+        text = comparison_table(table, args.reference, by_seed=not args.group_by)
     except UserError as error:
         print(f"study_table.py: error: {error}", file=sys.stderr)
         return 2

@@ -41,3 +41,20 @@ def test_an_unknown_reference_and_a_table_without_fresh_evaluations_are_one_line
     err = capsys.readouterr().err
     assert "bare.csv has no column fresh_best.mean_return" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "t.md").exists()
+
+
+def test_group_by_compares_runs_across_settings_by_another_column(tmp_path, capsys):
+    runs = pd.read_csv(_runs(tmp_path))
+    runs["fresh_best.alternating"] = [1.0, 0.0, 0.0, 0.0, 0.0] * 2  # seed 0 of both settings alternates
+    runs.to_csv(tmp_path / "grouped.csv", index=False)
+    out = tmp_path / "table.md"
+    module = benchmark_script("study_table")
+    assert module.main([str(tmp_path / "grouped.csv"), "--out", str(out), "--group-by", "fresh_best.alternating",
+                        "--reference", "fresh_best.alternating = False"]) == 0
+    rows = [line.split(" | ") for line in out.read_text().splitlines() if line.startswith("| best.pt")]
+    alternating = next(row for row in rows if "= True" in row[1])
+    # Seed 0's two runs (250, 255) against the other eight (mean 255.0), counted as runs, not seeds.
+    assert alternating[2] == "2" and alternating[3].startswith("252.5 [") and alternating[4].startswith("-2.5 [")
+    assert module.main([str(tmp_path / "grouped.csv"), "--out", str(tmp_path / "t.md"), "--group-by", "gait"]) == 2
+    assert "no column 'gait' to group by" in capsys.readouterr().err
+    assert not (tmp_path / "t.md").exists()
