@@ -8,6 +8,7 @@ so it is small enough for the repository. `ship_run` makes one from a finished r
 
 from __future__ import annotations
 
+import io
 import json
 import re
 import shutil
@@ -53,9 +54,12 @@ def strip_checkpoint(source: Path, target: Path) -> Path:
     payload = torch.load(source, map_location="cpu", weights_only=False)
     stripped = {key: payload[key] for key in KEPT_KEYS if key in payload}
     stripped["algorithm"] = {"actor_state_dict": payload["algorithm"]["actor_state_dict"]}
-    target.parent.mkdir(parents=True, exist_ok=True)
+    # Serialised in memory first: saved to a path, torch names the archive's records after the (random) temporary
+    # file, so keeping the same run twice would change a kept checkpoint's bytes without changing its weights.
+    buffer = io.BytesIO()
+    torch.save(stripped, buffer)
     with atomic_path(target) as tmp:
-        torch.save(stripped, tmp)
+        tmp.write_bytes(buffer.getvalue())
     return target
 
 

@@ -52,3 +52,7 @@ def test_a_stripped_run_folder_keeps_what_re_makes_its_tables(tiny_run, tmp_path
     import torch
 
     assert set(torch.load(kept / "checkpoints" / "model_2.pt", weights_only=False)["algorithm"]) == {"actor_state_dict"}
+    # Kept again (a study re-made over its runs): the same bytes, so a re-made study changes no kept checkpoint.
+    again = strip_run_folder(tiny_run, tmp_path / "again" / "seed_0")
+    for name in ("best.pt", "model_2.pt"):
+        assert (again / "checkpoints" / name).read_bytes() == (kept / "checkpoints" / name).read_bytes()
