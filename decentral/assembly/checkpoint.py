@@ -8,6 +8,7 @@ from (so `evaluate` rebuilds the same wiring without re-selecting the connectome
 
 from __future__ import annotations
 
+import io
 import math
 import random
 import re
@@ -35,9 +36,14 @@ def set_rng_state(state: dict) -> None:
 
 
 def save_checkpoint(path: Path, payload: dict) -> None:
-    """`torch.save` to a temporary file, then rename: a crash never leaves a truncated checkpoint."""
+    """`torch.save` to a temporary file, then rename: a crash never leaves a truncated checkpoint.
+
+    Serialised in memory first: saved to a path, torch names the archive's records after the (random) temporary
+    file, so the same payload saved twice would differ in bytes (a kept run re-kept would change its checkpoints)."""
+    buffer = io.BytesIO()
+    torch.save(payload, buffer)
     with atomic_path(path) as tmp:
-        torch.save(payload, tmp)
+        tmp.write_bytes(buffer.getvalue())
 
 
 def checkpoint_path(run_dir: Path, iteration: int) -> Path:

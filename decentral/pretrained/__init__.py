@@ -8,7 +8,6 @@ so it is small enough for the repository. `ship_run` makes one from a finished r
 
 from __future__ import annotations
 
-import io
 import json
 import re
 import shutil
@@ -16,8 +15,8 @@ from pathlib import Path
 
 import torch
 
+from decentral.assembly.checkpoint import save_checkpoint
 from decentral.errors import UserError
-from decentral.io import atomic_path
 
 PRETRAINED_DIR = Path(__file__).resolve().parent
 KEPT_KEYS = ("iteration", "phase", "env_steps", "controller_kind", "controller_spec", "config", "evaluation",
@@ -54,12 +53,7 @@ def strip_checkpoint(source: Path, target: Path) -> Path:
     payload = torch.load(source, map_location="cpu", weights_only=False)
     stripped = {key: payload[key] for key in KEPT_KEYS if key in payload}
     stripped["algorithm"] = {"actor_state_dict": payload["algorithm"]["actor_state_dict"]}
-    # Serialised in memory first: saved to a path, torch names the archive's records after the (random) temporary
-    # file, so keeping the same run twice would change a kept checkpoint's bytes without changing its weights.
-    buffer = io.BytesIO()
-    torch.save(stripped, buffer)
-    with atomic_path(target) as tmp:
-        tmp.write_bytes(buffer.getvalue())
+    save_checkpoint(target, stripped)  # byte-stable: keeping the same run twice writes the same bytes
     return target
 
 
