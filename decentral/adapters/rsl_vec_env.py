@@ -12,6 +12,11 @@ Observations are a TensorDict with one group per agent (`hip_0`, ...) for the de
 With `teacher=True` (`ppo.teacher_coef > 0`) the observations also carry a `teacher` group: gymnasium's scripted
 walker's action for each environment's current state, its state machine stepped on every state the environment
 visits and restarted with each episode (`decentral.cloning.teacher_term`); no model reads it, the update does.
+
+`fall_reward` (`ppo.train_fall_reward`): the native reward of a fall as training sees it. BipedalWalker gives
+exactly -100 on the step the hull touches the ground (or the walker leaves the map); here that step's native
+reward becomes `fall_reward`, in each agent's reward times its native weight. The episode returns this adapter
+logs stay native: only what PPO learns from changes.
 """
 
 from __future__ import annotations
@@ -25,13 +30,17 @@ from decentral.cloning.teacher_term import TEACHER_GROUP
 from decentral.frozen_actions import hold_frozen_actions
 from envs.joint_walker import AGENTS, JointWalkerVecEnv, RewardWeights
 
+#: BipedalWalker's reward on the step it falls (`envs.joint_walker.walker`).
+NATIVE_FALL_REWARD = -100.0
+
 
 class JointWalkerRslEnv(VecEnv):
     """rsl_rl view of `JointWalkerVecEnv`."""
 
     def __init__(self, vec_env: JointWalkerVecEnv, multi_agent: bool = True, frozen_action: str = "reference",
-                 device: str = "cpu", teacher: bool = False) -> None:
+                 device: str = "cpu", teacher: bool = False, fall_reward: float = NATIVE_FALL_REWARD) -> None:
         self.vec = vec_env
+        self.fall_reward = float(fall_reward)
         self.teacher = None
         if teacher:
             from decentral.cloning.teacher import HeuristicTeacher
@@ -101,10 +110,15 @@ class JointWalkerRslEnv(VecEnv):
         if self.teacher is not None:
             self.teacher.reset(done)  # the finished envs' returned observation is their next episode's first
         self._obs = self._to_tensordict(obs, state)
+        native = infos["reward_native"]
+        if self.fall_reward != NATIVE_FALL_REWARD and infos["fell"].any():
+            change = np.where(infos["fell"], self.fall_reward - NATIVE_FALL_REWARD, 0.0)
+            native = native + change
+            rewards = rewards + (change[:, None] * self.vec.native_weights[None, :]).astype(rewards.dtype)
         if self.multi_agent:
             reward = torch.as_tensor(rewards, dtype=torch.float32)
         else:
-            reward = torch.as_tensor(infos["reward_native"], dtype=torch.float32).reshape(-1)
+            reward = torch.as_tensor(native, dtype=torch.float32).reshape(-1)
         time_outs = truncated & ~terminated
         extras = {"time_outs": torch.as_tensor(time_outs, dtype=torch.float32)}
         if time_outs.any():  # the state each timed-out episode ended in, to bootstrap its value from

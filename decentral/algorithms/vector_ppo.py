@@ -12,6 +12,8 @@ state and outputs one value per agent. What changes relative to rsl_rl:
   to them (network, delayed edges into it, action std, observation normaliser) stays unchanged (`FrozenAgents`),
   and once they learn, their entries of shared tensors step like a fresh Adam's (`AgentEntrySteps`);
 - truncated episodes are bootstrapped from the critic's value of the state they ended in (`bootstrap_time_outs`);
+- with `return_normalization` each agent's rewards are divided by a running std of its discounted return
+  before they are stored (`decentral.algorithms.return_normalization`);
 - with `teacher_weight > 0` (`ppo.teacher_coef`, set by the runner each iteration as it decays) each mini-batch's
   loss adds that weight times the cloning term toward the teacher's labels the rollout carries
   (`decentral.cloning.teacher_term`).
@@ -33,6 +35,7 @@ from tensordict import TensorDict
 
 from decentral.algorithms.entry_steps import AgentEntrySteps
 from decentral.algorithms.frozen import FrozenAgents
+from decentral.algorithms.return_normalization import ReturnNormalization
 from decentral.algorithms.time_outs import bootstrap_time_outs
 from decentral.cloning.teacher_term import TEACHER_GROUP, teacher_loss
 from decentral.models.per_agent_actor import PerAgentActor
@@ -50,15 +53,17 @@ class MultiAgentVecEnv(Protocol):
     """The agent each action dimension belongs to."""
 
 
-class VectorPPO(PPO):
+class VectorPPO(ReturnNormalization, PPO):
     """PPO for A agents with a centralised critic (MAPPO-style), built on rsl_rl's PPO and storage."""
 
-    def __init__(self, actor, critic, storage: VectorRolloutStorage, agent_of_action: list[int], **kwargs) -> None:
+    def __init__(self, actor, critic, storage: VectorRolloutStorage, agent_of_action: list[int],
+                 return_normalization: bool = False, return_clip: float = 10.0, **kwargs) -> None:
         if kwargs.get("rnd_cfg") or kwargs.get("symmetry_cfg"):
             raise ValueError("VectorPPO supports neither RND nor symmetry augmentation")
         super().__init__(actor, critic, storage, **kwargs)
         self.agent_of_action = torch.as_tensor(agent_of_action, dtype=torch.long, device=self.device)
         self.num_agents = int(self.agent_of_action.max()) + 1
+        self.init_return_normalization(return_normalization, self.num_agents, return_clip)
         self._one_action_per_agent = torch.equal(self.agent_of_action, torch.arange(self.num_agents, device=self.device))
         self.learning = torch.ones(self.num_agents, dtype=torch.bool, device=self.device)
         """Which agents learn in the current schedule phase."""
@@ -98,6 +103,7 @@ class VectorPPO(PPO):
     def process_env_step(self, obs: TensorDict, rewards: torch.Tensor, dones: torch.Tensor, extras: dict) -> None:
         # Bootstrap time-outs per agent from V(final state) (the parent's version uses V(s_t), one column).
         rewards = rewards.reshape(-1, self.num_agents).to(self.device)
+        rewards = self.normalise_rewards(rewards, dones)  # before the bootstrap: the values are in scaled units
         rewards, extras = bootstrap_time_outs(self.critic, self.gamma, rewards, extras)
         super().process_env_step(obs, rewards, dones, extras)
 

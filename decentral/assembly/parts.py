@@ -163,13 +163,23 @@ def rsl_train_cfg(config: Config, controller_spec: ControllerSpec | None) -> dic
     """rsl_rl's train config: model and algorithm classes by `class_name`, obs groups, PPO settings."""
     ppo, brain = config.ppo, config.brain
     algorithm = {
-        "learning_rate": ppo.learning_rate, "schedule": ppo.schedule, "desired_kl": ppo.desired_kl,
+        # rsl_rl knows `fixed` and `adaptive`; a linear schedule is set by the runner each iteration (`Annealing`).
+        "learning_rate": ppo.learning_rate, "schedule": "fixed" if ppo.schedule == "linear" else ppo.schedule,
+        "desired_kl": ppo.desired_kl,
         "num_learning_epochs": ppo.num_learning_epochs, "num_mini_batches": ppo.num_mini_batches,
         "clip_param": ppo.clip_param, "gamma": ppo.gamma, "lam": ppo.lam,
         "value_loss_coef": ppo.value_loss_coef, "use_clipped_value_loss": ppo.use_clipped_value_loss,
         "entropy_coef": ppo.entropy_coef, "max_grad_norm": ppo.max_grad_norm,
     }
+    if ppo.return_normalization:  # only when on: the train config of every earlier run stays as it was
+        algorithm.update(return_normalization=True, return_clip=ppo.return_clip)
     distribution = {"class_name": "GaussianDistribution", "init_std": ppo.init_noise_std}
+    if ppo.noise_std_type != "scalar":
+        distribution["std_type"] = ppo.noise_std_type
+    if ppo.min_noise_std > 0:
+        distribution["std_range"] = (ppo.min_noise_std, 1e6)
+    if ppo.noise_std_schedule == "linear":  # set each iteration by the runner, not learned
+        distribution["learn_std"] = False
     critic = {"class_name": "MLPModel", "hidden_dims": list(brain.critic_hidden_dims), "activation": "elu",
               "obs_normalization": ppo.obs_normalization}
     if controller_spec is None:  # rsl_rl's single-agent PPO (time-outs bootstrapped like VectorPPO) + MLP

@@ -207,8 +207,11 @@ class PPOConfig:
     """Rollout length per environment per iteration."""
     learning_rate: float = 3e-4
     """Adam learning rate."""
-    schedule: Literal["fixed", "adaptive"] = "fixed"
-    """`adaptive` changes the learning rate to keep the KL near `desired_kl`."""
+    schedule: Literal["fixed", "adaptive", "linear"] = "fixed"
+    """`adaptive` changes the learning rate to keep the KL near `desired_kl`; `linear` anneals it from
+    `learning_rate` to `learning_rate_final` over the run's `run.iterations` (`decentral.algorithms.annealing`)."""
+    learning_rate_final: float = 0.0
+    """Where `schedule: linear` ends (0: annealed to zero, as rl-algo-impls' BipedalWalker PPO)."""
     desired_kl: float = 0.01
     """Target KL for the adaptive schedule."""
     num_learning_epochs: int = 5
@@ -220,7 +223,12 @@ class PPOConfig:
     into chunks of this many steps, each started from the hidden state stored during the rollout (0 = whole
     trajectories, rsl_rl's layout). Must divide `num_steps_per_env`."""
     clip_param: float = 0.2
-    """PPO ratio clipping."""
+    """PPO ratio clipping (rsl_rl clips the value update with the same parameter, `use_clipped_value_loss`)."""
+    clip_schedule: Literal["fixed", "linear"] = "fixed"
+    """`linear`: the clip range anneals from `clip_param` to `clip_param_final` over the run's `run.iterations`
+    (the value clipping with it, as rsl_rl ties the two)."""
+    clip_param_final: float = 0.0
+    """Where `clip_schedule: linear` ends."""
     gamma: float = 0.99
     """Discount factor."""
     lam: float = 0.95
@@ -235,6 +243,27 @@ class PPOConfig:
     """Gradient-norm clipping."""
     init_noise_std: float = 0.5
     """Initial action standard deviation."""
+    noise_std_type: Literal["scalar", "log"] = "scalar"
+    """How rsl_rl's Gaussian keeps the state-independent action std: the std itself, or its log (a learned
+    log-std moves by ratios, so it cannot cross 0)."""
+    min_noise_std: float = 0.0
+    """A floor under the learned action std (rsl_rl's `std_range`; 0: rsl_rl's own floor of 1e-6)."""
+    noise_std_schedule: Literal["learned", "linear"] = "learned"
+    """`learned`: PPO learns the std; `linear`: the std is not learned but follows a line from `init_noise_std`
+    to `noise_std_final` over the run's `run.iterations`."""
+    noise_std_final: float = 0.1
+    """Where `noise_std_schedule: linear` ends."""
+    return_normalization: bool = False
+    """Divide the rewards PPO learns from by a running std of the discounted return, one per agent
+    (Stable-Baselines3's `VecNormalize(norm_reward=True)`, rl-baselines3-zoo's BipedalWalker setting;
+    `decentral.algorithms.return_normalization`); the statistics are saved in checkpoints. Logged returns,
+    evaluations and `best.pt` stay on the native reward."""
+    return_clip: float = 10.0
+    """With `return_normalization`: the scaled rewards are clipped to +- this (SB3's `clip_reward`)."""
+    train_fall_reward: float = -100.0
+    """The native reward of a fall (BipedalWalker's -100) as PPO sees it during training only (-100: unchanged);
+    every evaluation, `best.pt` choice, logged return and figure stays on the native reward. With per-joint
+    rewards each agent gets it times its `reward.native` weight."""
     obs_normalization: bool = True
     """Running mean/std normalisation of observations (actor and critic)."""
     symmetry: Literal["none", "augmentation", "mirror_loss"] = "none"

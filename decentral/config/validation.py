@@ -82,9 +82,27 @@ def validate(config: Config, source: str) -> None:
     check_schedule_fits_controller(config, source)
     check_bilateral(config, source)
     check_symmetry(config, source)
+    check_annealing(config, source)
     if config.ppo.teacher_coef > 0 and registered_entry("brain.controller", config.brain.controller).single_agent:
         raise UserError(f"`ppo.teacher_coef` in {source} needs a per-joint controller (the cloning term is part of "
                         f"the shared-critic PPO update), got `brain.controller: {config.brain.controller}`")
+
+
+def check_annealing(config: Config, source: str) -> None:
+    """A linear schedule runs from its start to its end; a floor under the std sits below where it starts."""
+    ppo = config.ppo
+    if ppo.clip_schedule == "linear" and ppo.clip_param_final > ppo.clip_param:
+        raise UserError(f"`ppo.clip_param_final` in {source} ({quote(ppo.clip_param_final)}) is above `ppo.clip_param` "
+                        f"({quote(ppo.clip_param)}): `clip_schedule: linear` anneals the clip range down")
+    if ppo.schedule == "linear" and ppo.learning_rate_final > ppo.learning_rate:
+        raise UserError(f"`ppo.learning_rate_final` in {source} ({quote(ppo.learning_rate_final)}) is above "
+                        f"`ppo.learning_rate` ({quote(ppo.learning_rate)}): `schedule: linear` anneals it down")
+    if ppo.min_noise_std >= ppo.init_noise_std:
+        raise UserError(f"`ppo.min_noise_std` in {source} ({quote(ppo.min_noise_std)}) must be below "
+                        f"`ppo.init_noise_std` ({quote(ppo.init_noise_std)})")
+    if ppo.noise_std_schedule == "linear" and ppo.min_noise_std:
+        raise UserError(f"`ppo.min_noise_std` in {source} floors a learned std, but `ppo.noise_std_schedule: linear` "
+                        f"sets the std itself (its end is `ppo.noise_std_final`); use one or the other")
 
 
 def check_symmetry(config: Config, source: str) -> None:
@@ -166,6 +184,12 @@ RANGES: dict[str, tuple[typing.Callable[[float], bool], str]] = {
     "ppo.entropy_coef": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
     "ppo.max_grad_norm": (lambda v: 0 < v < math.inf, "a finite number > 0"),
     "ppo.init_noise_std": (lambda v: 0 < v < math.inf, "a finite number > 0"),
+    "ppo.learning_rate_final": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
+    "ppo.clip_param_final": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
+    "ppo.min_noise_std": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
+    "ppo.noise_std_final": (lambda v: 0 < v < math.inf, "a finite number > 0"),
+    "ppo.return_clip": (lambda v: 0 < v < math.inf, "a finite number > 0"),
+    "ppo.train_fall_reward": (lambda v: -MAX_WEIGHT <= v <= MAX_WEIGHT, "a finite number of magnitude at most 1e6"),
     "ppo.mirror_loss_coef": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
     "ppo.teacher_coef": (lambda v: 0 <= v < math.inf, "a finite number >= 0"),
     "ppo.teacher_decay_steps": (lambda v: v >= 1, ">= 1"),

@@ -34,6 +34,7 @@ from rsl_rl.utils import resolve_callable
 from tqdm import tqdm
 
 from decentral.adapters.rsl_vec_env import JointWalkerRslEnv
+from decentral.algorithms.annealing import Annealing
 from decentral.assembly.checkpoint import (
     best_evaluation,
     check_state_dict,
@@ -85,13 +86,16 @@ class DecentralRunner:
         self.parts = assemble(config, controller_spec, num_envs=num_envs)
         self.controller_spec = self.parts.controller_spec
         env = JointWalkerRslEnv(self.parts.vec_env(num_envs=num_envs), multi_agent=self.parts.multi_agent,
-                                frozen_action=config.schedule.frozen_action, teacher=config.ppo.teacher_coef > 0)
+                                frozen_action=config.schedule.frozen_action, teacher=config.ppo.teacher_coef > 0,
+                                fall_reward=config.ppo.train_fall_reward)
         env.reset(seed=config.run.seed)
         self.env = env
         self.cfg = self.parts.train_cfg
         alg_class = resolve_callable(self.cfg["algorithm"]["class_name"])
         with contextlib.redirect_stdout(io.StringIO()):  # rsl_rl prints every model it builds
             self.alg = alg_class.construct_algorithm(env.get_observations(), env, self.cfg, "cpu")
+        self.annealing = Annealing.from_config(config.ppo)
+        """Linear schedules of the learning rate, clip range and action std over `run.iterations`."""
         self.current_learning_iteration = 0
         self.schedule = self.parts.schedule  # phase starts in iterations, for this runner's env count
         self.phase: int | None = None
@@ -212,6 +216,8 @@ class DecentralRunner:
             while self.current_learning_iteration < total_iterations:
                 iteration = self.current_learning_iteration
                 self.apply_phase(iteration, metrics)
+                if self.annealing.any:  # over the run's budget, so a longer `--resume` target keeps the line
+                    self.annealing.apply(self.alg, iteration, self.config.run.iterations)
                 if self.env.teacher is not None:  # the cloning term, decaying with the env steps done
                     self.alg.teacher_weight = teacher_weight(self.config.ppo.teacher_coef,
                                                              self.config.ppo.teacher_decay_steps, self.env_steps)
@@ -303,7 +309,10 @@ class DecentralRunner:
             "episode_length": statistics.fmean(stats["lengths"]) if stats["lengths"] else float("nan"),
             "learning_rate": self.alg.learning_rate,
             "action_std": float(_std_parameter(self.alg.get_policy().distribution).detach().mean()),
+            "clip_param": self.alg.clip_param,
         }
+        if getattr(self.alg, "return_normalizer", None) is not None:
+            row["return_std"] = float(self.alg.return_normalizer.std.mean())
         shaped = np.array(stats["shaped_returns"]) if stats["shaped_returns"] else None
         for k, agent in enumerate(AGENTS):
             row[f"shaped_return.{agent}"] = float(shaped[:, k].mean()) if shaped is not None else float("nan")

@@ -486,6 +486,11 @@ class JointWalkerVecEnv:
         controller alongside the walkers reads, e.g. the cloning teacher)."""
         return self._obs
 
+    @property
+    def native_weights(self) -> np.ndarray:
+        """``(4,)``: each agent's current weight of the native reward (``reward.native``, per schedule phase)."""
+        return self._table.native
+
     def reference_actions(self) -> np.ndarray:
         """``(num_envs, 4)``: the reference gait's action at each env's current phase (for frozen agents)."""
         return self.reference.actions[self.reference.phase_index(self._steps)]
