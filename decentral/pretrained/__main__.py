@@ -12,23 +12,35 @@ import sys
 import time
 from pathlib import Path
 
+import decentral.pretrained as pretrained
 from decentral.config.seed_blocks import STANDARD_EPISODES, STANDARD_SEED
 from decentral.errors import UserError, run_main
-from decentral.pretrained import PRETRAINED_DIR, check_name, ship_run
+from decentral.pretrained import check_name, ship_run
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m decentral.pretrained", description=__doc__)
-    parser.add_argument("run_dir", type=Path)
+    parser.add_argument("run_dir", type=Path, help="a finished run folder (runs/NAME)")
     parser.add_argument("--checkpoint", default=None, metavar="best|latest|N|PATH",
                         help="default: the run's best.pt where it has one, else its latest checkpoint")
-    parser.add_argument("--name", default="default")
-    parser.add_argument("--episodes", type=int, default=STANDARD_EPISODES)
+    parser.add_argument("--name", default="default",
+                        help="the folder it is written to, decentral/pretrained/NAME, and the name `decentral "
+                             "evaluate --pretrained NAME` takes (default: default, the controller the package "
+                             "ships); a name that is already shipped is refused unless --force is given")
+    parser.add_argument("--force", action="store_true",
+                        help="replace the shipped controller NAME (e.g. re-ship `default`)")
+    parser.add_argument("--episodes", type=int, default=STANDARD_EPISODES,
+                        help=f"episodes of the standard evaluation written into PROVENANCE.md "
+                             f"(default: {STANDARD_EPISODES})")
     parser.add_argument("--command", default="", help="the command that trained the run, for the provenance")
     args = parser.parse_args(argv)
     check_name(args.name)  # before the evaluation: the name picks the folder that is replaced
     if not 1 <= args.episodes <= 10_000:
         raise UserError(f"--episodes must be in [1, 10000], got {args.episodes}")
+    if (pretrained.PRETRAINED_DIR / args.name / "checkpoints").is_dir() and not args.force:
+        raise UserError(f"pretrained controller {args.name!r} is already shipped "
+                        f"({pretrained.PRETRAINED_DIR / args.name}); pass --name NEW for a new one, or --force to "
+                        f"replace it")
 
     from decentral.assembly.policy import load_trained_policy
     from decentral.evaluation.rollout import default_workers, run_episodes, summarise
@@ -39,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
                                      workers=default_workers(args.episodes)))
     config = policy.config
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                            cwd=PRETRAINED_DIR).stdout.strip() or "unknown"
+                            cwd=pretrained.PRETRAINED_DIR).stdout.strip() or "unknown"
     steps = int(policy.iteration) * config.env.num_envs * config.ppo.num_steps_per_env
     provenance = f"""# Pretrained controller `{args.name}`
 
