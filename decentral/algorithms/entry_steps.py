@@ -36,6 +36,8 @@ class AgentEntrySteps:
                 if learns:
                     entry[2] |= mask
         for param, mine, learning_entries in owned.values():
+            if not param.requires_grad:  # not learned at all (an action std set by `ppo.noise_std_schedule`)
+                continue
             self.params.append((param, ~mine | learning_entries))  # entries no agent owns always learn
         self._before: list[tuple[torch.Tensor, torch.Tensor] | None] = []
 
