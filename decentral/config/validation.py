@@ -286,7 +286,14 @@ def check_leg_neuropils(config: Config, source: str) -> None:
 
 def check_body(config: Config, source: str) -> None:
     """`env.body`: every range [low, high] with low <= high, and every value one the walker can have
-    (`envs.declarations.BODY_PARAMETERS`, which the body's own checks read too)."""
+    (`envs.declarations.BODY_PARAMETERS`, which the body's own checks read too); the scales within the bounds Box2D
+    can simulate (a hull mass scale of 1e-20 trips its assertion), the same as `envs.joint_walker.body.SCALE_BOUNDS`
+    (tests/envs/test_body_keys.py checks that the two agree)."""
+    from envs.declarations import MIN_SEGMENT_SCALE
+
+    scale_bounds = {"length_scale": (MIN_SEGMENT_SCALE, 1000.0), "width_scale": (MIN_SEGMENT_SCALE, 1000.0),
+                    "strength_scale": (0.0, 1000.0), "friction_scale": (0.0, 1000.0),
+                    "hull_mass_scale": (0.001, 1000.0)}
     body = config.env.body
     for parameter in BODY_PARAMETERS:
         key, value = f"env.body.{parameter.config_key}", getattr(body, parameter.config_key)
@@ -296,7 +303,12 @@ def check_body(config: Config, source: str) -> None:
             continue
         if len(value) != 2 or not value[0] <= value[1]:
             raise UserError(f"`{key}` in {source} must be a range [low, high] with low <= high, got {quote(value)}")
-        if not all(parameter.check(v) for v in value):
+        if parameter.config_key in scale_bounds:
+            lo, hi = scale_bounds[parameter.config_key]
+            if not all(lo <= v <= hi for v in value):
+                raise UserError(f"`{key}` in {source}: both ends must be scales in [{lo:g}, {hi:g}], "
+                                f"got {quote(value)}")
+        elif not all(parameter.check(v) for v in value):
             raise UserError(f"`{key}` in {source}: both ends must be {parameter.expected}, got {quote(value)}")
 
 

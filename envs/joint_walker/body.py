@@ -37,12 +37,13 @@ native walker's terrain for that seed whatever the body.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections import deque
 from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from envs.declarations import BODY_PARAMETERS
+from envs.declarations import BODY_PARAMETERS, MIN_SEGMENT_SCALE
 
 from .spec import AGENTS, LEG_CONTACT
 
@@ -53,6 +54,50 @@ BODY_STREAM = 0xB0D7  # mixed into the reset seed: the body generator is not the
 # and their validation read too); a per-part one has 4 values, in SEGMENTS (sizes) or AGENTS (strength) order.
 _PARAMETERS = {parameter.name: parameter for parameter in BODY_PARAMETERS}
 _PER_PART = tuple(name for name, p in _PARAMETERS.items() if p.parts)
+# Every parameter answers to its field name (`strength`) and to its config key (`strength_scale`).
+_BY_KEY = {**_PARAMETERS, **{parameter.config_key: parameter for parameter in BODY_PARAMETERS}}
+
+MAX_BODY_SCALE = 1000.0
+MIN_HULL_MASS_SCALE = 0.001
+# The scales a walker can have: Box2D asserts on a hull of almost no mass (`hull_mass` 1e-20 trips
+# `r.LengthSquared() > 0.0f`), overflows float32 on a density or friction past ~3e38 (friction enters squared); every
+# corner of these bounds (together) steps 3 episodes of random actions. `decentral.config.validation.check_body`
+# applies the same bounds to `env.body.*` (tests/envs/test_body_keys.py checks that the two agree).
+SCALE_BOUNDS = {"length": (MIN_SEGMENT_SCALE, MAX_BODY_SCALE), "width": (MIN_SEGMENT_SCALE, MAX_BODY_SCALE),
+                "strength": (0.0, MAX_BODY_SCALE), "friction": (0.0, MAX_BODY_SCALE),
+                "hull_mass": (MIN_HULL_MASS_SCALE, MAX_BODY_SCALE)}
+
+
+def _known_keys() -> str:
+    return (", ".join(p.config_key for p in BODY_PARAMETERS) + " (or the field names "
+            + ", ".join(p.name for p in BODY_PARAMETERS if p.name != p.config_key) + ")")
+
+
+def field_values(values: Mapping, what: str = "body") -> dict:
+    """`values` keyed by `Body` / `BodyRanges` field names: a config key (`strength_scale`, as in `env.body.*`)
+    becomes its field name (`strength`); a key that is neither, or one parameter given under both names, is a
+    one-line ValueError naming it and the known keys."""
+    out: dict = {}
+    for key, value in values.items():
+        parameter = _BY_KEY.get(key)
+        if parameter is None:
+            raise ValueError(f"unknown {what} key {key!r}; known: {_known_keys()}")
+        if parameter.name in out:
+            raise ValueError(f"{what} key {parameter.config_key!r} given twice (also as {parameter.name!r})")
+        out[parameter.name] = value
+    return out
+
+
+def _accept_config_keys(cls, what: str):
+    """Let `cls(...)` take the config's key names too (`Body(strength_scale=0.8)`), and name an unknown key."""
+    init = cls.__init__
+
+    @functools.wraps(init)
+    def __init__(self, *args, **kwargs):
+        init(self, *args, **field_values(kwargs, what))
+
+    cls.__init__ = __init__
+    return cls
 
 
 class _BodyMethods:
@@ -60,7 +105,7 @@ class _BodyMethods:
         for p in BODY_PARAMETERS:
             value = getattr(self, p.name)
             if p.parts:
-                value = tuple(float(v) for v in value)
+                value = (float(value),) * 4 if np.isscalar(value) else tuple(float(v) for v in value)
                 if len(value) != 4:
                     raise ValueError(f"body {p.name} needs 4 values (one per {p.parts}), got {len(value)}")
             else:
@@ -96,22 +141,32 @@ Body = dataclasses.make_dataclass(
               dataclasses.field(default=(float(p.native),) * 4 if p.parts else p.native)) for p in BODY_PARAMETERS],
     bases=(_BodyMethods,), frozen=True)
 Body.__module__ = __name__  # make_dataclass names the caller only from Python 3.12 on (pickling needs it)
+_accept_config_keys(Body, "body")
 Body.__doc__ = """One episode's body and disturbances, one field per `envs.declarations.BODY_PARAMETERS` entry (the
 defaults are the native walker): a length and a width scale per leg segment (SEGMENTS order), a motor strength scale
 per joint (AGENTS order), ground friction and hull mass scales, a push (`push_impulse` N s, + forward, before the
 physics of step `push_step`, 0 = the first; -1: no push), observation noise (a standard deviation) and an action
-delay (steps; the first steps apply zero actions)."""
+delay (steps; the first steps apply zero actions).
+
+Each field also answers to its config key (`Body(strength_scale=0.8, hull_mass_scale=1.2)`); a per-part field takes
+one number for all four parts or four; an unknown key is a ValueError naming the known ones. The scales are bounded
+(`SCALE_BOUNDS`: every scale <= 1000, a hull mass >= 0.001, a segment >= 0.01)."""
 
 
 def check_body_values(values: Mapping) -> None:
-    """ValueError naming the first value a body cannot have (`envs.declarations.BODY_PARAMETERS`' checks, which the
-    config's validation applies too); a `push_step` of -1 is no push."""
+    """ValueError naming the first value a body cannot have (`envs.declarations.BODY_PARAMETERS`' checks and, for the
+    scales, `SCALE_BOUNDS`, which the config's validation applies too); a `push_step` of -1 is no push."""
     for p in BODY_PARAMETERS:
         for v in np.ravel(values[p.name]):
             if p.name == "push_step" and v == -1:
                 continue
-            if not p.check(float(v)):
-                raise ValueError(f"body {p.name} = {float(v)!r}: expected {p.expected}")
+            if p.name in SCALE_BOUNDS:
+                lo, hi = SCALE_BOUNDS[p.name]
+                if not lo <= float(v) <= hi:
+                    raise ValueError(f"body {p.name} ({p.config_key}) = {float(v)!r}: expected a scale in "
+                                     f"[{lo:g}, {hi:g}]")
+            elif not p.check(float(v)):
+                raise ValueError(f"body {p.name} ({p.config_key}) = {float(v)!r}: expected {p.expected}")
 
 
 Interval = tuple[float, float]
@@ -164,9 +219,12 @@ class _BodyRangesMethods:
 
     @classmethod
     def from_mapping(cls, values: Mapping) -> BodyRanges:
-        """From config-style keys (`length_scale: [0.8, 1.2]`, ...; see `decentral.config.schema.BodyConfig`)."""
-        return cls(**{p.name: tuple(values[p.config_key]) if p.drawn else values[p.config_key]
-                      for p in BODY_PARAMETERS})
+        """From config-style keys (`{"strength_scale": [0.8, 1.2]}`, as `env.body.*`; see
+        `decentral.config.schema.BodyConfig`), or the field names. A missing key takes the config's default (so a
+        push range without `push_step` comes between steps 100 and 400, as in a config); an unknown key is a
+        ValueError naming it and the known ones. A number for a drawn parameter is that value in every episode."""
+        given = field_values(values, "body range")
+        return cls(**{p.name: given.get(p.name, p.config_default) for p in BODY_PARAMETERS})
 
     def sample(self, rng: np.random.Generator, outside: BodyRanges | None = None) -> Body:
         """One body. With `outside` (wider ranges), each value is drawn from where `outside` extends beyond
@@ -209,11 +267,14 @@ BodyRanges = dataclasses.make_dataclass(
                     dataclasses.field(default=_range_default(p))) for p in BODY_PARAMETERS],
     bases=(_BodyRangesMethods,), frozen=True)
 BodyRanges.__module__ = __name__  # make_dataclass names the caller only from Python 3.12 on (pickling needs it)
+_accept_config_keys(BodyRanges, "body range")
 BodyRanges.__doc__ = """Where each episode's body is drawn from: uniform in each interval, each segment and joint on
 its own; one field per `envs.declarations.BODY_PARAMETERS` entry.
 
 A per-part field is one interval for every part or four (SEGMENTS / AGENTS order); a number is a fixed value.
-`push_step` is drawn as an integer in [low, high]; `obs_noise` and `action_delay` are fixed values."""
+`push_step` is drawn as an integer in [low, high]; `obs_noise` and `action_delay` are fixed values. Each field also
+answers to its config key (`BodyRanges(strength_scale=(0.8, 1.2))`); a missing one is native (`push_step` -1: no
+push, so give a push range its `push_step` too, or use `from_mapping`, which takes the config's defaults)."""
 
 
 def resolve_body_ranges(body: BodyRanges | Body | Mapping | None) -> BodyRanges:
@@ -420,5 +481,5 @@ def make_walker(ranges: BodyRanges, **walker_kwargs):
     return walker if ranges.is_native else PerturbedWalker(walker, ranges)
 
 
-__all__ = ["BODY_STREAM", "Body", "BodyRanges", "PerturbedWalker", "SEGMENTS", "make_walker", "resolve_body_ranges",
-           "seen"]
+__all__ = ["BODY_STREAM", "Body", "BodyRanges", "MAX_BODY_SCALE", "MIN_HULL_MASS_SCALE", "PerturbedWalker",
+           "SCALE_BOUNDS", "SEGMENTS", "field_values", "make_walker", "resolve_body_ranges", "seen"]
