@@ -6,6 +6,9 @@ Reads the per-run table `benchmarks/learning.py` writes (`learning_runs.csv`, co
 
     python benchmarks/study_points.py benchmarks/results/coordination_local/learning_runs.csv \
         --out benchmarks/results/coordination_local/study_points.png
+
+Every plotted cell must be a number (an empty, text or non-finite one is a one-line error naming the file, line
+and column); `--out` may not be the input, a folder or an existing file other than a PNG; written atomically.
 """
 
 from __future__ import annotations
@@ -19,23 +22,21 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
 
-from decentral.ablation.stats import mean_ci  # noqa: E402
-from decentral.errors import UserError  # noqa: E402
-from decentral.io import save_png  # noqa: E402
+from decentral.errors import run_main  # noqa: E402
+from decentral.evaluation.study_runs import read_study_runs  # noqa: E402
+from decentral.io import check_output_file, save_png  # noqa: E402
+from decentral.statistics import mean_ci  # noqa: E402
+
+PNG = b"\x89PNG\r\n\x1a\n"
 
 PANELS = (("fresh_best.mean_return", "return (standard evaluation of best.pt)"),
           ("fresh_best.hip_phase_R", "hip-hip phase locking R"))
 
 
 def read_runs(path: Path) -> pd.DataFrame:
-    try:
-        table = pd.read_csv(path)
-    except (OSError, ValueError, pd.errors.ParserError) as error:
-        raise UserError(f"{path} cannot be read as a learning_runs.csv ({type(error).__name__})") from None
-    missing = [c for c in ("setting", "seed", *(name for name, _ in PANELS)) if c not in table.columns]
-    if missing:
-        raise UserError(f"{path} has no column {missing[0]} (made by benchmarks/learning.py with --fresh-episodes?)")
-    return table
+    """The per-run table, every plotted cell a finite number (`decentral.evaluation.study_runs`: a one-line error
+    names the file, line and column of one that is not)."""
+    return read_study_runs(path, tuple(name for name, _ in PANELS))
 
 
 def plot(table: pd.DataFrame, out: Path) -> Path:
@@ -70,16 +71,27 @@ def plot(table: pd.DataFrame, out: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line (`argv`, default sys.argv); a user error is one line on stderr and exit 2."""
+    return run_main("study_points.py", _main, argv)
+
+
+def _main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", type=Path, help="a learning_runs.csv of benchmarks/learning.py")
     parser.add_argument("--out", type=Path, required=True, help="the PNG to write")
     args = parser.parse_args(argv)
-    try:
-        print(f"wrote {plot(read_runs(args.runs), args.out)}")
-    except UserError as error:
-        print(f"study_points.py: error: {error}", file=sys.stderr)
-        return 2
+    # Before anything is read: --out is not the input, not a folder, not a file other than a PNG (replaced).
+    check_output_file(args.out, "--out", is_own=_is_png, inputs=(args.runs,))
+    print(f"wrote {plot(read_runs(args.runs), args.out)}")
     return 0
+
+
+def _is_png(path: Path) -> bool:
+    try:
+        with path.open("rb") as file:
+            return file.read(len(PNG)) == PNG
+    except OSError:
+        return False
 
 
 if __name__ == "__main__":

@@ -11,6 +11,11 @@ a Markdown table (the first setting is the reference unless `--reference` names 
 `--group-by COLUMN` compares groups of runs by another column of the table instead of by setting (e.g.
 `fresh_best.alternating`: the runs whose `best.pt` alternates against those whose does not); the groups then mix
 settings and seeds, so their difference is an observation across runs, not a controlled comparison.
+
+Every figure cell the table uses must be a number: an empty, text or non-finite cell is a one-line error naming the
+file, line and column (dropping it would list a seed the statistics did not use). `--out` may replace the input
+file only by being another path: it is refused when it is the input itself, a folder or a file this script did not
+write; the table is written atomically.
 """
 
 from __future__ import annotations
@@ -25,9 +30,16 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
 
 from decentral.ablation.aggregate import format_interval, format_p  # noqa: E402
-from decentral.ablation.stats import mean_ci, permutation_p, welch  # noqa: E402
-from decentral.errors import UserError  # noqa: E402
-from decentral.io import atomic_write_text  # noqa: E402
+from decentral.errors import UserError, run_main  # noqa: E402
+from decentral.evaluation.study_runs import finite_column, read_study_runs  # noqa: E402
+from decentral.io import atomic_write_text, check_output_file  # noqa: E402
+from decentral.statistics import mean_ci, permutation_p, welch  # noqa: E402
+
+#: The permutation p: exact while there are at most this many relabellings, else this many drawn (seeded).
+PERMUTATIONS = 20_000
+PERMUTATION_SEED = 0
+#: The first line of the table this script writes: an existing --out that starts otherwise is not replaced.
+HEADER = "Each setting minus"
 
 #: (column of learning_runs.csv, what the row says, decimals); the first must be present, the others may not be.
 FIGURES = (("fresh_best.mean_return", "best.pt, standard evaluation", 1),
@@ -39,23 +51,33 @@ FIGURES = (("fresh_best.mean_return", "best.pt, standard evaluation", 1),
 
 
 def read_runs(path: Path) -> pd.DataFrame:
-    try:
-        table = pd.read_csv(path)
-    except (OSError, ValueError, pd.errors.ParserError) as error:
-        raise UserError(f"{path} cannot be read as a learning_runs.csv ({type(error).__name__})") from None
-    for column in ("setting", "seed", FIGURES[0][0]):
-        if column not in table.columns:
-            raise UserError(f"{path} has no column {column} (made by benchmarks/learning.py with --fresh-episodes?)")
+    """The per-run table, every figure cell a finite number (`decentral.evaluation.study_runs`: a one-line error
+    names the file, line and column of one that is not), with `final_training_mean` added."""
+    table = read_study_runs(path, (FIGURES[0][0],), tuple(column for column, _, _ in FIGURES[1:]))
     # The training mean at the end is the last `return_at_<steps>` column (learning.py's --at).
     at = sorted((c for c in table.columns if c.startswith("return_at_")), key=lambda c: int(c.split("_")[-1]))
     if at:
-        table["final_training_mean"] = table[at[-1]]
+        table["final_training_mean"] = finite_column(table, at[-1], path, " (the training mean at the end, the last "
+                                                                       "--at of benchmarks/learning.py)")
     return table
 
 
 def _interval(values: np.ndarray, decimals: int) -> str:
+    """`mean [low, high]`; `mean (n/a: one run)` where one run gives no interval."""
     interval = mean_ci(values)
+    if interval.n < 2:
+        return f"{interval.mean:.{decimals}f} (n/a: one run)"
     return format_interval(interval.mean, interval.low, interval.high, decimals)
+
+
+def _difference(values: np.ndarray, base: np.ndarray, decimals: int) -> list[str]:
+    """The difference [Welch's interval], Welch's p and the permutation p; `n/a` for the interval and both p where
+    either side has one run (Welch's interval and test need two per side)."""
+    difference, low, high, p = welch(values, base)
+    if len(values) < 2 or len(base) < 2:
+        return [f"{difference:+.{decimals}f} (n/a: one run)", "n/a", "n/a"]
+    return [f"{difference:+.{decimals}f} [{low:+.{decimals}f}, {high:+.{decimals}f}]", format_p(p),
+            format_p(permutation_p(values, base, n_resamples=PERMUTATIONS, seed=PERMUTATION_SEED))]
 
 
 def group_runs(table: pd.DataFrame, column: str) -> pd.DataFrame:
@@ -84,9 +106,10 @@ def comparison_table(table: pd.DataFrame, reference: str | None = None, by_seed:
         by_setting = {s: rows.set_index("seed").sort_index() for s, rows in by_setting.items()}
     seeds = {s: list(rows.index) for s, rows in by_setting.items()}
     unit = "seeds" if by_seed else "runs"
-    lines = [f"Each setting minus `{reference}`; per setting the mean over its {unit} [95% Student-t interval], "
+    lines = [f"{HEADER} `{reference}`; per setting the mean over its {unit} [95% Student-t interval], "
              f"the difference with Welch's 95% interval, Welch's p and the permutation p of the {unit}' means "
-             "(exact up to 20,000 relabellings, else 20,000 drawn).", "",
+             f"(exact up to {PERMUTATIONS:,} relabellings, else {PERMUTATIONS:,} drawn by a generator seeded "
+             f"{PERMUTATION_SEED}); n/a: one run gives no interval and no p.", "",
              f"| figure | setting | {unit} | mean [95% CI] | minus reference [95% Welch CI] | p (Welch) "
              "| p (permutation) |",
              "|---|---|---|---|---|---|---|"]
@@ -98,12 +121,7 @@ def comparison_table(table: pd.DataFrame, reference: str | None = None, by_seed:
             values = by_setting[setting][column].to_numpy(np.float64)
             members = ", ".join(str(int(s)) for s in seeds[setting]) if by_seed else str(int(np.isfinite(values).sum()))
             row = [label, f"`{setting}`", members, _interval(values, decimals)]
-            if setting == reference:
-                row += ["", "", ""]
-            else:
-                difference, low, high, p = welch(values, base)
-                row += [f"{difference:+.{decimals}f} [{low:+.{decimals}f}, {high:+.{decimals}f}]", format_p(p),
-                        format_p(permutation_p(values, base))]
+            row += ["", "", ""] if setting == reference else _difference(values, base, decimals)
             lines.append("| " + " | ".join(row) + " |")
     unequal = {s for s in settings if seeds[s] != seeds[reference]} if by_seed else set()
     if unequal:
@@ -112,6 +130,11 @@ def comparison_table(table: pd.DataFrame, reference: str | None = None, by_seed:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line (`argv`, default sys.argv); a user error is one line on stderr and exit 2."""
+    return run_main("study_table.py", _main, argv)
+
+
+def _main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", type=Path, help="a learning_runs.csv of benchmarks/learning.py")
     parser.add_argument("--out", type=Path, required=True, help="the Markdown file to write")
@@ -119,17 +142,24 @@ def main(argv: list[str] | None = None) -> int:
                         "--group-by, `<column> = <value>`)")
     parser.add_argument("--group-by", metavar="COLUMN", help="compare groups of runs by this column, not by setting")
     args = parser.parse_args(argv)
-    try:
-        table = read_runs(args.runs)
-        if args.group_by:
-            table = group_runs(table, args.group_by)
-        text = comparison_table(table, args.reference, by_seed=not args.group_by)
-    except UserError as error:
-        print(f"study_table.py: error: {error}", file=sys.stderr)
-        return 2
+    # Before anything is read: --out is not the input, not a folder, not a file of another kind.
+    check_output_file(args.out, "--out", is_own=_is_own_table, inputs=(args.runs,))
+    table = read_runs(args.runs)
+    if args.group_by:
+        table = group_runs(table, args.group_by)
+    text = comparison_table(table, args.reference, by_seed=not args.group_by)
     atomic_write_text(args.out, text)
     print(text, end="")
     return 0
+
+
+def _is_own_table(path: Path) -> bool:
+    """An earlier table of this script (it is replaced): a file whose text starts with `HEADER`."""
+    try:
+        with path.open(encoding="utf-8") as file:
+            return file.read(len(HEADER)) == HEADER
+    except (OSError, UnicodeDecodeError):
+        return False
 
 
 if __name__ == "__main__":

@@ -82,3 +82,13 @@ def test_the_layer_check_sees_imports_inside_functions(tmp_path):
     module = tmp_path / "hidden.py"
     module.write_text("def f():\n    from decentral.evaluation.rollout import run_episodes\n    import decentral.runners\n")
     assert {"decentral.evaluation.rollout", "decentral.runners"} <= _imported_modules(module)
+
+
+def test_evaluation_does_not_import_the_ablation_and_statistics_import_neither():
+    # The statistics both report with live in one low module (decentral.statistics), so evaluation <-> ablation
+    # is one-way: the ablation tables may use evaluation's figures, evaluation never the ablation.
+    assert _imports_into("decentral.evaluation", "decentral.ablation") == []
+    statistics = {m for m in _imported_modules(REPO / "decentral" / "statistics.py") if m.startswith("decentral")}
+    assert statistics == set(), statistics
+    loaded = _modules_after_import("decentral.evaluation.standard")
+    assert not {m for m in loaded if m.startswith("decentral.ablation")}, loaded

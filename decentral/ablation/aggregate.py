@@ -29,7 +29,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from decentral.ablation.stats import compare, mean_ci, mean_ci_band  # noqa: E402
+from decentral.statistics import compare, mean_ci, mean_ci_band  # noqa: E402
 from decentral.errors import UserError  # noqa: E402
 from decentral.evaluation.training_evaluations import evaluation_figures  # noqa: E402
 from decentral.io import atomic_write_text, save_png  # noqa: E402

@@ -36,6 +36,7 @@ from decentral.assembly.policy import TrainedPolicy
 from decentral.evaluation.robustness_suite import FAMILY_AXIS, FAMILY_NATIVE, SUITE, SUITE_SEED, Case
 from decentral.evaluation.rollout import run_episodes
 from decentral.io import atomic_write_text
+from decentral.statistics import mean_ci
 
 # Bump when a case's bodies or how a body acts change: cached per-run results of another version are not reused.
 # 2: friction scales the contact's friction (it scaled the terrain fixture's, so the contact's by its square root);
@@ -158,18 +159,6 @@ def evaluate_target(target: RunTarget, cases: list[str], lesions: list[str] | No
     return table
 
 
-def t_interval(values: np.ndarray) -> tuple[float, float, float]:
-    """(mean, low, high) of a 95% t-interval over `values` (NaN bounds below 2 values)."""
-    from scipy import stats
-
-    values = np.asarray(values, dtype=np.float64)
-    mean = float(values.mean()) if len(values) else math.nan
-    if len(values) < 2:
-        return mean, math.nan, math.nan
-    half = float(stats.t.ppf(0.975, len(values) - 1) * values.std(ddof=1) / math.sqrt(len(values)))
-    return mean, mean - half, mean + half
-
-
 #: The summary's row over the whole suite: each run's mean over its cases, then the mean over runs.
 ALL_CASES = "all"
 
@@ -192,7 +181,8 @@ def summary_table(table: pd.DataFrame) -> pd.DataFrame:
     per label a row `ALL_CASES`: each run's mean over its case means (every case weighs the same), then the same."""
     rows = []
     for (label, case), group in run_case_means(table).groupby(["label", "case"], sort=False):
-        mean, low, high = t_interval(group.ret.to_numpy())
+        interval = mean_ci(group.ret.to_numpy())  # the 95% Student-t interval of every table
+        mean, low, high = interval.mean, interval.low, interval.high
         rows.append({"label": label, "case": case, "runs": len(group), "mean_return": mean, "ci_low": low,
                      "ci_high": high, "falls": int(group.falls.sum()), "episodes": int(group.episodes.sum()),
                      "alternating_fraction": float(group.alternating.mean())})
@@ -210,7 +200,8 @@ def lesion_table(table: pd.DataFrame) -> pd.DataFrame:
         paired = group.set_index(keys)["return"]
         difference = (paired - intact.reindex(paired.index)).dropna()
         per_run = difference.groupby(level="run").mean()
-        mean, low, high = t_interval(per_run.to_numpy())
+        interval = mean_ci(per_run.to_numpy())
+        mean, low, high = interval.mean, interval.low, interval.high
         n = len(per_run)
         wilcoxon = float(stats.wilcoxon(per_run.to_numpy()).pvalue) if n >= 2 and per_run.abs().sum() > 0 else math.nan
         paired_t = float(stats.ttest_1samp(per_run.to_numpy(), 0.0).pvalue) if n >= 2 else math.nan

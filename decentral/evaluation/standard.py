@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from decentral.ablation.stats import mean_ci
+from decentral.statistics import mean_ci
 from decentral.config.seed_blocks import STANDARD_EPISODES
 
 #: BipedalWalker-v3's `reward_threshold` (gymnasium's registration).
@@ -36,11 +36,18 @@ def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tup
 
 
 def standard_figures(returns, falls: int) -> dict:
-    """The standard report's figures for episodes with these native returns and this many falls."""
+    """The standard report's figures for episodes with these native returns and this many falls.
+
+    A non-finite return (NaN, inf: a broken episode) leaves the interval undefined and the run never solved, with
+    `non_finite_returns` counting them (`standard_line` says so), rather than a verdict on the other episodes."""
     returns = np.asarray(returns, dtype=np.float64)
     n = len(returns)
-    interval = mean_ci(returns)  # the Student-t interval of the ablation tables
-    mean, low, high = interval.mean, interval.low, interval.high
+    non_finite = int((~np.isfinite(returns)).sum())
+    if non_finite:  # no mean, no interval and never solved: `mean_ci` would drop the NaNs and judge the others
+        mean = low = high = math.nan
+    else:
+        interval = mean_ci(returns)  # the Student-t interval of the ablation tables
+        mean, low, high = interval.mean, interval.low, interval.high
     fall_low, fall_high = wilson_interval(int(falls), n)
     return {
         "return_ci95": [round(low, 2), round(high, 2)],
@@ -49,7 +56,8 @@ def standard_figures(returns, falls: int) -> dict:
         "fall_rate_ci95": [round(fall_low, 4), round(fall_high, 4)],
         "fall_rate_ci95_kind": "95% Wilson score interval",
         "share_300": float(np.mean(returns >= SOLVED_RETURN)) if n else math.nan,
-        "solved": bool(n >= STANDARD_EPISODES and mean >= SOLVED_RETURN),
+        "solved": bool(n >= STANDARD_EPISODES and math.isfinite(mean) and mean >= SOLVED_RETURN),
+        **({"non_finite_returns": non_finite} if non_finite else {}),
         "solved_kind": (f"Gymnasium's BipedalWalker-v3 reward_threshold: a mean return >= {SOLVED_RETURN:.0f} over "
                         f">= {STANDARD_EPISODES} episodes"),
     }
@@ -61,8 +69,11 @@ def standard_line(summary: dict) -> str:
     n = summary["episodes"]
     low, high = summary["return_ci95"]
     fall_low, fall_high = summary["fall_rate_ci95"]
+    bad = summary.get("non_finite_returns", 0)
     if summary["solved"]:
         solved = "yes"
+    elif bad:
+        solved = f"no ({bad} of {n} returns are not finite numbers: the mean is undefined)"
     elif n < STANDARD_EPISODES:
         solved = f"no ({n} episodes; solved needs a mean >= {SOLVED_RETURN:.0f} over {STANDARD_EPISODES})"
     else:

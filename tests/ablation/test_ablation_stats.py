@@ -11,7 +11,7 @@ import pytest
 from decentral.ablation.aggregate import RunRef, aggregate
 from decentral.ablation.progress import Progress, duration
 from decentral.ablation.run import RunResult
-from decentral.ablation.stats import compare, mean_ci, permutation_p, seeds_for_power, t_test_power, welch
+from decentral.statistics import compare, mean_ci, permutation_p, seeds_for_power, t_test_power, welch
 
 BASE = np.array([10.0, 12.0, 9.0, 11.0, 13.0])
 

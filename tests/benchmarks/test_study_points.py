@@ -22,3 +22,20 @@ def test_a_table_without_fresh_evaluations_is_a_one_line_error(tmp_path, capsys)
     err = capsys.readouterr().err
     assert "t.csv has no column fresh_best.mean_return" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "p.png").exists()
+
+
+def test_out_is_checked_and_cells_must_be_numbers(tmp_path, capsys):
+    module = benchmark_script("study_points")
+    runs = pd.DataFrame({"setting": ["full"] * 2, "seed": [0, 1], "fresh_best.mean_return": [250.0, float("nan")],
+                         "fresh_best.hip_phase_R": [0.3, 0.5]})
+    runs.to_csv(tmp_path / "r.csv", index=False)
+    before = (tmp_path / "r.csv").read_bytes()
+    assert module.main([str(tmp_path / "r.csv"), "--out", str(tmp_path / "r.csv")]) == 2
+    assert "is also an input of this command" in capsys.readouterr().err
+    assert (tmp_path / "r.csv").read_bytes() == before
+    assert module.main([str(tmp_path / "r.csv"), "--out", str(tmp_path)]) == 2
+    assert "is a folder" in capsys.readouterr().err
+    assert module.main([str(tmp_path / "r.csv"), "--out", str(tmp_path / "p.png")]) == 2
+    err = capsys.readouterr().err
+    assert "r.csv line 3 (setting 'full', seed 1), column fresh_best.mean_return: empty" in err
+    assert len(err.strip().splitlines()) == 1 and not (tmp_path / "p.png").exists()
