@@ -112,6 +112,9 @@ class _BodyMethods:
                 value = int(value) if p.integer else float(value)
             object.__setattr__(self, p.name, value)
         check_body_values(dataclasses.asdict(self))
+        if self.push_impulse != 0 and self.push_step == -1:
+            raise ValueError(f"body push_impulse = {self.push_impulse!r} needs its push_step (the step of the push, "
+                             f">= 0); push_step -1 is no push")
 
     @property
     def resized(self) -> bool:
@@ -198,6 +201,11 @@ class _BodyRangesMethods:
                 value = int(value) if p.integer else float(value)
             object.__setattr__(self, p.name, value)
         check_body_values({p.name: np.array(getattr(self, p.name), dtype=float) for p in BODY_PARAMETERS})
+        if -1 in self.push_step and self.push_step != (-1, -1):
+            raise ValueError(f"body range push_step = {list(self.push_step)}: both ends >= 0, or (-1, -1) for no push")
+        if self.push_impulse != (0.0, 0.0) and self.push_step == (-1, -1):
+            raise ValueError(f"body range push_impulse = {list(self.push_impulse)} needs its push_step range (the "
+                             f"step of the push, e.g. (100, 400) as in a config); push_step (-1, -1) is no push")
 
     @property
     def is_native(self) -> bool:
@@ -273,8 +281,9 @@ its own; one field per `envs.declarations.BODY_PARAMETERS` entry.
 
 A per-part field is one interval for every part or four (SEGMENTS / AGENTS order); a number is a fixed value.
 `push_step` is drawn as an integer in [low, high]; `obs_noise` and `action_delay` are fixed values. Each field also
-answers to its config key (`BodyRanges(strength_scale=(0.8, 1.2))`); a missing one is native (`push_step` -1: no
-push, so give a push range its `push_step` too, or use `from_mapping`, which takes the config's defaults)."""
+answers to its config key (`BodyRanges(strength_scale=(0.8, 1.2))`); a missing one is native (`push_step` (-1, -1):
+no push, so a push range needs its `push_step` range, else a ValueError; `from_mapping` takes the config's
+defaults instead, where `push_step` is (100, 400))."""
 
 
 def resolve_body_ranges(body: BodyRanges | Body | Mapping | None) -> BodyRanges:

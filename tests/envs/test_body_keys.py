@@ -97,3 +97,13 @@ def test_a_body_at_the_bounds_steps(corner):
         if terminated:
             break
     walker.close()
+
+
+def test_a_push_without_its_step_is_refused():
+    with pytest.raises(ValueError, match="needs its push_step"):
+        Body(push_impulse=10.0)
+    with pytest.raises(ValueError, match="needs its push_step range"):
+        BodyRanges(push_impulse=(-5.0, 5.0))
+    with pytest.raises(ValueError, match="both ends >= 0"):
+        BodyRanges(push_impulse=(-5.0, 5.0), push_step=(-1, 5))
+    assert Body(push_impulse=10.0, push_step=0).push_step == 0 and BodyRanges(push_step=(10, 20)).is_native
