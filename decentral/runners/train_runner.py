@@ -254,6 +254,7 @@ class DecentralRunner:
         if last_saved is None or last_saved != checkpoint_path(self.run_dir, self.current_learning_iteration):
             last_saved = self.save_checkpoint()
         if self.config.run.export:
+            tqdm.write(f"exporting policy.pt and policy.onnx into {self.run_dir / 'exported'} ...")
             self.export_policy(self.run_dir / "exported")
         return last_saved
 
@@ -270,7 +271,8 @@ class DecentralRunner:
             save_best_checkpoint(self.run_dir, self.checkpoint_payload(), figures)
             self.best = figures
         best = self.best
-        tqdm.write(f"[after {evaluation.iteration} iterations] {evaluation.line()}; "
+        tqdm.write(f"[after {evaluation.iteration} iteration{'' if evaluation.iteration == 1 else 's'}] "
+                   f"{evaluation.line()}; "
                    + ("new best (checkpoints/best.pt)" if improved else
                       f"best so far {best['mean_return']:.1f} at iteration {best['iteration']}"))
 
