@@ -14,7 +14,9 @@ measures (`decentral.evaluation.gait`); those results are kept in each run folde
 `--setting LABEL=CONFIG[:key=value,key=value]` trains (variant LABEL, seed s) as an ordinary `decentral train`
 run under OUT/LABEL/seed_<s>/ with run.seed = brain.seed = s, the same seeds for every setting (finished runs
 are reused, interrupted ones resume: the ablation machinery). `--runs LABEL=GLOB` adds finished run folders as
-they are (no training; the seed is read from each folder's config). Default: the default config vs the MLP
+they are (no training; the seed is read from each folder's config; a kept run's `metrics.csv.gz` is read like a
+`metrics.csv`). Each label is given once: a repeated label, or a glob that matches no run folder, is a one-line
+error (one glob covers several folders: `seed_[01]`, `seed_*`). Default: the default config vs the MLP
 baseline. Writes OUT/learning.csv (every run's curve), OUT/learning_runs.csv and OUT/learning.md (per run:
 mean return at each `--at` step count and env steps to first reach `--threshold`, never-reaching runs marked
 as such) and OUT/learning.png (every seed, the mean, and a 95% t-band from 3 seeds on), and prints the table.
@@ -39,8 +41,9 @@ sys.path.insert(0, str(REPO))
 from decentral.ablation.run import RunJob, run_dir_for, train_one  # noqa: E402
 from decentral.config import load_config  # noqa: E402
 from decentral.config.seed_blocks import STANDARD_EPISODES, STANDARD_SEED  # noqa: E402
-from decentral.evaluation.training_evaluations import evaluation_figures  # noqa: E402
-from decentral.io import atomic_write_text  # noqa: E402
+from decentral.errors import UserError  # noqa: E402
+from decentral.evaluation.training_evaluations import evaluation_figures, metrics_file, read_metrics  # noqa: E402
+from decentral.io import atomic_write_text, check_writable_folder  # noqa: E402
 
 
 def parse_setting(text: str) -> tuple[str, Path, list[str]]:
@@ -104,7 +107,7 @@ def fresh_evaluation(run_dir: Path, which: str, episodes: int, seed: int) -> dic
 
 def per_run(label: str, run_dir: Path, at: list[int], threshold: float, fresh_episodes: int = 0,
             fresh_seed: int = STANDARD_SEED, fresh_checkpoints: tuple[str, ...] = ("best", "latest")) -> dict:
-    data = pd.read_csv(run_dir / "metrics.csv")
+    data = read_metrics(run_dir)  # metrics.csv, or metrics.csv.gz of a kept run folder
     config = load_config(run_dir / "config.yaml")
     row = {"setting": label, "seed": int(config.run.seed), "run": str(run_dir),
            "env_steps": int(data["env_steps"].iloc[-1])}
@@ -211,7 +214,7 @@ def evaluation_markdown(table: pd.DataFrame, threshold: float) -> str:
 
 def summary_markdown(table: pd.DataFrame, threshold: float) -> str:
     """Per setting: mean [95% t-interval] over seeds of the evaluation figures, and the runs reaching threshold."""
-    from decentral.ablation.stats import mean_ci
+    from decentral.statistics import mean_ci
 
     columns = [("best_eval_return", "best.pt, evaluation during training"),
                ("fresh_best.mean_return", "best.pt, fresh evaluation"),
@@ -261,10 +264,10 @@ def plot_runs(runs: dict[str, list[Path]], out: Path, threshold: float) -> Path:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from decentral.ablation.stats import mean_ci_band
+    from decentral.statistics import mean_ci_band
     from decentral.io import save_png
 
-    all_curves = {label: [pd.read_csv(d / "metrics.csv") for d in dirs] for label, dirs in runs.items()}
+    all_curves = {label: [read_metrics(d) for d in dirs] for label, dirs in runs.items()}
     evaluated = any("eval_return" in c and c["eval_return"].notna().any() for cs in all_curves.values() for c in cs)
     fig, axes = plt.subplots(1, 2 if evaluated else 1, figsize=(14 if evaluated else 8, 4.5), squeeze=False)
     ax = axes[0, 0]
@@ -300,14 +303,48 @@ def plot_runs(runs: dict[str, list[Path]], out: Path, threshold: float) -> Path:
     return save_png(fig, out)
 
 
-def main() -> None:
+def finished_runs(texts: list[str], taken: set[str] = frozenset()) -> dict[str, list[Path]]:
+    """`--runs LABEL=GLOB` -> {LABEL: the run folders GLOB matches, sorted}: a folder counts when it holds a
+    training curve (`metrics.csv`, or a kept run's `metrics.csv.gz`). A label is one glob: given twice (or also a
+    `--setting`'s label, in `taken`) it is a one-line error, as is a glob that matches no run folder."""
+    runs: dict[str, list[Path]] = {}
+    for text in texts:
+        label, equals, pattern = text.partition("=")
+        if not equals or not label or not pattern:
+            raise UserError(f"--runs {text!r}: expected LABEL=GLOB (e.g. \"full=runs/ablation/full/seed_*\")")
+        if label in runs or label in taken:
+            raise UserError(f"--runs label {label!r} is given twice; give each label one glob (a glob may match "
+                            f"several folders: [01], *), or another label for the other folders")
+        matches = sorted(glob.glob(pattern))
+        runs[label] = [Path(p) for p in matches if metrics_file(p) is not None]
+        if not runs[label]:
+            found = (f"matches {len(matches)} path(s), none a run folder with metrics.csv" if matches
+                     else "matches nothing")
+            raise UserError(f"--runs {label}={pattern}: the pattern {found}")
+    return runs
+
+
+def check_arguments(args: argparse.Namespace) -> None:
+    """Before anything is trained, read or written: the numbers are in range and the output folders can be made."""
+    for name, low in (("budget", 1), ("seeds", 1), ("jobs", 1), ("fresh_episodes", 0), ("fresh_seed", 0)):
+        if getattr(args, name) < low:
+            raise UserError(f"--{name.replace('_', '-')} must be >= {low}, got {getattr(args, name)}")
+    if len({label for label, _, _ in map(parse_setting, args.setting)}) < len(args.setting):
+        raise UserError("--setting labels must differ (each names its own folder OUT/LABEL)")
+    check_writable_folder(args.out, "--out", "pass a folder (the tables and the figure are written into it)")
+    if args.keep_runs is not None:
+        check_writable_folder(args.keep_runs, "--keep-runs folder")
+
+
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--budget", type=int, default=1_000_000, help="env steps per run")
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--jobs", type=int, default=1, help="runs trained in parallel")
     parser.add_argument("--out", type=Path, default=REPO / "runs" / "bench_learning")
     parser.add_argument("--setting", action="append", default=[], metavar="LABEL=CONFIG[:k=v,...]")
-    parser.add_argument("--runs", action="append", default=[], metavar="LABEL=GLOB")
+    parser.add_argument("--runs", action="append", default=[], metavar="LABEL=GLOB",
+                        help="finished run folders (each label once; a glob matching no run folder is an error)")
     parser.add_argument("--at", type=int, nargs="+", default=[500_000, 1_000_000], help="env steps to report at")
     parser.add_argument("--threshold", type=float, default=250.0)
     parser.add_argument("--fresh-episodes", type=int, default=STANDARD_EPISODES,
@@ -320,18 +357,23 @@ def main() -> None:
                         help="also keep every run as a stripped run folder DIR/LABEL/seed_S (config, metrics, best.pt "
                              "and the final checkpoint without optimiser or critic, fresh evaluations): the study's "
                              "tables can be re-made from them with --runs")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     if not args.setting and not args.runs:
         args.setting = ["default=configs/default.yaml", "mlp_baseline=configs/mlp_baseline.yaml"]
+    check_arguments(args)
+    given = finished_runs(args.runs, {label for label, _, _ in map(parse_setting, args.setting)})
+    for label, dirs in given.items():  # before any training: every given run folder's curve is readable
+        for d in dirs:
+            read_metrics(d)
 
     runs = train_settings(args.setting, args.seeds, args.budget, args.out, args.jobs) if args.setting else {}
-    for text in args.runs:
-        label, _, pattern = text.partition("=")
-        runs[label] = [Path(p) for p in sorted(glob.glob(pattern)) if (Path(p) / "metrics.csv").is_file()]
+    runs.update(given)
     table = pd.DataFrame([per_run(label, d, args.at, args.threshold, args.fresh_episodes, args.fresh_seed,
                                   tuple(args.fresh_checkpoints))
                           for label, dirs in runs.items() for d in dirs])
-    curves = pd.concat([pd.read_csv(d / "metrics.csv")[["env_steps", "mean_return"]].assign(setting=label, run=str(d))
+    if table.empty:
+        raise UserError("no finished runs to report (every --setting's training failed?)")
+    curves = pd.concat([read_metrics(d)[["env_steps", "mean_return"]].assign(setting=label, run=str(d))
                         for label, dirs in runs.items() for d in dirs])
     args.out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.out / "learning.csv", curves.to_csv(index=False))
@@ -351,4 +393,4 @@ def main() -> None:
 if __name__ == "__main__":  # a user error: one line and exit 2, as under `decentral bench`
     from decentral.errors import run_main
 
-    raise SystemExit(run_main("benchmarks/learning.py", lambda argv: main()))
+    raise SystemExit(run_main("benchmarks/learning.py", main))

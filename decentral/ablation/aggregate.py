@@ -1,7 +1,8 @@
 """Aggregate ablation runs: per-run figures, per-variant means with 95% t-intervals, each variant against the
 reference (`full`) with Welch's interval and a p-value, and learning curves with 95% bands.
 
-Three figures per run, read from its `metrics.csv` (cut at the asked budget's iteration count):
+Three figures per run, read from its `metrics.csv` (a kept run's `metrics.csv.gz`), cut at the asked budget's
+iteration count:
 - `mean_return`: the area under the learning curve per env step, i.e. the mean over all iterations of the
   logged mean return (last 100 episodes), over the iterations that have one;
 - `final_return`: the logged mean return at the last iteration;
@@ -31,7 +32,7 @@ import pandas as pd  # noqa: E402
 
 from decentral.statistics import compare, mean_ci, mean_ci_band  # noqa: E402
 from decentral.errors import UserError  # noqa: E402
-from decentral.evaluation.training_evaluations import evaluation_figures  # noqa: E402
+from decentral.evaluation.training_evaluations import evaluation_figures, metrics_file, read_metrics  # noqa: E402
 from decentral.io import atomic_write_text, save_png  # noqa: E402
 
 FIGURES = {  # name -> (label, test of its p-value)
@@ -60,15 +61,8 @@ class RunRef:
 
 def load_curve(run: RunRef) -> pd.DataFrame:
     """The run's metrics rows for its first `iterations` iterations (a longer run is cut to the budget)."""
-    path = run.run_dir / "metrics.csv"
-    try:
-        data = pd.read_csv(path)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as error:
-        raise UserError(f"{path} could not be read: {error}") from None
-    missing = [c for c in ("iteration", "env_steps", "mean_return") if c not in data.columns]
-    if missing:  # a file of another program copied in, or a run's metrics.csv overwritten
-        raise UserError(f"{path} is not a training run's metrics.csv (no column {', '.join(map(repr, missing))}); "
-                        f"restore the run's own file or remove the run folder")
+    path = metrics_file(run.run_dir) or run.run_dir / "metrics.csv"
+    data = read_metrics(run.run_dir)  # metrics.csv, or metrics.csv.gz in a kept run folder
     data = data[data["iteration"] < run.iterations]
     if len(data) < run.iterations:
         raise UserError(f"{path} has {len(data)} iterations, the budget needs {run.iterations}")

@@ -9,8 +9,48 @@ evaluation at or above a threshold. Every run of a study is evaluated on the sam
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pandas as pd
+
+from decentral.errors import UserError
+
+#: A run's training curve: `metrics.csv` as training writes it, or `metrics.csv.gz` in a kept (stripped) run
+#: folder (`decentral.pretrained.strip_run_folder` compresses it: a third of the size). Either is read.
+METRICS_FILES = ("metrics.csv", "metrics.csv.gz")
+#: The columns every reader of a training curve needs.
+CURVE_COLUMNS = ("iteration", "env_steps", "mean_return")
+
+
+def metrics_file(run_dir: str | Path) -> Path | None:
+    """The run folder's training curve, `metrics.csv` or else `metrics.csv.gz`; None where it has neither."""
+    for name in METRICS_FILES:
+        if (Path(run_dir) / name).is_file():
+            return Path(run_dir) / name
+    return None
+
+
+def read_metrics(run_dir: str | Path, columns: tuple[str, ...] = CURVE_COLUMNS) -> pd.DataFrame:
+    """The run's training curve (plain or gzip-compressed, `metrics_file`), with at least one row and `columns`;
+    a one-line `UserError` naming the file otherwise."""
+    path = metrics_file(run_dir)
+    if path is None:
+        raise UserError(f"{run_dir} has no {' or '.join(METRICS_FILES)}: not a training run folder")
+    try:
+        data = pd.read_csv(path)
+    except pd.errors.EmptyDataError:
+        raise UserError(f"{path} is empty; expected a training run's metrics (one row per iteration)") from None
+    except (OSError, EOFError, UnicodeDecodeError, ValueError, pd.errors.ParserError) as error:
+        raise UserError(f"{path} could not be read as a training run's metrics ({type(error).__name__}: "
+                        f"{str(error).splitlines()[0] if str(error) else ''})") from None
+    missing = [c for c in columns if c not in data.columns]
+    if missing:  # a file of another program copied in, or a run's metrics.csv overwritten
+        raise UserError(f"{path} is not a training run's metrics.csv (no column {', '.join(map(repr, missing))}); "
+                        f"restore the run's own file or remove the run folder")
+    if data.empty:
+        raise UserError(f"{path} has a header but no rows: the run logged no iteration (restore the run's own "
+                        f"file or remove the run folder)")
+    return data
 
 GAIT_COLUMNS = {"alternating": "eval_gait.alternating", "hip_phase": "eval_gait.hip_phase",
                 "hip_phase_R": "eval_gait.hip_phase_R", "at_limit_max": "eval_gait.at_limit.max"}

@@ -58,30 +58,111 @@ def strip_checkpoint(source: Path, target: Path) -> Path:
 
 
 def strip_run_folder(run_dir: Path, target: Path) -> Path:
-    """A study's finished run, kept small enough for the repository: `config.yaml`, `metrics.csv`, `done.json`,
-    `checkpoints/best.json`, `fresh_eval/` and, stripped (`strip_checkpoint`), `checkpoints/best.pt` and the final
-    `checkpoints/model_N.pt`: what re-makes the study's tables and re-evaluates its checkpoints. Written into a
-    temporary folder beside `target`, then renamed onto it (an older copy is replaced)."""
+    """A study's finished run, kept small enough for the repository: `config.yaml`, the training curve gzip-compressed
+    as `metrics.csv.gz` (every reader takes it for `metrics.csv`: `decentral.evaluation.training_evaluations`),
+    `done.json`, `checkpoints/best.json`, `fresh_eval/` and, stripped (`strip_checkpoint`) and compacted
+    (`compact_checkpoint`), `checkpoints/best.pt` and the final `checkpoints/model_N.pt`: what re-makes the
+    study's tables and re-evaluates its checkpoints. Written into a temporary folder beside `target`, then renamed
+    onto it (an older copy is replaced). The same run kept twice gives the same bytes."""
     from decentral.assembly.checkpoint import best_checkpoint_path, latest_checkpoint
+    from decentral.evaluation.training_evaluations import metrics_file
 
     run_dir, target = Path(run_dir), Path(target)
     final = latest_checkpoint(run_dir)
-    if final is None or not (run_dir / "metrics.csv").is_file():
+    metrics = metrics_file(run_dir)
+    if final is None or metrics is None:
         raise UserError(f"{run_dir} is not a finished run folder (no checkpoint or no metrics.csv)")
     staging = target.parent / f".{target.name}.tmp"
     shutil.rmtree(staging, ignore_errors=True)
     (staging / "checkpoints").mkdir(parents=True)
-    for name in ("config.yaml", "metrics.csv", "done.json", "run_id", "checkpoints/best.json"):
+    for name in ("config.yaml", "done.json", "run_id", "checkpoints/best.json"):
         if (run_dir / name).is_file():
             shutil.copy2(run_dir / name, staging / name)
+    if metrics.suffix == ".gz":  # a kept run kept again
+        shutil.copy2(metrics, staging / KEPT_METRICS)
+    else:
+        compress_metrics(metrics, staging / KEPT_METRICS)
     for checkpoint in {final, best_checkpoint_path(run_dir)}:
         if checkpoint.is_file():
-            strip_checkpoint(checkpoint, staging / "checkpoints" / checkpoint.name)
+            compact_checkpoint(strip_checkpoint(checkpoint, staging / "checkpoints" / checkpoint.name))
     if (run_dir / "fresh_eval").is_dir():
         shutil.copytree(run_dir / "fresh_eval", staging / "fresh_eval")
     shutil.rmtree(target, ignore_errors=True)
     staging.rename(target)
     return target
+
+
+#: A kept run folder's training curve (`strip_run_folder`).
+KEPT_METRICS = "metrics.csv.gz"
+#: The zip entries' time in a compacted checkpoint: fixed, so that the same checkpoint compacts to the same bytes.
+ZIP_TIME = (1980, 1, 1, 0, 0, 0)
+
+
+def compress_metrics(source: Path, target: Path) -> Path:
+    """`source` (a metrics.csv) gzip-compressed into `target`, atomically; byte-stable (no name or time in the
+    gzip header)."""
+    import gzip
+    import io
+
+    from decentral.io import atomic_path
+
+    buffer = io.BytesIO()
+    with gzip.GzipFile(filename="", mode="wb", fileobj=buffer, compresslevel=9, mtime=0) as packed:
+        packed.write(Path(source).read_bytes())
+    with atomic_path(target) as tmp:
+        tmp.write_bytes(buffer.getvalue())
+    return Path(target)
+
+
+def compact_checkpoint(path: Path) -> Path:
+    """Rewrite the checkpoint at `path` with its zip records deflated (torch.save stores them uncompressed; a
+    stripped checkpoint shrinks to ~45%); `torch.load` reads either, record names and contents are unchanged (each
+    record's CRC is checked against the original before the file is replaced). Byte-stable: the same checkpoint
+    compacts to the same bytes, and compacting a compacted one changes nothing."""
+    import io
+    import zipfile
+
+    from decentral.io import atomic_path
+
+    path = Path(path)
+    source = zipfile.ZipFile(path)
+    buffer = io.BytesIO()
+    with source, zipfile.ZipFile(buffer, "w") as packed:
+        for record in source.infolist():
+            entry = zipfile.ZipInfo(record.filename, date_time=ZIP_TIME)
+            entry.compress_type = zipfile.ZIP_DEFLATED
+            entry.external_attr = 0o644 << 16
+            packed.writestr(entry, source.read(record), compresslevel=9)
+        originals = {r.filename: r.CRC for r in source.infolist()}
+    with zipfile.ZipFile(io.BytesIO(buffer.getvalue())) as check:
+        if check.testzip() is not None or {r.filename: r.CRC for r in check.infolist()} != originals:
+            raise RuntimeError(f"compacting {path} changed a record")  # a bug, never a user error
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(buffer.getvalue())
+    return path
+
+
+def compact_run_folder(folder: Path) -> dict[str, tuple[int, int]]:
+    """A kept run folder written before `strip_run_folder` compressed (plain `metrics.csv`, stored checkpoints),
+    brought to today's form in place: `metrics.csv` -> `metrics.csv.gz` (its rows read back equal before the plain
+    file is removed) and every `checkpoints/*.pt` compacted. {file: (bytes before, bytes after)}."""
+    import pandas as pd
+
+    folder = Path(folder)
+    sizes: dict[str, tuple[int, int]] = {}
+    plain = folder / "metrics.csv"
+    if plain.is_file():
+        packed = compress_metrics(plain, folder / KEPT_METRICS)
+        if not pd.read_csv(packed).equals(pd.read_csv(plain)):
+            packed.unlink()
+            raise RuntimeError(f"{packed} does not read back as {plain}")  # a bug, never a user error
+        sizes["metrics.csv"] = (plain.stat().st_size, packed.stat().st_size)
+        plain.unlink()
+    for checkpoint in sorted((folder / "checkpoints").glob("*.pt")):
+        before = checkpoint.stat().st_size
+        compact_checkpoint(checkpoint)
+        sizes[f"checkpoints/{checkpoint.name}"] = (before, checkpoint.stat().st_size)
+    return sizes
 
 
 def keep_run_folders(pairs) -> list[Path]:

@@ -1,0 +1,90 @@
+"""Kept (stripped) run folders: `metrics.csv.gz` and compacted checkpoints, read wherever a run's metrics are read,
+byte-stable, and the conversion of folders kept before (`benchmarks/results/compact_kept_runs.py`)."""
+
+from __future__ import annotations
+
+import gzip
+import io
+import zipfile
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import torch
+from benchmark_scripts import benchmark_script
+
+from decentral.assembly.checkpoint import save_checkpoint
+from decentral.errors import UserError
+from decentral.evaluation.training_evaluations import metrics_file, read_metrics
+from decentral.pretrained import compact_checkpoint, compact_run_folder, strip_run_folder
+
+METRICS = "iteration,env_steps,mean_return,eval_return\n" + "".join(
+    f"{i},{2048 * (i + 1)},{i * 1.5:.4f},{'' if i % 2 else i}\n" for i in range(200))
+
+
+def _run(folder: Path) -> Path:
+    (folder / "checkpoints").mkdir(parents=True)
+    (folder / "config.yaml").write_text("run:\n  seed: 0\n")
+    (folder / "metrics.csv").write_text(METRICS)
+    torch.manual_seed(0)
+    payload = {"iteration": 199, "config": {"run": {"seed": 0}}, "controller_spec": {"agents": list(range(300))},
+               "algorithm": {"actor_state_dict": {"w": torch.zeros(2000), "v": torch.randn(50)},
+                             "critic_state_dict": {"c": torch.randn(1000)}, "optimizer_state_dict": {}}}
+    save_checkpoint(folder / "checkpoints" / "model_199.pt", payload)
+    return folder
+
+
+def test_a_kept_run_has_compressed_metrics_and_compacted_checkpoints_read_as_before(tmp_path):
+    run = _run(tmp_path / "run")
+    kept = strip_run_folder(run, tmp_path / "kept" / "seed_0")
+    assert not (kept / "metrics.csv").exists() and metrics_file(kept) == kept / "metrics.csv.gz"
+    assert gzip.decompress((kept / "metrics.csv.gz").read_bytes()).decode() == METRICS
+    assert read_metrics(kept).equals(read_metrics(run))
+    checkpoint = kept / "checkpoints" / "model_199.pt"
+    with zipfile.ZipFile(checkpoint) as archive:
+        assert {r.compress_type for r in archive.infolist()} == {zipfile.ZIP_DEFLATED}
+    loaded = torch.load(checkpoint, map_location="cpu", weights_only=False)
+    assert torch.equal(loaded["algorithm"]["actor_state_dict"]["v"],
+                       torch.load(run / "checkpoints" / "model_199.pt", weights_only=False)["algorithm"]
+                       ["actor_state_dict"]["v"])
+    assert "critic_state_dict" not in loaded["algorithm"]
+    # Byte-stable: keeping the same run again, or keeping the kept folder itself, writes the same bytes.
+    again = strip_run_folder(run, tmp_path / "again" / "seed_0")
+    rekept = strip_run_folder(kept, tmp_path / "rekept" / "seed_0")
+    for name in ("metrics.csv.gz", "checkpoints/model_199.pt"):
+        assert (again / name).read_bytes() == (kept / name).read_bytes() == (rekept / name).read_bytes(), name
+    before = checkpoint.read_bytes()
+    compact_checkpoint(checkpoint)
+    assert checkpoint.read_bytes() == before  # compacting a compacted checkpoint changes nothing
+
+
+def test_a_folder_kept_before_is_converted_in_place_and_reads_the_same(tmp_path, capsys):
+    old = _run(tmp_path / "results" / "study" / "runs" / "full" / "seed_0")
+    stored = old / "checkpoints" / "model_199.pt"
+    plain = pd.read_csv(old / "metrics.csv")
+    payload = torch.load(stored, weights_only=False)
+    size = stored.stat().st_size
+    sizes = compact_run_folder(old)
+    assert set(sizes) == {"metrics.csv", "checkpoints/model_199.pt"}
+    assert sizes["metrics.csv"][1] < sizes["metrics.csv"][0] / 2 and stored.stat().st_size < size
+    assert not (old / "metrics.csv").exists() and read_metrics(old).equals(plain)
+    assert torch.equal(torch.load(stored, weights_only=False)["algorithm"]["critic_state_dict"]["c"],
+                       payload["algorithm"]["critic_state_dict"]["c"])
+    script = benchmark_script("results/compact_kept_runs")
+    assert script.main([str(tmp_path / "results")]) == 0  # nothing left to do
+    assert "0 kept run folders" in capsys.readouterr().out
+
+
+def test_a_metrics_file_without_rows_or_readable_text_is_a_one_line_error(tmp_path):
+    (tmp_path / "metrics.csv").write_text("iteration,env_steps,mean_return\n")
+    with pytest.raises(UserError, match="metrics.csv has a header but no rows"):
+        read_metrics(tmp_path)
+    (tmp_path / "metrics.csv").unlink()
+    (tmp_path / "metrics.csv.gz").write_bytes(b"not gzip")
+    with pytest.raises(UserError, match=r"metrics.csv.gz could not be read as a training run's metrics"):
+        read_metrics(tmp_path)
+    (tmp_path / "metrics.csv.gz").write_bytes(gzip.compress(b"iteration,env_steps,mean_return\n0,2048,1.5\n"))
+    assert read_metrics(tmp_path)["mean_return"].tolist() == [1.5]
+    (tmp_path / "metrics.csv.gz").unlink()
+    with pytest.raises(UserError, match="has no metrics.csv or metrics.csv.gz"):
+        read_metrics(tmp_path)
