@@ -18,3 +18,6 @@ for run in ablation_gait/runs/full ablation_gait/runs/no_coordination ablation_g
 done
 python benchmarks/learning.py "${args[@]}" --at 500000 1000000 1500000 2000000 --fresh-checkpoints best \
     --out $R/gait_standard
+# Every run's curve, 54 runs x ~1,000 iterations with the run's path in each row: kept gzip-compressed (issue 49;
+# pandas reads learning.csv.gz as it reads learning.csv).
+gzip -9nf $R/gait_standard/learning.csv
