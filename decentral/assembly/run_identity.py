@@ -61,20 +61,32 @@ def write_run_id(run_dir: str | Path, run_id: str) -> None:
     atomic_write_text(run_id_path(run_dir), run_id + "\n")
 
 
-def _flat(config: dict) -> dict[str, object]:
+def flat_config(config: dict) -> dict[str, object]:
+    """`section.key` -> value of a config as a mapping (a config.yaml, a checkpoint's stored config, or
+    `dataclasses.asdict` of a `Config`); lists and mappings stay whole. The one flattening of a config: the identity
+    check here and `decentral.runners.resume` (what a resume may change) compare the same way."""
     return {f"{section}.{key}": value for section, fields in config.items() if isinstance(fields, dict)
             for key, value in fields.items()}
 
 
-def _plain(value):
-    """Tuples and lists alike (YAML has no tuples), NaN equal to NaN."""
+def plain_value(value):
+    """Tuples and lists alike (YAML has no tuples), NaN equal to NaN: a value as it compares across configs."""
     if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
+        return [plain_value(v) for v in value]
     if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
+        return {k: plain_value(v) for k, v in value.items()}
     if isinstance(value, float) and math.isnan(value):
         return "nan"
     return value
+
+
+def changed_keys(old: dict, new: dict) -> list[str]:
+    """The `section.key`s of `old` (config mappings, `flat_config`) whose values differ in `new`, in `old`'s order;
+    a key `new` lacks counts as changed."""
+    before, after = flat_config(old), flat_config(new)
+    missing = object()
+    return [key for key in before
+            if after.get(key, missing) is missing or plain_value(before[key]) != plain_value(after[key])]
 
 
 def check_checkpoint_identity(run_dir: str | Path, path: str | Path, payload: dict) -> None:
@@ -92,8 +104,8 @@ def check_checkpoint_identity(run_dir: str | Path, path: str | Path, payload: di
     config_file = run_dir / "config.yaml"
     if not config_file.is_file():
         return  # a folder without its config.yaml (deleted by hand): the id is all there is to compare
-    own, stored = _flat(read_yaml(config_file)), _flat(payload.get("config") or {})
+    own, stored = flat_config(read_yaml(config_file)), flat_config(payload.get("config") or {})
     for key in own:
-        if key in stored and key not in CHANGEABLE_ON_RESUME and _plain(own[key]) != _plain(stored[key]):
+        if key in stored and key not in CHANGEABLE_ON_RESUME and plain_value(own[key]) != plain_value(stored[key]):
             raise UserError(f"checkpoint {path} is not run folder {run_dir}'s: it was trained with `{key}` = "
                             f"{str(stored[key])[:80]}, the run's config.yaml has {str(own[key])[:80]}; {hint}")

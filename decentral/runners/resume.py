@@ -10,12 +10,12 @@ key, as is a budget below the iterations already trained. Nothing in the run fol
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from decentral.assembly.run_identity import CHANGEABLE_ON_RESUME
+from decentral.assembly.run_identity import CHANGEABLE_ON_RESUME, flat_config
+from decentral.assembly.run_identity import changed_keys as changed_config_keys
 from decentral.config import Config, config_from_dict, config_with_overrides, load_config, read_yaml
 from decentral.errors import UserError
 
@@ -31,21 +31,13 @@ class ResumePoint:
 
 
 def flat_items(config: Config) -> dict[str, Any]:
-    """`section.key` -> value for every config key (lists and mappings compared whole)."""
-    return {f"{section}.{key}": value for section, fields in dataclasses.asdict(config).items()
-            for key, value in fields.items()}
-
-
-def _same(a: Any, b: Any) -> bool:
-    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
-        return True
-    return a == b
+    """`section.key` -> value for every config key (lists and mappings compared whole): `flat_config`."""
+    return flat_config(dataclasses.asdict(config))
 
 
 def changed_keys(old: Config, new: Config) -> list[str]:
-    """Keys whose values differ, in config order."""
-    before, after = flat_items(old), flat_items(new)
-    return [key for key in before if not _same(before[key], after[key])]
+    """Keys whose values differ, in config order (`decentral.assembly.run_identity.changed_keys`)."""
+    return changed_config_keys(dataclasses.asdict(old), dataclasses.asdict(new))
 
 
 def _plain(value: Any) -> str:
