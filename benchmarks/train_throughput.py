@@ -107,6 +107,10 @@ def main() -> None:
                         help="leave out the env-only contender")
     parser.add_argument("--config", dest="configs", action="append", default=[], metavar="YAML",
                         help="also time this config (at the first --chunks value), e.g. configs/large_selection.yaml")
+    parser.add_argument("--workers", type=int, default=None, metavar="W",
+                        help="also time the default decentral config, the MLP baseline and env only with env.workers=W "
+                             "(the envs split into W shares: this process steps the first while W - 1 worker "
+                             "processes step the others)")
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         help="override applied to every config (e.g. ppo.num_steps_per_env=64)")
     args = parser.parse_args()
@@ -127,6 +131,14 @@ def main() -> None:
     if args.pure:
         setups.update({f"pure-PyTorch {name}": (path, extra, False) for name, (path, extra, _) in list(setups.items())})
     setups["mlp_baseline"] = (REPO / "configs" / "mlp_baseline.yaml", [], True)
+    if args.workers is not None:
+        if args.workers < 1:
+            from decentral.errors import UserError
+
+            raise UserError(f"--workers must be >= 1, got {args.workers}")
+        workers = [f"env.workers={args.workers}"]
+        setups[f"decentral workers={args.workers}"] = (default, workers, True)
+        setups[f"mlp_baseline workers={args.workers}"] = (REPO / "configs" / "mlp_baseline.yaml", workers, True)
     runners, splits, obs, samples = {}, {}, {}, {name: [] for name in setups}
     with tempfile.TemporaryDirectory() as tmp:
         for i, (name, (path, extra, use_fused)) in enumerate(setups.items()):
@@ -141,19 +153,22 @@ def main() -> None:
             obs[name] = runners[name].env.get_observations()
             print(f"{name}: built in {time.perf_counter() - start:.2f} s; "
                   f"{runners[name].env.num_envs} envs x {runners[name].cfg['num_steps_per_env']} steps/iteration")
-        env_only = None
+        env_only = {}
         if args.env_only:
-            env_only = EnvOnly(DecentralRunner(load_config(default, overrides), Path(tmp) / "env"))
-            samples["env only"] = []
+            env_only["env only"] = EnvOnly(DecentralRunner(load_config(default, overrides), Path(tmp) / "env"))
+            if args.workers is not None:
+                env_only[f"env only workers={args.workers}"] = EnvOnly(DecentralRunner(
+                    load_config(default, overrides + [f"env.workers={args.workers}"]), Path(tmp) / "env_w"))
+            samples.update({name: [] for name in env_only})
         for it in range(args.iterations + 1):
             for name, runner in runners.items():
                 obs[name], sample = one_iteration(runner, splits[name], obs[name])
                 if it > 0:
                     samples[name].append(sample)
-            if env_only is not None:
-                sample = env_only.iteration()
+            for name, contender in env_only.items():
+                sample = contender.iteration()
                 if it > 0:
-                    samples["env only"].append(sample)
+                    samples[name].append(sample)
     keys = ("rate", "collect", "update", "act", "env", "other", "ends")
     med = {name: {k: statistics.median(s[k] for s in ss) for k in keys} for name, ss in samples.items()}
     for name, m in med.items():
@@ -166,9 +181,14 @@ def main() -> None:
         print(f"{name:>20}: act {m['act']:.3f} | env {m['env']:.3f} | rest {m['other']:.3f}; "
               f"{m['ends']:.0f} episode ends")
     for name in setups:
-        if name != "mlp_baseline":
+        if not name.startswith("mlp_baseline"):
             print(f"ratio {name} / mlp_baseline: {med[name]['rate'] / med['mlp_baseline']['rate']:.2f}x "
                   f"(target >= 1.0x)")
+    if args.workers is not None:
+        w = args.workers
+        for name in ("decentral", "mlp_baseline", "env only"):
+            one = next(n for n in med if n == name or n.startswith(f"{name} chunk="))
+            print(f"ratio {name} workers={w} / workers=1: {med[f'{name} workers={w}']['rate'] / med[one]['rate']:.2f}x")
     if "env only" in med:
         for name in setups:
             print(f"share of env only, {name}: {med[name]['rate'] / med['env only']['rate']:.2f}")

@@ -8,11 +8,11 @@ It uses the same :class:`~envs.joint_walker.spec.JointWalkerSpec` and the same
 reward equations as ``parallel_env``: with the same seeds and actions both give
 the same observations and rewards.
 
-Physics can run in worker processes (``workers > 1``); observation splitting
-and rewards always run in the calling process, on the whole batch at once.
-On a 2-core machine one process with 16 environments was faster than worker
-processes (pipe round-trips cost more than they save); larger machines can
-raise ``workers``.
+Physics can run in several processes (``workers > 1``): the envs are split into ``workers`` shares, the
+first stepped in the calling process while worker processes step the others at the same time (the calling
+process does not wait idle on the pipes). Observation splitting and rewards always run in the calling
+process, on the whole batch at once. The physics of every env is the same wherever it runs, so the results
+do not depend on ``workers`` (tested).
 """
 
 from __future__ import annotations
@@ -315,15 +315,14 @@ class JointWalkerVecEnv:
             raise ValueError("lidar_rays=False leaves the lidar unread, but lidar=True puts it in the agents' "
                              "observations")
         self.lidar_rays = bool(lidar_rays)
-        if int(workers) == 1:
-            self._local = WalkerBatch(self.num_envs, hardcore, self._max_cycles, body_ranges, self.lidar_rays,
-                                      auto_reset)
-        else:
+        # The first share in this process, one worker process per other share.
+        sizes = [len(c) for c in np.array_split(np.arange(self.num_envs), int(workers))]
+        self._local = WalkerBatch(sizes[0], hardcore, self._max_cycles, body_ranges, self.lidar_rays, auto_reset)
+        if len(sizes) > 1:
             ctx = mp.get_context(start_method or "spawn")
-            sizes = [len(c) for c in np.array_split(np.arange(self.num_envs), int(workers))]
             try:
                 self._remotes = [_RemoteBatch(ctx, n, hardcore, self._max_cycles, body_ranges, self.lidar_rays,
-                                              auto_reset) for n in sizes]
+                                              auto_reset) for n in sizes[1:]]
             except BaseException:
                 self.close()
                 raise
@@ -373,11 +372,11 @@ class JointWalkerVecEnv:
             if self.body_ranges.is_native and any(b is not None for b in bodies):
                 raise ValueError("reset(bodies=...) needs an env made with body ranges (body=BodyRanges(...))")
         self._seeded = True
-        if self._local is not None:
+        if not self._remotes:
             obs, shown, hull_x, drawn = self._local.reset(seeds, bodies)
         else:
             pairs = list(zip(seeds, bodies if bodies is not None else [None] * self.num_envs))
-            replies = self._on_workers("reset", pairs)
+            replies = self._on_shares("reset", pairs)
             obs, shown, hull_x = (np.concatenate(part) for part in list(zip(*replies))[:3])
             drawn = None if replies[0][3] is None else [body for reply in replies for body in reply[3]]
         self.reset_hull_x = hull_x
@@ -406,15 +405,16 @@ class JointWalkerVecEnv:
         if stepping.any():
             raise RuntimeError(f"env {int(np.flatnonzero(stepping)[0])}'s episode has ended and auto_reset is off: "
                                "reset() first, or leave it out with `active`")
-        if self._local is not None:
+        if not self._remotes:
             out = self._local.step(actions, active)
         else:
-            replies = self._on_workers("step", actions) if active is None else \
-                self._on_workers("step", actions, np.asarray(active, dtype=bool))
+            replies = self._on_shares("step", actions) if active is None else \
+                self._on_shares("step", actions, np.asarray(active, dtype=bool))
             bodies = [reply[-1] for reply in replies]
+            shares = [self._local.n] + [r.n for r in self._remotes]
             out = (*(np.concatenate(field) for field in zip(*(reply[:-1] for reply in replies))),
                    None if all(b is None for b in bodies) else
-                   [row for b, r in zip(bodies, self._remotes) for row in (b if b is not None else [None] * r.n)])
+                   [row for b, n in zip(bodies, shares) for row in (b if b is not None else [None] * n)])
         (stepped, next_obs, native, terminated, truncated, stepped_steps, next_steps, ep_return, ep_length,
          stepped_seen, next_seen, hull_x, fell, ep_body) = out
 
@@ -470,15 +470,21 @@ class JointWalkerVecEnv:
             infos["episode_body"] = ep_body
         return obs, state, rewards, terminated, truncated, infos
 
-    def _on_workers(self, command: str, *columns) -> list:
+    def _on_shares(self, command: str, *columns) -> list:
         """Send each worker its slice of each of `columns` (one row per env; one column as is, several as a
-        tuple), then collect the replies in order."""
-        start = 0
+        tuple), run this process's share meanwhile, then collect the replies in env order (this share first)."""
+        start = self._local.n
         for remote in self._remotes:
             parts = tuple(column[start : start + remote.n] for column in columns)
             remote.send(command, parts[0] if len(parts) == 1 else parts)
             start += remote.n
-        return [remote.recv() for remote in self._remotes]
+        mine = tuple(column[: self._local.n] for column in columns)
+        if command == "step":
+            local = self._local.step(*mine) if len(mine) > 1 else self._local.step(mine[0])
+        else:  # "reset": (seed, body) pairs, as the workers get them
+            seeds, bodies = zip(*mine[0])
+            local = self._local.reset(seeds, None if all(b is None for b in bodies) else bodies)
+        return [local] + [remote.recv() for remote in self._remotes]
 
     @property
     def gym_observation(self) -> np.ndarray:

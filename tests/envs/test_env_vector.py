@@ -100,10 +100,13 @@ def test_seeding_is_reproducible_and_per_env():
 
 
 def test_workers_give_the_same_results():
+    """The first share of the envs is stepped in this process while worker processes step the others: the same
+    observations, rewards and ends, in env order, whatever the split (4 envs into 1, 2 or 3 shares)."""
     actions = _actions(120, 4, seed=1)
     results = []
-    for workers in (1, 2):
+    for workers in (1, 2, 3):
         with JointWalkerVecEnv(4, seed=21, workers=workers, max_cycles=50) as vec:
+            assert len(vec._remotes) == workers - 1 and vec._local.n == -(-4 // workers)
             _, state = vec.reset()
             states, rewards, dones = [state], [], []
             for action in actions:
@@ -112,8 +115,9 @@ def test_workers_give_the_same_results():
                 rewards.append(rew)
                 dones.append(term | trunc)
             results.append((np.array(states), np.array(rewards), np.array(dones)))
-    for x, y in zip(*results):
-        np.testing.assert_array_equal(x, y)
+    for other in results[1:]:
+        for x, y in zip(results[0], other):
+            np.testing.assert_array_equal(x, y)
     assert results[0][2].any()
 
 
