@@ -64,6 +64,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - Guides:
+      - Python quickstart: guides/python.md
       - CLI and run folders: guides/cli.md
       - Configuration: guides/configuration.md
       - Connectomes: guides/connectomes.md
