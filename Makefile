@@ -12,11 +12,17 @@ DEMO_ITERATIONS ?= 60
 
 install: $(VENV)/.installed
 
-# torch is pinned here so that pip takes the local CPU build instead of a multi-GB CUDA one.
+# torch is pinned here so that pip takes the local CPU build instead of a multi-GB CUDA one. On a machine without
+# that local wheel, PyPI's torch==2.13.0 is the CUDA build; TORCH_INDEX names an index to take torch from instead,
+# e.g. `make test TORCH_INDEX=https://download.pytorch.org/whl/cpu` (the CPU build). Empty (the default): pip's
+# own index and configuration, as before. The later `pip install -e` finds torch installed and keeps it.
+TORCH_INDEX ?=
+TORCH_INDEX_ARGS := $(if $(strip $(TORCH_INDEX)),--index-url $(TORCH_INDEX))
+
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet torch==2.13.0
+	$(BIN)/python -m pip install --quiet torch==2.13.0 $(TORCH_INDEX_ARGS)
 	$(BIN)/python -m pip install --quiet -e '.[dev,ray,docs]'
 	touch $@
 
