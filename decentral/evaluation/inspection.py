@@ -22,7 +22,7 @@ import torch
 from decentral.errors import UserError
 from decentral.evaluation import inspect_figures as figures
 from decentral.evaluation.connectome_weights import edge_weights, initial_union, spearman, weight_summary
-from decentral.evaluation.network_trace import NetworkTrace, record_episode, union_of
+from decentral.evaluation.network_trace import NetworkTrace, record_episodes, union_of
 from decentral.assembly.policy import TrainedPolicy, load_trained_policy
 from decentral.io import atomic_write_text, prepare_output_folder
 from envs.joint_walker import AGENTS
@@ -63,7 +63,7 @@ def silencing_study(policy: TrainedPolicy, baseline: list[NetworkTrace], seeds: 
                   "random": np.sort(rng.choice(candidates, size=min(k, candidates.size), replace=False))}
         entry = {"interneurons": int(candidates.size)}
         for key, nodes in chosen.items():
-            returns = np.array([record_episode(policy, s, {n: nodes.tolist()}).native_return for s in seeds])
+            returns = np.array([t.native_return for t in record_episodes(policy, seeds, {n: nodes.tolist()})])
             drops = base - returns
             entry[key] = {"k": int(nodes.size), "nodes": nodes.tolist(),
                           "mean_abs_state": activity[union.node_offsets[n] + nodes].round(4).tolist(),
@@ -111,7 +111,7 @@ def inspect_run(run_dir: Path, episodes: int = 3, k: int = 5, seed: int = 12345,
     # busy cores with torch's default of one thread per core).
     torch.set_num_threads(policy.config.run.torch_threads)
     seeds = [seed + i for i in range(episodes)]
-    baseline = [record_episode(policy, s) for s in seeds]
+    baseline = record_episodes(policy, seeds)
     first = baseline[0]
     readout = readouts(first, policy)
     initial, initial_source = initial_union(policy, run_dir)

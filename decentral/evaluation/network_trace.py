@@ -14,12 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from decentral.assembly.parts import load_reference, walker_options
 from decentral.assembly.policy import TrainedPolicy
 from decentral.brain import BrainRNNUnion
 from decentral.errors import UserError
-from envs.joint_walker import AGENTS, parallel_env
-from envs.joint_walker.spec import JOINT_ANGLE, JOINT_SPEED, LEG_CONTACT
+from decentral.evaluation.rollout import run_episodes
 
 
 @dataclass
@@ -77,33 +75,31 @@ def silenced(union: BrainRNNUnion, nodes: dict[int, list[int]]):
                 parameter.copy_(value)
 
 
-def record_episode(policy: TrainedPolicy, seed: int, silence: dict[int, list[int]] | None = None) -> NetworkTrace:
-    """One deterministic episode (as `decentral evaluate` runs it), recording every node's state."""
+def record_episodes(policy: TrainedPolicy, seeds: list[int],
+                    silence: dict[int, list[int]] | None = None) -> list[NetworkTrace]:
+    """Deterministic episodes on `seeds` (the batched evaluation, `decentral.evaluation.rollout.run_episodes`: the
+    same episodes as `decentral evaluate`), recording every node's state after each step."""
     union = union_of(policy)
     zeroed = np.concatenate([np.asarray(v, dtype=np.int64) + union.node_offsets[k]
                              for k, v in (silence or {}).items()] + [np.zeros(0, dtype=np.int64)])
-    env = parallel_env(**walker_options(policy.config).as_kwargs(), reference=load_reference(policy.config))
-    hidden, actions, raw = [], [], []
-    total = 0.0
+    seeds = [int(s) for s in seeds]
+    steps: list[np.ndarray] = []
+
+    def record(start: int, running: np.ndarray) -> None:
+        h = policy.actor.hidden_state
+        if zeroed.size:
+            h[..., zeroed] = 0.0  # the silenced nodes' own (now uninfluential) states, for the record
+        steps.append(h.reshape(len(seeds), -1).numpy().copy())
+
     with silenced(union, silence or {}):
-        obs, _ = env.reset(seed=seed)
-        policy.reset()
-        state = env.state()
-        try:
-            while env.agents:
-                reference = np.concatenate([env.reference_actions()[a] for a in AGENTS])
-                action = policy.act(obs, state, reference)
-                h = policy.actor.hidden_state
-                if zeroed.size:
-                    h[..., zeroed] = 0.0  # the silenced nodes' own (now uninfluential) states, for the record
-                hidden.append(h.reshape(-1).numpy().copy())
-                obs, _, _, _, infos = env.step({agent: action[i : i + 1] for i, agent in enumerate(AGENTS)})
-                state = env.state()
-                raw.append(env.observation)  # the gym observation the action led to (without noise)
-                actions.append(action)
-                total += infos[AGENTS[0]]["reward_native"]
-        finally:
-            env.close()
-    raw = np.array(raw)
-    return NetworkTrace(hidden=np.array(hidden), actions=np.array(actions), joint_angles=raw[:, JOINT_ANGLE],
-                        joint_speeds=raw[:, JOINT_SPEED], contacts=raw[:, list(LEG_CONTACT)], native_return=total)
+        episodes = run_episodes(policy, seeds, batch=max(1, len(seeds)), on_step=record)
+    hidden = np.stack(steps, axis=1) if steps else np.zeros((len(seeds), 0, 0))  # (episodes, steps, H)
+    return [NetworkTrace(hidden=hidden[j, :episode.length], actions=episode.actions,
+                         joint_angles=episode.joint_angles, joint_speeds=episode.joint_speeds,
+                         contacts=episode.contacts, native_return=episode.native_return)
+            for j, episode in enumerate(episodes)]
+
+
+def record_episode(policy: TrainedPolicy, seed: int, silence: dict[int, list[int]] | None = None) -> NetworkTrace:
+    """One deterministic episode (as `decentral evaluate` runs it), recording every node's state."""
+    return record_episodes(policy, [seed], silence)[0]

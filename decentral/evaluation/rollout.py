@@ -7,6 +7,7 @@ Both give the same episodes: `tests/evaluation/test_evaluation_batched.py` check
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -106,25 +107,29 @@ EPISODE_BATCH = 100
 
 
 def run_episodes(policy: TrainedPolicy, seeds: list[int], bodies: list[Body] | None = None,
-                 batch: int = EPISODE_BATCH, workers: int = 1) -> list[EpisodeTrace]:
+                 batch: int = EPISODE_BATCH, workers: int = 1,
+                 on_step: Callable[[int, np.ndarray], None] | None = None) -> list[EpisodeTrace]:
     """Deterministic episodes on `seeds` (episode i on terrain seed `seeds[i]`), `batch` at a time: the same
     episodes as `run_episode(policy, seed)` for each seed, with one batched actor step per tick.
 
     `bodies`: episode i's body (`Body()`: the native walker) instead of one drawn from the run's `env.body`.
     `workers`: processes stepping the physics (`JointWalkerVecEnv`; 1 = in this process), for idle cores: the
-    physics, one walker after another, is what bounds a batched evaluation."""
+    physics, one walker after another, is what bounds a batched evaluation.
+    `on_step(start, running)`: called after each batched actor step of the batch whose first episode is
+    `seeds[start]` (`running`: which of its episodes that step acts for), e.g. to record the actor's state."""
     seeds = [int(s) for s in seeds]
     if bodies is not None and len(bodies) != len(seeds):
         raise ValueError(f"run_episodes got {len(bodies)} bodies for {len(seeds)} seeds")
     episodes: list[EpisodeTrace] = []
     for start in range(0, len(seeds), batch):
         chunk = None if bodies is None else bodies[start:start + batch]
-        episodes += _run_batch(policy, seeds[start:start + batch], chunk, workers)
+        hook = None if on_step is None else (lambda running, start=start: on_step(start, running))
+        episodes += _run_batch(policy, seeds[start:start + batch], chunk, workers, hook)
     return episodes
 
 
 def _run_batch(policy: TrainedPolicy, seeds: list[int], bodies: list[Body] | None,
-               workers: int = 1) -> list[EpisodeTrace]:
+               workers: int = 1, on_step: Callable[[np.ndarray], None] | None = None) -> list[EpisodeTrace]:
     options = walker_options(policy.config)
     ranges = options.body
     given = None
@@ -152,6 +157,8 @@ def _run_batch(policy: TrainedPolicy, seeds: list[int], bodies: list[Body] | Non
         running = np.ones(n, dtype=bool)
         while running.any():
             action = policy.act(obs, state, env.reference_actions())
+            if on_step is not None:
+                on_step(running.copy())
             obs, state, _, terminated, truncated, infos = env.step(action, active=running)  # finished: left
             raw = infos["stepped_observation"]
             rows["angles"].append(raw[:, JOINT_ANGLE])
