@@ -122,7 +122,9 @@ class EnvConfig:
     num_envs: int = 16
     """Environment copies stepped together."""
     workers: int = 1
-    """Processes stepping them (1 = in-process; faster on 2 cores)."""
+    """Processes stepping the physics: the envs split into this many shares, this process stepping the first
+    while `workers - 1` worker processes step the others at the same time (1: all in this process). The results
+    do not depend on it; the speed does (docs/results/throughput.md)."""
     hardcore: bool = False
     """BipedalWalkerHardcore terrain."""
     max_cycles: int = 1600
