@@ -80,6 +80,7 @@ nav:
   - Results:
       - results/index.md
       - Headline (default vs MLP): results/headline.md
+      - The training recipe: results/recipe.md
       - Gait and the gait reward: results/gait.md
       - A changing body and lesions: results/changing-body.md
       - The shipped controller: results/shipped-controller.md
