@@ -81,5 +81,7 @@ def main() -> None:
               f"fused {med['tick fused'] * 1e6:.0f} us, ratio {med['tick fused'] / med['tick pure']:.2f}")
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # a user error: one line and exit 2, as under `decentral bench`
+    from decentral.errors import run_main
+
+    raise SystemExit(run_main("benchmarks/fused_tick.py", lambda argv: main()))

@@ -6,6 +6,7 @@ Per seed (0, 1) of the default config: one rollout of 16 envs x 128 steps on the
 means of a pure-PyTorch twin on the same states beside it, then the update of iteration 0 (the schedule's first
 phase) on both from the same storage. Prints the largest action-mean difference and each loss on both paths.
 """
+import argparse
 import copy
 import sys
 from pathlib import Path
@@ -20,7 +21,8 @@ from decentral.config import load_config  # noqa: E402
 from decentral.runners.train_runner import DecentralRunner  # noqa: E402
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args(argv)  # no options: --help, or a usage error
     torch.set_num_threads(1)
     for seed in (0, 1):
         runner = DecentralRunner(load_config(REPO / "configs" / "default.yaml",
@@ -52,5 +54,7 @@ def main() -> None:
             print(f"  {key}: fused {a:.9g} pure {b:.9g} |diff| {abs(a - b):.2e} rel {abs(a - b) / max(abs(b), 1e-30):.2e}")
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # a user error: one line and exit 2, as under `decentral bench`
+    from decentral.errors import run_main
+
+    raise SystemExit(run_main("benchmarks/fused_update_equal.py", lambda argv: main(argv)))

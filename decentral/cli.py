@@ -37,13 +37,29 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    # The one-line error path every entry point shares (decentral.errors.run_main): parsing happens inside it too,
+    # so a bad option is one line naming it, and `--debug` anywhere keeps the traceback.
+    return run_main("decentral", _parse_and_run, argv)
+
+
+def _parse_and_run(argv: list[str]) -> int:
+    from decentral.errors import UserError
+
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:  # named by the sub-command's parser, whose --help lists its options
+        prog = f"decentral {args.command}" if args.command else "decentral"
+        error = UserError(f"unrecognized arguments: {' '.join(unknown)} (see {prog} --help)")
+        error.prog = prog
+        raise error
     if args.command is None:
         parser.print_help()
         return 0
-    # The one-line error path every entry point shares (decentral.errors.run_main).
-    return run_main(f"decentral {args.command}", lambda _: int(args.func(args) or 0), ["--debug"] if args.debug else [])
+    try:
+        return int(args.func(args) or 0)
+    except UserError as error:
+        error.prog = error.prog or f"decentral {args.command}"
+        raise
 
 
 if __name__ == "__main__":

@@ -125,6 +125,41 @@ def check_same_config(job: RunJob) -> None:
                             f"--out to start elsewhere")
 
 
+NUMERIC_COLUMNS = ("iteration", "env_steps", "mean_return")
+"""The metrics columns the aggregate computes with: every row must hold a number there (or nothing)."""
+
+
+def check_metrics_rows(job: RunJob) -> None:
+    """Before anything trains: the run folder's metrics.csv (if any) is a training run's, every row a metrics row
+    with numbers where the aggregate reads them. A damaged last line (a disk that filled, an editor) would
+    otherwise end the ablation in a traceback after every other run has trained."""
+    import csv
+
+    from decentral.runners.metrics import check_metrics_file
+
+    path = job.run_dir / "metrics.csv"
+    if not path.is_file():
+        return
+    hint = f"fix or delete that line (or remove the run folder {job.run_dir}), then run the ablation again"
+    try:
+        check_metrics_file(path)
+    except UserError as error:
+        raise UserError(f"ablation run {job.name}: {str(error).split('; ')[0]}; {hint}") from None
+    with path.open(newline="") as f:
+        rows = list(csv.reader(f))
+    if not rows:
+        return
+    columns = {name: rows[0].index(name) for name in NUMERIC_COLUMNS if name in rows[0]}
+    for line, row in enumerate(rows[1:], start=2):
+        for name, at in columns.items():
+            text = row[at].strip() if at < len(row) else ""
+            try:
+                float(text or "nan")
+            except ValueError:
+                raise UserError(f"ablation run {job.name}: {path} line {line} has {text[:40]!r} in column `{name}`, "
+                                f"expected a number; {hint}") from None
+
+
 LOCK_HINT = ("is an ablation of it still running (its training processes outlive a kill -9 of the ablation)? "
              "wait for it to end or stop it (kill -TERM saves a checkpoint), then run the ablation again")
 

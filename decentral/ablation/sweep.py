@@ -17,8 +17,8 @@ from pathlib import Path
 from decentral.ablation.backend import Backend, BackendOptions, make_backend
 from decentral.ablation.aggregate import RunRef
 from decentral.ablation.progress import Progress
-from decentral.ablation.run import (RunJob, RunResult, check_not_training, check_same_config, plan, run_dir_for,
-                                   train_one, trained_iterations)
+from decentral.ablation.run import (RunJob, RunResult, check_metrics_rows, check_not_training, check_same_config, plan,
+                                    run_dir_for, train_one, trained_iterations)
 from decentral.ablation.spec import AblationSpec
 from decentral.errors import UserError
 
@@ -97,6 +97,7 @@ def run_ablation(spec: AblationSpec, out: Path, backend: str = "local", address:
     for job in jobs:  # before anything trains: a folder trained with another config, or still training, is an error
         check_same_config(job)
         check_not_training(job.run_dir)
+        check_metrics_rows(job)
     progress = Progress(total=len(jobs), parallel=spec.jobs, log=log)
     todo = []
     for job in jobs:

@@ -10,8 +10,11 @@ Build. The source needs no torch headers: ``g++`` (or ``$CXX``, or ``c++``) comp
 ``$DECENTRAL_CACHE_DIR`` (default ``$XDG_CACHE_HOME/decentral``, i.e. ``~/.cache/decentral``), in a folder named
 by a hash of the source, the compiler, the flags and this CPU's features, so that an edit, another compiler or
 another machine sharing the home directory builds its own copy. Concurrent first uses (test workers) each build
-into a temporary name and rename it into place. Without a compiler, or if the build fails, the pure-PyTorch path
-runs after a one-line warning. ``DECENTRAL_FUSED=0`` forces the pure-PyTorch path (and silences the warning).
+into a temporary name and rename it into place, with the sha256 of the built file beside it
+(``libdecentral_fused.so.sha256``): a cached library whose bytes no longer match it (truncated, corrupted) is
+rebuilt, never loaded. Without a compiler, or if the build fails, the pure-PyTorch path
+runs after a one-line warning. ``DECENTRAL_FUSED=0`` (or false/off/no) forces the pure-PyTorch path (and silences the
+warning), 1/true/on/yes or unset uses the kernel; any other value is a one-line error.
 """
 
 from __future__ import annotations
@@ -56,8 +59,11 @@ class Plan(ctypes.Structure):
 
 
 def requested() -> bool:
-    """False when ``DECENTRAL_FUSED=0`` (or ``false``/``off``/``no``) forces the pure-PyTorch path."""
-    return os.environ.get(ENV_SWITCH, "1").strip().lower() not in ("0", "false", "off", "no")
+    """False when ``DECENTRAL_FUSED=0`` (or ``false``/``off``/``no``) forces the pure-PyTorch path; ``1``/``true``/
+    ``on``/``yes`` or unset: the kernel. Any other value is a one-line `UserError` (`decentral.errors.switch`)."""
+    from decentral.errors import switch
+
+    return switch(ENV_SWITCH)
 
 
 def cache_dir() -> Path:
@@ -85,16 +91,45 @@ def _cpu_features() -> str:
     return platform.processor() + platform.machine()
 
 
+DIGEST_SUFFIX = ".sha256"
+
+
+def _file_digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _verified(target: Path) -> bool:
+    """Whether the cached library is the one that was built: its sha256 matches the digest written beside it
+    when it was built. A truncated or corrupted file (a full disk, a crash mid-copy, another process writing
+    there) would otherwise be mapped by the dynamic loader and kill the process (SIGBUS), not raise."""
+    digest = target.with_name(target.name + DIGEST_SUFFIX)
+    try:
+        return target.is_file() and digest.is_file() and digest.read_text().strip() == _file_digest(target)
+    except OSError:
+        return False
+
+
+def _discard(target: Path) -> None:
+    for path in (target, target.with_name(target.name + DIGEST_SUFFIX)):
+        try:
+            path.unlink()
+        except OSError:
+            pass
+
+
 def _build(compiler: str) -> Path:
-    """The cached shared library, compiled if missing; raises RuntimeError with the compiler's first error."""
+    """The cached shared library, compiled if missing (or if it fails its digest check: rebuilt); raises
+    RuntimeError with the compiler's first error."""
     source, cpu = SOURCE.read_bytes(), _cpu_features().encode() + platform.machine().encode()
     targets = []
     for flags in _FLAG_SETS:
         digest = hashlib.sha256(b"\0".join([source, compiler.encode(), " ".join(flags).encode(), cpu])).hexdigest()
         targets.append((flags, cache_dir() / f"fused-{digest[:16]}" / "libdecentral_fused.so"))
     for _, target in targets:  # a build with any flag set, so that a set that fails here is not retried each time
-        if target.exists():
+        if _verified(target):
             return target
+        if target.exists():  # damaged, or from before digests were kept: built again
+            _discard(target)
     errors = []
     for flags, target in targets:
         folder = target.parent
@@ -106,6 +141,11 @@ def _build(compiler: str) -> Path:
                str(SOURCE), "-o", tmp, *libs]
         done = subprocess.run(cmd, capture_output=True, text=True)
         if done.returncode == 0:
+            # The digest first, then the library: a reader that finds the library finds its digest too (a
+            # concurrent build of the same source writes the same bytes, so either digest fits either file).
+            digest_tmp = Path(tmp).with_suffix(".sha256.tmp")
+            digest_tmp.write_text(_file_digest(Path(tmp)) + "\n")
+            os.replace(digest_tmp, target.with_name(target.name + DIGEST_SUFFIX))
             os.replace(tmp, target)
             return target
         os.unlink(tmp)

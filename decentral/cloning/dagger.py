@@ -28,7 +28,6 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import io
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -64,6 +63,15 @@ def all_learning_phase(config: Config) -> int:
     return full[-1]
 
 
+def _with_workers_for(config: Config, num_envs: int) -> Config:
+    """`config` with `env.workers` at most `num_envs`: the rollout and held-out batches (`--num-envs`,
+    `--heldout-envs`) need not have as many walkers as training's `env.num_envs`, which the workers were set for
+    (each worker process steps at least one walker)."""
+    if config.env.workers <= num_envs:
+        return config
+    return dataclasses.replace(config, env=dataclasses.replace(config.env, workers=num_envs))
+
+
 def clone(config: Config, run_dir: Path, settings: CloneSettings, progress: bool = True,
           log=print) -> CloneResult:
     """Run DAgger for `config`'s controller and write `run_dir` (see the module docstring)."""
@@ -88,8 +96,9 @@ def clone(config: Config, run_dir: Path, settings: CloneSettings, progress: bool
     actor.eval()
     optimizer = torch.optim.Adam([p for p in actor.parameters() if p.requires_grad], lr=settings.learning_rate)
     with contextlib.redirect_stdout(io.StringIO()):
-        env = make_vec_env(config, num_envs=settings.num_envs, seed=ROLLOUT_SEED)
-        heldout_env = make_vec_env(config, num_envs=settings.heldout_envs, seed=HELDOUT_SEED)
+        env = make_vec_env(_with_workers_for(config, settings.num_envs), num_envs=settings.num_envs, seed=ROLLOUT_SEED)
+        heldout_env = make_vec_env(_with_workers_for(config, settings.heldout_envs), num_envs=settings.heldout_envs,
+                                   seed=HELDOUT_SEED)
     started = time.perf_counter()
     try:
         # Held-out teacher states: the teacher drives (beta 1), so the states are the teacher's own.
@@ -174,6 +183,8 @@ def write_clone(run_dir: Path, config: Config, spec, actor, phase: int, settings
     }
     path = checkpoint_path(run_dir, 0)
     save_checkpoint(path, payload)
-    atomic_write_text(run_dir / "cloning.json", json.dumps(
+    from decentral import strict_json
+
+    atomic_write_text(run_dir / "cloning.json", strict_json.dumps(
         {"settings": dataclasses.asdict(settings), "figures": figures, "history": history}, indent=2) + "\n")
     return path

@@ -1,7 +1,8 @@
 """DAgger's data: the states the walker visits, each labelled with the teacher's action, cut into episodes.
 
 A rollout runs `num_envs` real walkers (`JointWalkerVecEnv`, real Box2D) for `steps` steps from fresh episodes.
-At every step each environment's teacher (`HeuristicTeacher`) labels the state, and the walker executes, per
+At every step each environment's teacher (`HeuristicTeacher`) labels the state (the clean gym observation,
+without `env.body.obs_noise`: the state the PPO teacher term labels too), and the walker executes, per
 environment and step, the teacher's action with probability `beta` and else the student's deterministic action
 (DAgger's mixture policy; beta = 1 is plain behaviour cloning on the teacher's own states). The student runs its
 recurrent state along, reset at every episode start, as in training and evaluation.
@@ -21,7 +22,6 @@ from tensordict import TensorDict
 
 from decentral.cloning.teacher import HeuristicTeacher
 from envs.joint_walker import AGENTS
-from envs.joint_walker.spec import GYM_OBS_DIM
 
 
 @dataclass
@@ -70,7 +70,7 @@ def collect(actor, env, beta: float, steps: int, seed: int, rng: np.random.Gener
     """Roll out the beta-mixture for `steps` steps in every environment of `env`, from fresh episodes seeded
     `seed + j`; returns the labelled episodes and what happened. `actor` is a `DecentralActor` (its `tick`)."""
     n = env.num_envs
-    obs, state = env.reset(seed=seed)
+    obs, _ = env.reset(seed=seed)
     teacher = HeuristicTeacher(n)
     hidden = actor.union.initial_state(n)
     rows: list[list[tuple[dict, np.ndarray]]] = [[] for _ in range(n)]
@@ -78,8 +78,9 @@ def collect(actor, env, beta: float, steps: int, seed: int, rng: np.random.Gener
     episodes: list[Episode] = []
     stats = RolloutStats()
     for _ in range(steps):
-        gym_obs = state[:, :GYM_OBS_DIM]
-        labels = teacher.label(gym_obs)
+        # The clean state (no `env.body.obs_noise`), as the PPO teacher term labels it (`JointWalkerRslEnv`): the
+        # scripted walker's label is the action for where the walker is, not for what its noisy sensors read.
+        labels = teacher.label(env.gym_observation)
         td = TensorDict({a: torch.as_tensor(obs[a], dtype=torch.float32) for a in AGENTS}, batch_size=[n])
         mean, hidden = actor.tick(td, hidden)
         student = np.clip(mean.numpy(), -1.0, 1.0)
@@ -87,7 +88,7 @@ def collect(actor, env, beta: float, steps: int, seed: int, rng: np.random.Gener
         actions = np.where(use_teacher[:, None], labels, student)
         for j in range(n):
             rows[j].append(({a: obs[a][j] for a in AGENTS}, labels[j]))
-        obs, state, _, terminated, truncated, infos = env.step(actions)
+        obs, _, _, terminated, truncated, infos = env.step(actions)
         stats.steps += n
         stats.teacher_steps += int(use_teacher.sum())
         done = terminated | truncated

@@ -67,6 +67,13 @@ def run(args: argparse.Namespace) -> int:
     check_writable_folder(out, "ablation folder", "" if args.out else "pass --out DIR")
     spec = load_ablation(args.config, seeds=args.seeds, budget=args.budget,
                          variants=args.variants, jobs=args.jobs)
+    from decentral.commands.train import unreached_phases
+
+    for variant in spec.variants:  # said once here, before hours of training (each run's train.log says it too);
+        # on stdout with the ablation's progress, so that an error found later stays the one line on stderr
+        if (text := unreached_phases(spec.config(variant, 0))) is not None:
+            print(f"decentral ablate: warning: variant `{variant}`: {text} (the budget is "
+                  f"{spec.budget:,} env steps)")
     jobs = None
     if args.keep_runs is not None:  # before the sweep: a bad --keep-runs must not wait for hours of training
         from decentral.ablation.keep import check_keep_targets

@@ -50,9 +50,29 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--heldout-envs", type=int, default=d.heldout_envs,
                         help=f"held-out episodes the action error is measured on (default {d.heldout_envs})")
     parser.add_argument("--force", action="store_true",
-                        help=f"write into a folder that is not empty: deletes its earlier outputs "
-                             f"({', '.join(CLONE_OUTPUTS)}) once cloning has finished")
+                        help=f"replace an earlier clone in --out: deletes its outputs ({', '.join(CLONE_OUTPUTS)}) "
+                             f"once cloning has finished; a folder holding anything else (a training run's "
+                             f"metrics.csv, tensorboard/, later checkpoints) is refused and left whole (`train "
+                             f"--force`, by contrast, replaces a clone or a trained run)")
     parser.set_defaults(func=run)
+
+
+def check_only_clone_outputs(out: Path, existing: list[str]) -> None:
+    """`--force` replaces an earlier clone, nothing else: every entry of `out` must be one `clone` writes (its
+    checkpoints/ only model_0.pt), and cloning.json must say it is a clone. A training run's folder is refused
+    whole: deleting its checkpoints, best.pt and config would lose the run, and keeping its metrics.csv and
+    tensorboard/ beside a clone would mix two runs."""
+    others = [name for name in existing if name not in CLONE_OUTPUTS]
+    checkpoints = out / "checkpoints"
+    if checkpoints.is_dir():
+        others += [f"checkpoints/{p.name}" for p in sorted(checkpoints.iterdir())
+                   if p.name != "model_0.pt" and not (p.name.startswith(".") and p.name.endswith(".tmp"))]
+    if not others and not (out / "cloning.json").is_file():
+        others = ["no cloning.json"]
+    if others:
+        shown = ", ".join(others[:5]) + (f" and {len(others) - 5} more" if len(others) > 5 else "")
+        raise UserError(f"--out {out} is not an earlier clone ({shown}); --force replaces only a clone's outputs "
+                        f"({', '.join(CLONE_OUTPUTS)}), so nothing was deleted: pass a new folder")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -76,6 +96,8 @@ def run(args: argparse.Namespace) -> int:
         shown = ", ".join(existing[:5]) + (f" and {len(existing) - 5} more" if len(existing) > 5 else "")
         raise UserError(f"--out {out} is not empty ({shown}); pass a new folder, or --force to replace an earlier "
                         f"clone's outputs")
+    if existing:
+        check_only_clone_outputs(out, existing)
     with run_lock.locked(out):
         # Cloned into a temporary folder beside --out, moved in only when complete: an interrupted clone leaves
         # --out as it was (nothing half-written), and --force deletes the earlier outputs only after success.

@@ -13,7 +13,6 @@ matplotlib) happen inside the handlers so `decentral --help` stays fast.
 from __future__ import annotations
 
 import argparse
-import json
 
 from decentral.errors import UserError
 
@@ -220,7 +219,9 @@ def run_summary(args: argparse.Namespace) -> int:
         report["statistics"] = _statistics(connectome)
     if failure is not None:
         report["wiring_error"] = str(failure)
-    print(json.dumps(report, indent=2) if args.json else _text_summary(report), flush=True)
+    from decentral import strict_json
+
+    print(strict_json.dumps(report, indent=2) if args.json else _text_summary(report), flush=True)
     if failure is not None:
         raise failure
     return 0

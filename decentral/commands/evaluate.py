@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -170,9 +169,12 @@ def _evaluate(args: argparse.Namespace, policy, out: Path) -> int:
     if args.video:
         written.append(figures.write_gif(first.frames, out / "episode.gif"))
     summary["files"] = [str(p) for p in written]
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    from decentral import strict_json
+
+    # Strict JSON: an undefined figure (the interval of one episode) is null, not NaN.
+    atomic_write_text(out / "summary.json", strict_json.dumps(summary, indent=2) + "\n")
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(strict_json.dumps(summary, indent=2))
     else:
         print(f"checkpoint {policy.choice}")
         standard = "the standard evaluation" if (args.episodes, args.seed) == (STANDARD_EPISODES, STANDARD_SEED) \

@@ -35,14 +35,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "normalisers, schedule phase, RNG) with the run's own config.yaml; run.iterations is "
                              f"the total to reach; --set may change only {', '.join(CHANGEABLE_ON_RESUME)}")
     parser.add_argument("--force", action="store_true",
-                        help="start a fresh run in a run folder that is not empty: deletes its previous training "
-                             f"outputs ({', '.join(PREVIOUS_OUTPUTS)}) first")
+                        help="start a fresh run in a run folder that is not empty: deletes the earlier run's outputs "
+                             f"there, a trained or a cloned one ({', '.join(PREVIOUS_OUTPUTS)}; nothing else), "
+                             "only once every input is checked and the new run is built; an input inside them (a "
+                             "run.init_checkpoint in that folder) is refused: copy it elsewhere first")
     parser.set_defaults(func=run)
 
 
-#: What a run folder holds from an earlier run; `train --force` removes these (and nothing else) before it starts.
+#: What a run folder holds from an earlier run, of `train` or of `clone` (its cloning.json: a fresh run in the
+#: folder is not a clone any more); `train --force` removes these (and nothing else) before it starts.
 PREVIOUS_OUTPUTS = ("checkpoints", "tensorboard", "exported", "eval", "inspect", "metrics.csv", "config.yaml",
-                    "done.json", "run_id")
+                    "done.json", "run_id", "cloning.json")
 
 
 def refuse_multi_process() -> None:
@@ -67,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
         config = load_config(args.config, args.overrides)
         run_dir = args.run_dir or Path("runs") / config.run.name
     check_run_folder_writable(run_dir)
+    if args.force and not args.resume:  # a config check: before the lock, so that nothing at all is written
+        check_inputs_outside(run_dir, config)
     with run_lock.locked(run_dir):  # held until training ends: a second writer fails at once
         resume_from = None
         if args.resume:
@@ -95,10 +100,12 @@ def run(args: argparse.Namespace) -> int:
             from decentral.cloning.warm_start import frozen_start_note
 
             if (note := frozen_start_note(config)) is not None:
-                print(f"decentral train: {note}", file=sys.stderr)
+                from tqdm import tqdm
+
+                tqdm.write(f"decentral train: {note}", file=sys.stderr)
         last = runner.train(config.run.iterations, resume_from=resume_from)
-    print(f"trained {runner.current_learning_iteration} iterations ({runner.env_steps} env steps) into {run_dir}; "
-          f"last checkpoint {last}")
+    print(f"trained {plural(runner.current_learning_iteration, 'iteration')} ({plural(runner.env_steps, 'env step')}) "
+          f"into {run_dir}; last checkpoint {last}")
     return 0
 
 
@@ -131,6 +138,33 @@ def check_fresh_run_folder(run_dir: Path, force: bool) -> None:
                     f"--run-dir to start elsewhere, or --force to delete the earlier run's outputs")
 
 
+def plural(count: int, noun: str) -> str:
+    """`1 iteration`, `3 iterations`, `1,024 env steps`."""
+    return f"{count:,} {noun}{'' if count == 1 else 's'}"
+
+
+def check_inputs_outside(run_dir: Path, config) -> None:
+    """`--force` removes the earlier run's outputs: an input of the new run inside them (`run.init_checkpoint`,
+    `env.reference`, `connectome.source` naming a file there) would be deleted before it is read, or between its
+    check and its use; refused, naming it, before anything is removed."""
+    from decentral.cloning.warm_start import init_checkpoint_path
+
+    removed = [(run_dir / name).resolve() for name in PREVIOUS_OUTPUTS]
+    inputs = {"run.init_checkpoint": config.run.init_checkpoint, "env.reference": config.env.reference,
+              "connectome.source": config.connectome.source}
+    for key, text in inputs.items():
+        if not text or not (Path(text).exists() or Path(text).is_symlink()):
+            continue
+        paths = [Path(text).resolve()]
+        if key == "run.init_checkpoint":
+            paths.append(init_checkpoint_path(config).resolve())  # a run folder: the checkpoint it stands for
+        for path in paths:
+            inside = [r for r in removed if path == r or r in path.parents]
+            if inside:
+                raise UserError(f"`{key}` {text} is inside {inside[0]}, which --force deletes before this run "
+                                f"starts; copy it out of {run_dir} first (or train into another --run-dir)")
+
+
 def remove_previous_outputs(run_dir: Path) -> None:
     """`--force`: delete the earlier run's outputs (`PREVIOUS_OUTPUTS`), nothing else."""
     import shutil
@@ -143,20 +177,34 @@ def remove_previous_outputs(run_dir: Path) -> None:
             path.unlink()
 
 
-def warn_unreached_phases(config) -> None:
-    """A phase that starts at or after the last iteration never runs in this call (a later --resume with more
-    iterations may reach it, so it is a note, not an error)."""
-    import sys
-
+def unreached_phases(config) -> str | None:
+    """What to say about schedule phases that start at or after the last iteration (`run.iterations`), None when
+    every phase runs. A warning, not an error: a later `--resume` with more iterations reaches them (the documented
+    way to lengthen a run), and tiny runs (tests, smoke checks) with the default schedule, whose second phase starts
+    at iteration 20, are meant to work."""
     from decentral.controller.registry import is_single_agent
     from decentral.schedule_phases import resolve_phase_starts
 
     if is_single_agent(config.brain.controller):
-        return
+        return None
     steps = config.env.num_envs * config.ppo.num_steps_per_env
     starts = resolve_phase_starts(config.schedule.phases, steps, config.run.iterations, "the config")
     late = [i for i, start in enumerate(starts) if start >= config.run.iterations]
-    if late:
-        print(f"decentral train: note: schedule phase(s) {', '.join(map(str, late))} start at iteration "
-              f"{', '.join(str(starts[i]) for i in late)}, at or after the last of {config.run.iterations} "
-              f"iterations: they do not run unless the run is resumed with more iterations", file=sys.stderr)
+    if not late:
+        return None
+    one = len(late) == 1
+    return (f"schedule phase{'' if one else 's'} {', '.join(map(str, late))} start{'s' if one else ''} at iteration "
+            f"{', '.join(str(starts[i]) for i in late)}, at or after the last of "
+            f"{plural(config.run.iterations, 'iteration')}: {'it does' if one else 'they do'} not run (only "
+            f"phase{'s' if late[0] > 1 else ''} {', '.join(map(str, range(late[0])))} train{'' if late[0] > 1 else 's'}) "
+            f"unless the run is resumed with more iterations")
+
+
+def warn_unreached_phases(config) -> None:
+    """`unreached_phases` as a warning line on stderr (above the progress bar)."""
+    import sys
+
+    if (text := unreached_phases(config)) is not None:
+        from tqdm import tqdm
+
+        tqdm.write(f"decentral train: warning: {text}", file=sys.stderr)

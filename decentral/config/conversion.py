@@ -37,8 +37,27 @@ def quote(value: Any, limit: int = QUOTE_MAX_CHARS) -> str:
     short = reprlib.Repr()
     short.maxlevel, short.maxstring, short.maxother, short.maxlong = 3, limit, limit, limit
     short.maxlist = short.maxdict = short.maxtuple = short.maxset = 20
-    text = short.repr(value)
+    try:
+        text = short.repr(value)
+    except ValueError:  # an int too long for str() (sys.get_int_max_str_digits)
+        text = f"an integer of {_digits(value)} digits" if isinstance(value, int) else type(value).__name__
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+MAX_INT = 2**63 - 1
+"""An integer key takes at most int64's magnitude (what numpy and torch take); a float key at most a float's
+(1.8e308). Checked while converting: a 400-digit integer would otherwise raise OverflowError in `float()` or
+deep inside numpy."""
+
+
+def _too_large(value: int, key: str, what: str) -> "_ConfigValueError":
+    return _ConfigValueError(key, f"`{key}` expects {what}, got an integer of {_digits(value)} digits")
+
+
+def _digits(value: int) -> str:
+    if value.bit_length() < 14_000:  # str() of a longer int is itself refused (sys.get_int_max_str_digits)
+        return f"{len(str(abs(value))):,}"
+    return f"about {int(value.bit_length() * 0.30103) + 1:,}"
 
 
 _FLOAT_RE = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
@@ -96,6 +115,8 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             fail()
+        if abs(value) > MAX_INT:
+            raise _too_large(value, key, "an integer of magnitude at most 2**63 - 1")
         return value
     if tp is float:
         # PyYAML reads `1e-3` (no dot) as a string; accept what Python reads as a number.
@@ -103,7 +124,10 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
             return float(value)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             fail()
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:  # an integer beyond a float's range (about 1.8e308)
+            raise _too_large(value, key, "a number of magnitude at most 1.8e308") from None
     if tp is str:
         if not isinstance(value, str):
             fail()

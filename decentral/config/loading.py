@@ -1,4 +1,4 @@
-"""Reading a config: YAML files (bounded in depth and alias expansion, no duplicate keys), `--set
+"""Reading a config: YAML files (bounded in size, depth, values and alias expansion, no duplicate keys), `--set
 section.key=value` overrides parsed with the field's type, validation, and the resolved config written back.
 """
 
@@ -57,11 +57,19 @@ class UniqueKeyLoader(yaml.SafeLoader):
     # Bounded input: PyYAML's composer recurses once per nesting level (50,000 `[` end in a RecursionError),
     # and aliases let a few lines stand for billions of nodes ("billion laughs") that every later walk over the
     # data (validation, an error message's repr) would expand.
+    # The values are counted as they are composed, so that a long flat list stops at the limit instead of being
+    # composed whole first (a 4 MB list took 45 s and 1.5 GB); aliases are expanded in the count at the end.
     def compose_node(self, parent, index):
         depth = getattr(self, "_depth", 0) + 1
         if depth > MAX_YAML_DEPTH:
             raise yaml.composer.ComposerError(None, None, f"nested deeper than {MAX_YAML_DEPTH} levels",
                                               self.peek_event().start_mark)
+        if self.check_event(yaml.AliasEvent):
+            self._aliases = True
+        self._composed = getattr(self, "_composed", 0) + 1
+        if self._composed > MAX_YAML_NODES:
+            raise yaml.composer.ComposerError(None, None, f"it holds more than {MAX_YAML_NODES:,} values (a config "
+                                              f"has a few hundred)", self.peek_event().start_mark)
         self._depth = depth
         try:
             return super().compose_node(parent, index)
@@ -70,14 +78,18 @@ class UniqueKeyLoader(yaml.SafeLoader):
 
     def compose_document(self):
         node = super().compose_document()
-        if _expanded_nodes(node, {}) > MAX_YAML_NODES:
-            raise yaml.composer.ComposerError(None, None, f"its aliases expand to more than {MAX_YAML_NODES:,} "
-                                              f"values", node.start_mark)
+        if node is not None and _expanded_nodes(node, {}) > MAX_YAML_NODES:
+            what = (f"its aliases expand to more than {MAX_YAML_NODES:,} values" if getattr(self, "_aliases", False)
+                    else f"it holds more than {MAX_YAML_NODES:,} values (a config has a few hundred)")
+            raise yaml.composer.ComposerError(None, None, what, node.start_mark)
         return node
 
 
 MAX_YAML_DEPTH = 64
 MAX_YAML_NODES = 100_000
+MAX_YAML_BYTES = 1 << 20
+"""A config file (or a `--set` value) is refused above this size (1 MiB) before it is parsed: the shipped configs
+are a few KB, and PyYAML's pure-Python parser takes seconds per MB."""
 
 
 def _expanded_nodes(node, sizes: dict) -> float:
@@ -105,9 +117,19 @@ def _expanded_nodes(node, sizes: dict) -> float:
 UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, UniqueKeyLoader.construct_mapping)
 
 
+class YamlSizeError(yaml.YAMLError):
+    """YAML text above `MAX_YAML_BYTES`, refused before it is parsed."""
+
+
 def parse_yaml(text: str) -> Any:
-    """`yaml.safe_load` that also rejects duplicate keys (raises `yaml.YAMLError`)."""
-    return yaml.load(text, Loader=UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    """`yaml.safe_load` that also rejects duplicate keys, text above `MAX_YAML_BYTES` and an integer too long
+    for Python to read (raises `yaml.YAMLError`)."""
+    if len(text) > MAX_YAML_BYTES:
+        raise YamlSizeError(f"it is {len(text):,} characters, above the limit of {MAX_YAML_BYTES:,} (1 MiB)")
+    try:
+        return yaml.load(text, Loader=UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except ValueError as error:  # int() of a number with more digits than sys.get_int_max_str_digits()
+        raise yaml.YAMLError(" ".join(str(error).split())[:200]) from None
 
 
 def read_yaml(path: str | Path) -> dict:
@@ -115,9 +137,13 @@ def read_yaml(path: str | Path) -> dict:
     if not path.is_file():
         raise UserError(f"config file {path} not found")
     try:
-        raw = path.read_bytes()
+        with path.open("rb") as file:  # at most one byte past the limit, whatever the file claims to hold
+            raw = file.read(MAX_YAML_BYTES + 1)
     except OSError as error:
         raise UserError(f"config file {path} cannot be read: {error.strerror}") from None
+    if len(raw) > MAX_YAML_BYTES:
+        raise UserError(f"config file {path} is larger than the limit of {MAX_YAML_BYTES:,} bytes (1 MiB) for a "
+                        f"YAML file; a config holds a few KB")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as error:
@@ -128,8 +154,12 @@ def read_yaml(path: str | Path) -> dict:
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark else ""
-        raise UserError(f"{path} is not valid YAML{where}: {getattr(error, 'problem', error)}") from None
-    return {} if data is None else data
+        raise UserError(f"{path} is not valid YAML{where}: {getattr(error, 'problem', None) or error}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise UserError(f"{path} must hold a mapping (`key: value` lines), got a YAML {type(data).__name__}")
+    return data
 
 
 def parse_override(text: str) -> tuple[list[str], Any]:
@@ -140,6 +170,9 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     parts = key.strip().split(".")
     if len(parts) < 2 or not all(parts):
         raise UserError(f"--set expects section.key=value, got {quote(text)}")
+    if len(raw) > MAX_YAML_BYTES:
+        raise UserError(f"--set {parts[0]}.{'.'.join(parts[1:])}: the value is {len(raw):,} characters, above the "
+                        f"limit of {MAX_YAML_BYTES:,} (1 MiB)")
     try:
         value = parse_yaml(raw) if raw.strip() else ""
     except yaml.YAMLError:
@@ -180,7 +213,7 @@ def config_with_overrides(data: dict, source: str, overrides: list[str] | None =
         for part in reversed(parts):
             nested = {part: nested}
         data = merge_mappings(data, nested)
-        source_note = f"{source} (with --set {text})"
+        source_note = f"{source} (with --set {text if len(text) <= 120 else text[:117] + '...'})"
         build_dataclass(Config, data, "", source_note)  # fail early, naming the override
     return config_from_dict(data, source)
 

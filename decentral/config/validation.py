@@ -65,6 +65,7 @@ def validate(config: Config, source: str) -> None:
     if chunk < 0 or (chunk and config.ppo.num_steps_per_env % chunk):
         raise UserError(f"`ppo.bptt_chunk_length` in {source} must be 0 (whole trajectories) or divide "
                         f"`ppo.num_steps_per_env` ({config.ppo.num_steps_per_env}), got {chunk}")
+    check_keys_the_controller_reads(config, source)
     variants = registered_names("brain.coordination")
     if config.brain.coordination not in variants:
         raise UserError(f"`brain.coordination` in {source} expects one of {', '.join(variants)}, "
@@ -86,6 +87,24 @@ def validate(config: Config, source: str) -> None:
     if config.ppo.teacher_coef > 0 and registered_entry("brain.controller", config.brain.controller).single_agent:
         raise UserError(f"`ppo.teacher_coef` in {source} needs a per-joint controller (the cloning term is part of "
                         f"the shared-critic PPO update), got `brain.controller: {config.brain.controller}`")
+
+
+def check_keys_the_controller_reads(config: Config, source: str) -> None:
+    """An `env.*` key the controller does not read (its registry entry's `ignored_env_keys`) must keep its default:
+    a value it would ignore is refused, not written into config.yaml as if it applied."""
+    from decentral.config.schema import EnvConfig
+
+    if config.brain.controller not in registered_names("brain.controller"):
+        return  # reported by check_registered_names
+    entry = registered_entry("brain.controller", config.brain.controller)
+    default = EnvConfig()
+    for key in getattr(entry, "ignored_env_keys", ()):
+        value = getattr(config.env, key)
+        if value != getattr(default, key):
+            raise UserError(f"`env.{key}` in {source} is {quote(value)}, but the `{config.brain.controller}` "
+                            f"controller does not read it (it sees the whole walker observation), so it would be "
+                            f"ignored; remove it (default {quote(getattr(default, key))}) or use a per-joint "
+                            f"controller")
 
 
 def check_annealing(config: Config, source: str) -> None:

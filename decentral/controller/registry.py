@@ -33,13 +33,17 @@ class Controller:
     """The spec class of this controller's `kind` (None: the single-agent baseline, which has no spec)."""
     single_agent: bool = False
     """One agent on the whole observation (`mlp`): no per-joint schedule applies to it."""
+    ignored_env_keys: tuple[str, ...] = ()
+    """`env.*` keys this controller does not read (`mlp` reads the whole gym observation, so the per-agent split
+    keys do nothing for it): config validation refuses any of them set to other than its default, instead of
+    writing it into config.yaml and ignoring it."""
 
 
 CONTROLLERS: dict[str, Controller] = registry("brain.controller")
 
 
 def register_controller(name: str, spec: type[ControllerSpec] | None, *, build: ControllerBuilder | None = None,
-                        single_agent: bool = False) -> Controller:
+                        single_agent: bool = False, ignored_env_keys: tuple[str, ...] = ()) -> Controller:
     """Register controller `name`; `build(config, obs_dims per agent)` defaults to `spec.from_config`."""
     if spec is not None and spec.kind != name:
         raise ValueError(f"controller {name!r}: its spec {spec.__name__} has kind {spec.kind!r}; they must match "
@@ -48,7 +52,12 @@ def register_controller(name: str, spec: type[ControllerSpec] | None, *, build: 
         build = getattr(spec, "from_config", None)
         if build is None:
             raise ValueError(f"controller {name!r} needs a spec with a `from_config` classmethod or a `build` function")
-    return CONTROLLERS.register(name, Controller(name, build, spec, single_agent))
+    from decentral.config.schema import EnvConfig
+
+    unknown = [key for key in ignored_env_keys if key not in EnvConfig.__dataclass_fields__]
+    if unknown:
+        raise ValueError(f"controller {name!r}: ignored_env_keys names no env key: {', '.join(unknown)}")
+    return CONTROLLERS.register(name, Controller(name, build, spec, single_agent, tuple(ignored_env_keys)))
 
 
 def is_single_agent(name: str) -> bool:
@@ -72,4 +81,7 @@ def _mlp_per_joint(config: Config, obs_dims: dict[str, int]) -> ControllerSpec:
 
 register_controller("decentral", BrainRNNControllerSpec, build=_decentral)
 register_controller("mlp_per_joint", JointMLPControllerSpec, build=_mlp_per_joint)
-register_controller("mlp", None, build=lambda config, obs_dims: None, single_agent=True)  # rsl_rl's own MLP
+# rsl_rl's own MLP: its actor reads the critic's `state` (the whole gym observation, lidar included, plus the phase
+# with `env.include_phase_in_state`), never the per-agent observations these keys shape.
+register_controller("mlp", None, build=lambda config, obs_dims: None, single_agent=True,
+                    ignored_env_keys=("neighbourhood_k", "lidar", "include_phase_in_obs", "leg_phase_offset"))

@@ -3,8 +3,11 @@
 `train` (fresh or `--resume`), `ablate` (per run) and `evaluate`/`inspect` (when they write into the run folder)
 take it before they check or write anything; a second writer fails at once with one line naming the folder and
 the holder's pid, and touches nothing. The lock is `fcntl.flock` on an open file, so it dies with the process
-that holds it: a killed writer (kill -9, a crash) never leaves the folder blocked. The file itself stays; its
-text (the holder's pid and command) is only there to be named in the error.
+that holds it: a killed writer (kill -9, a crash) never leaves the folder blocked. The file's text (the holder's
+pid and command) is only there to be named in the error. The file stays beside a run's outputs; but a writer that
+wrote nothing (a config error found once the lock was taken) leaves the folder as it found it: the lock file it
+created is removed, and so is the folder if it created that too (`release`). A writer that locks a path whose
+file was removed while it waited finds a new inode there and locks again (`acquire`), so two never both hold it.
 
 Within one process the lock is re-entrant (the `train` command takes it, then the runner takes it again). A child
 process that should write under its parent's lock (an ablation's `decentral train`) inherits the locked file
@@ -28,7 +31,7 @@ from decentral.errors import UserError
 LOCK_NAME = ".lock"
 INHERITED_FD_VARIABLE = "DECENTRAL_RUN_LOCK_FD"  # "<fd>:<lock path>" handed to a child process
 
-_held: dict[Path, list] = {}  # lock path -> [file descriptor, holders in this process]
+_held: dict[Path, list] = {}  # lock path -> [file descriptor, holders in this process, what acquire created]
 
 
 def lock_path(run_dir: str | os.PathLike) -> Path:
@@ -93,6 +96,7 @@ def acquire(run_dir: str | os.PathLike, hint: str = DEFAULT_HINT) -> Path:
     if path in _held:
         _held[path][1] += 1
         return path
+    created = [folder for folder in (path.parent, *path.parent.parents) if not folder.exists()]
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as error:
@@ -100,17 +104,35 @@ def acquire(run_dir: str | os.PathLike, hint: str = DEFAULT_HINT) -> Path:
     fd = _inherited_fd(path)
     if fd is not None:
         os.set_inheritable(fd, False)  # this process's own children (env workers) need not keep the lock alive
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # already the parent's: never blocks
+        created_file = False
     else:
-        fd = _open_lock_file(path, run_dir, create=True)
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        holder = _holder(path)
-        os.close(fd)
-        raise UserError(f"run folder {Path(run_dir)} is in use by {holder} (lock {path}); {hint}") from None
+        fd, created_file = _lock_fresh_file(path, run_dir, hint)
     _note_holder(fd)
-    _held[path] = [fd, 1]
+    _held[path] = [fd, 1, (created_file, created)]
     return path
+
+
+def _lock_fresh_file(path: Path, run_dir, hint: str) -> tuple[int, bool]:
+    """Open and lock the lock file; (descriptor, whether this call created the file). If the path no longer names
+    the locked inode (a writer that wrote nothing removed its file meanwhile), lock the new file instead."""
+    for _ in range(100):
+        existed = path.exists() or path.is_symlink()
+        fd = _open_lock_file(path, run_dir, create=True)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = _holder(path)
+            os.close(fd)
+            raise UserError(f"run folder {Path(run_dir)} is in use by {holder} (lock {path}); {hint}") from None
+        try:
+            same = os.path.samestat(os.fstat(fd), os.stat(path, follow_symlinks=False))
+        except OSError:
+            same = False
+        if same:
+            return fd, not existed
+        os.close(fd)
+    raise UserError(f"run folder {Path(run_dir)} cannot be locked: its lock file {path} keeps being replaced")
 
 
 def release(run_dir: str | os.PathLike) -> None:
@@ -121,8 +143,24 @@ def release(run_dir: str | os.PathLike) -> None:
     entry[1] -= 1
     if entry[1] == 0:
         del _held[path]
+        created_file, created_folders = entry[2]
+        if created_file:
+            _remove_if_nothing_written(path, created_folders)
         # Close only, no LOCK_UN: a descriptor adopted from a parent shares the parent's lock, which must stay.
         os.close(entry[0])
+
+
+def _remove_if_nothing_written(path: Path, created_folders: list[Path]) -> None:
+    """The lock file this process created, and the folders it created for it, when nothing else was written
+    there (a command that failed on its input): removed while still locked, so a waiting writer relocks anew."""
+    try:
+        if any(p.name != LOCK_NAME for p in path.parent.iterdir()):
+            return
+        path.unlink()
+        for folder in created_folders:  # innermost first; stops at the first that holds something
+            folder.rmdir()
+    except OSError:
+        pass
 
 
 def check_free(run_dir: str | os.PathLike, hint: str = DEFAULT_HINT) -> None:
