@@ -60,9 +60,10 @@ _BY_KEY = {**_PARAMETERS, **{parameter.config_key: parameter for parameter in BO
 MAX_BODY_SCALE = 1000.0
 MIN_HULL_MASS_SCALE = 0.001
 # The scales a walker can have: Box2D asserts on a hull of almost no mass (`hull_mass` 1e-20 trips
-# `r.LengthSquared() > 0.0f`), overflows float32 on a density or friction past ~3e38 (friction enters squared); every
-# corner of these bounds (together) steps 3 episodes of random actions. `decentral.config.validation.check_body`
-# applies the same bounds to `env.body.*` (tests/envs/test_body_keys.py checks that the two agree).
+# `r.LengthSquared() > 0.0f`), overflows float32 on a density or friction past ~3e38 (friction enters squared); five
+# bodies with every scale at one of its ends (all low with the strongest motors, all high, and mixed) stepped 3
+# episodes of random actions. `decentral.config.validation.check_body` applies the same bounds to `env.body.*`
+# (tests/envs/test_body_keys.py checks that the two agree).
 SCALE_BOUNDS = {"length": (MIN_SEGMENT_SCALE, MAX_BODY_SCALE), "width": (MIN_SEGMENT_SCALE, MAX_BODY_SCALE),
                 "strength": (0.0, MAX_BODY_SCALE), "friction": (0.0, MAX_BODY_SCALE),
                 "hull_mass": (MIN_HULL_MASS_SCALE, MAX_BODY_SCALE)}
