@@ -28,6 +28,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from decentral.evaluation.training_evaluations import metrics_file
 from decentral.config import Config, config_to_dict, load_config, save_config
 from decentral.errors import UserError
 from decentral.io import atomic_write_text
@@ -107,7 +108,7 @@ def check_same_config(job: RunJob) -> None:
     """A run folder trained with another config (but for `IGNORED_KEYS`) must not be reused or resumed."""
     path = job.run_dir / "config.yaml"
     if not path.is_file():
-        if trained_iterations(job.run_dir) or (job.run_dir / "metrics.csv").exists():
+        if trained_iterations(job.run_dir) or metrics_file(job.run_dir) is not None:
             raise UserError(f"run folder {job.run_dir} holds a trained run but no config.yaml, so it cannot be "
                             f"checked against variant `{job.variant}`; restore its config.yaml, remove the folder, "
                             f"or pass --out to start elsewhere")
@@ -183,7 +184,10 @@ def final_return(run_dir: Path, iterations: int) -> float:
     import pandas as pd
 
     try:
-        data = pd.read_csv(run_dir / "metrics.csv")
+        path = metrics_file(run_dir)  # metrics.csv, or metrics.csv.gz of a kept run
+        if path is None:
+            return float("nan")
+        data = pd.read_csv(path)
         row = data[data["iteration"] == iterations - 1]
         return float(row["mean_return"].iloc[-1]) if len(row) else float("nan")
     except (OSError, KeyError, ValueError, pd.errors.ParserError, pd.errors.EmptyDataError):

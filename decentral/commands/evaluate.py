@@ -163,8 +163,10 @@ def _evaluate(args: argparse.Namespace, policy, out: Path) -> int:
         figures.gait_diagram(first, out / "gait_diagram.png"),
         figures.hip_phase(first, out / "hip_phase.png"),
     ]
-    metrics = Path(args.run_dir) / "metrics.csv"
-    if metrics.is_file():
+    from decentral.evaluation.training_evaluations import metrics_file
+
+    metrics = None if args.run_dir is None else metrics_file(args.run_dir)  # a kept run's is metrics.csv.gz
+    if metrics is not None:
         written.append(figures.training_curves(metrics, out / "training.png"))
     if args.video:
         written.append(figures.write_gif(first.frames, out / "episode.gif"))

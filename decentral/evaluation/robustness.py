@@ -235,7 +235,7 @@ def summary_markdown(summary: pd.DataFrame) -> str:
                 parts.append("")
                 continue
             interval = f" [{_fmt(r.ci_low)}, {_fmt(r.ci_high)}]" if r.runs >= 2 else ""
-            parts.append(f"{_fmt(r.mean_return)}{interval} ({r.falls}/{r.episodes} fall, n={r.runs})")
+            parts.append(f"{_fmt(r.mean_return)}{interval} ({r.falls}/{r.episodes} {'fall' if r.falls == 1 else 'falls'}, n={r.runs})")
         lines.append(f"| {case} | " + " | ".join(parts) + " |")
     return "\n".join(lines) + "\n"
 

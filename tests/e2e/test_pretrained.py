@@ -45,7 +45,9 @@ def test_a_stripped_run_folder_keeps_what_re_makes_its_tables(tiny_run, tmp_path
 
     kept = strip_run_folder(tiny_run, tmp_path / "kept" / "seed_0")
     assert sorted(p.name for p in (kept / "checkpoints").iterdir()) == ["best.json", "best.pt", "model_2.pt"]
-    assert (kept / "metrics.csv").read_bytes() == (tiny_run / "metrics.csv").read_bytes()
+    import gzip
+
+    assert gzip.decompress((kept / "metrics.csv.gz").read_bytes()) == (tiny_run / "metrics.csv").read_bytes()
     best = load_trained_policy(kept, "best")
     assert best.iteration == json.loads((kept / "checkpoints" / "best.json").read_text())["iteration"]
     assert load_trained_policy(kept, "latest").iteration == 2
