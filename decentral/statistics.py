@@ -15,9 +15,16 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
 
 CONFIDENCE = 0.95
+
+
+def _scipy_stats():
+    """scipy.stats, imported on first use: it takes 0.5-4 s to import, and `decentral train` loads this module
+    (through the standard evaluation) on every run, most of which never compute an interval."""
+    from scipy import stats
+
+    return stats
 
 
 def _clean(values) -> np.ndarray:
@@ -35,6 +42,7 @@ class Interval:
 
 def mean_ci(values, confidence: float = CONFIDENCE) -> Interval:
     """Mean and its Student-t confidence interval (NaN bounds for fewer than 2 values)."""
+    stats = _scipy_stats()
     x = _clean(values)
     if len(x) == 0:
         return Interval(math.nan, math.nan, math.nan, 0)
@@ -73,6 +81,7 @@ class Comparison:
 
 def welch(variant, reference, confidence: float = CONFIDENCE) -> tuple[float, float, float, float]:
     """Difference in mean (variant - reference), Welch-Satterthwaite t interval and two-sided p-value."""
+    stats = _scipy_stats()
     a, b = _clean(variant), _clean(reference)
     difference = float(a.mean() - b.mean()) if len(a) and len(b) else math.nan
     if len(a) < 2 or len(b) < 2:
@@ -96,6 +105,7 @@ def permutation_p(variant, reference, n_resamples: int = 20_000, seed: int = 0) 
     have at most `n_resamples` relabellings (5 vs 5 seeds: 252), else `n_resamples` relabellings drawn with
     the generator seeded by `seed` (the same p for the same values). Memory stays bounded whatever the group
     sizes: the resamples are evaluated in batches of `PERMUTATION_BATCH_VALUES` values."""
+    stats = _scipy_stats()
     a, b = _clean(variant), _clean(reference)
     if len(a) == 0 or len(b) == 0:
         return math.nan
@@ -114,6 +124,7 @@ def permutation_p(variant, reference, n_resamples: int = 20_000, seed: int = 0) 
 
 def t_test_power(effect_size: float, n: int, alpha: float = 0.05) -> float:
     """Power of a two-sided two-sample t-test with n per group at standardised effect size d."""
+    stats = _scipy_stats()
     df = 2 * n - 2
     critical = stats.t.ppf(1 - alpha / 2, df)
     noncentrality = effect_size * math.sqrt(n / 2)
