@@ -1,7 +1,10 @@
 """Bring the kept run folders under benchmarks/results/ to the form `decentral.pretrained.strip_run_folder` writes
-today: `metrics.csv` gzip-compressed as `metrics.csv.gz` and the stripped checkpoints' zip records deflated
-(`decentral.pretrained.compact_run_folder`; issue 49, kept runs were ~330 KB each). A kept run folder is one
-with `checkpoints/` and a `metrics.csv`; run again, it finds nothing left to do.
+today (`decentral.pretrained.compact_run_folder`): the training curve thinned to the columns a kept run's readers
+use (`decentral.pretrained.KEPT_METRICS_COLUMNS`, every row, each cell as logged) and gzip-compressed as
+`metrics.csv.gz`, and the stripped checkpoints re-pickled with protocol 4 and their zip records deflated (issue 49:
+kept runs were ~330 KB each, ~155-180 KB after the first conversion, which compressed the curve and deflated the
+checkpoints, ~100 KB after the second). A kept run folder is one with `checkpoints/` and a `metrics.csv` or
+`metrics.csv.gz`; run again, it finds nothing left to do.
 
     python benchmarks/results/compact_kept_runs.py [FOLDER ...]   (default: benchmarks/results)
 """
@@ -17,18 +20,21 @@ from decentral.pretrained import compact_run_folder  # noqa: E402
 
 
 def kept_run_folders(root: Path) -> list[Path]:
-    return sorted(p.parent for p in Path(root).rglob("metrics.csv") if (p.parent / "checkpoints").is_dir())
+    found = {p.parent for name in ("metrics.csv", "metrics.csv.gz") for p in Path(root).rglob(name)}
+    return sorted(folder for folder in found if (folder / "checkpoints").is_dir())
 
 
 def main(argv: list[str]) -> int:
     roots = [Path(a) for a in argv] or [Path(__file__).resolve().parent]
-    before = after = 0
+    before = after = changed = 0
     folders = [folder for root in roots for folder in kept_run_folders(root)]
     for folder in folders:
         sizes = compact_run_folder(folder)
+        changed += bool(sizes)
         before += sum(b for b, _ in sizes.values())
         after += sum(a for _, a in sizes.values())
-    print(f"{len(folders)} kept run folders: metrics and checkpoints {before / 1e6:.1f} MB -> {after / 1e6:.1f} MB")
+    print(f"{len(folders)} kept run folders, {changed} converted: metrics and checkpoints {before / 1e6:.1f} MB -> "
+          f"{after / 1e6:.1f} MB")
     return 0
 
 

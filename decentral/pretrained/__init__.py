@@ -58,12 +58,14 @@ def strip_checkpoint(source: Path, target: Path) -> Path:
 
 
 def strip_run_folder(run_dir: Path, target: Path) -> Path:
-    """A study's finished run, kept small enough for the repository: `config.yaml`, the training curve gzip-compressed
-    as `metrics.csv.gz` (every reader takes it for `metrics.csv`: `decentral.evaluation.training_evaluations`),
-    `done.json`, `checkpoints/best.json`, `fresh_eval/` and, stripped (`strip_checkpoint`) and compacted
-    (`compact_checkpoint`), `checkpoints/best.pt` and the final `checkpoints/model_N.pt`: what re-makes the
-    study's tables and re-evaluates its checkpoints. Written into a temporary folder beside `target`, then renamed
-    onto it (an older copy is replaced). The same run kept twice gives the same bytes."""
+    """A study's finished run, kept small enough for the repository (~100 KB): `config.yaml`, the training curve
+    thinned to the columns a kept run's readers use (`KEPT_METRICS_COLUMNS`, every row, each cell as logged) and
+    gzip-compressed as `metrics.csv.gz` (every reader takes it for `metrics.csv`:
+    `decentral.evaluation.training_evaluations`), `done.json`, `checkpoints/best.json`, `fresh_eval/` and, stripped
+    (`strip_checkpoint`) and compacted (`compact_checkpoint`), `checkpoints/best.pt` and the final
+    `checkpoints/model_N.pt`: what re-makes the study's tables and re-evaluates its checkpoints. Written into a
+    temporary folder beside `target`, then renamed onto it (an older copy is replaced). The same run kept twice,
+    or a kept run kept again, gives the same bytes."""
     from decentral.assembly.checkpoint import best_checkpoint_path, latest_checkpoint
     from decentral.evaluation.training_evaluations import metrics_file
 
@@ -78,10 +80,7 @@ def strip_run_folder(run_dir: Path, target: Path) -> Path:
     for name in ("config.yaml", "done.json", "run_id", "checkpoints/best.json"):
         if (run_dir / name).is_file():
             shutil.copy2(run_dir / name, staging / name)
-    if metrics.suffix == ".gz":  # a kept run kept again
-        shutil.copy2(metrics, staging / KEPT_METRICS)
-    else:
-        compress_metrics(metrics, staging / KEPT_METRICS)
+    compress_metrics(metrics, staging / KEPT_METRICS)  # a kept run kept again: thinned already, the same bytes
     for checkpoint in {final, best_checkpoint_path(run_dir)}:
         if checkpoint.is_file():
             compact_checkpoint(strip_checkpoint(checkpoint, staging / "checkpoints" / checkpoint.name))
@@ -94,38 +93,140 @@ def strip_run_folder(run_dir: Path, target: Path) -> Path:
 
 #: A kept run folder's training curve (`strip_run_folder`).
 KEPT_METRICS = "metrics.csv.gz"
+#: The columns of metrics.csv a kept run keeps (with every row): what the readers of a kept run read, and nothing
+#: else (issue 49: a kept run had ~50 KB of per-iteration timings and per-agent losses that nothing reads).
+#: - `iteration`, `env_steps`, `mean_return`: every reader (`training_evaluations.CURVE_COLUMNS`: benchmarks/
+#:   learning.py's tables and figure, the ablation tables (`decentral.ablation.aggregate`), ablate's reuse check);
+#: - `phase`: the ablation figures' phase boundaries and evaluate's training.png;
+#: - `loss.value`, `loss.surrogate` and every `shaped_return.*`: evaluate's training.png (and the per-joint
+#:   shaped-return figure of benchmarks/ablation_study.py);
+#: - every `eval_*`: the evaluations during training (`training_evaluations.evaluation_figures`,
+#:   `training_evaluation.best_in_metrics`, learning.py's evaluation panel); logged every `run.eval_interval`
+#:   iterations, so they cost little;
+#: - `teacher_weight`, `loss.teacher`: the cloning term's weight and loss (docs/results/gait.md's table of it).
+#: Dropped: `steps_per_s`, `collect_s`, `learn_s` (timings of the machine that trained; benchmarks/
+#: minutes_to_solved.py needs full run folders anyway), `native_reward_per_step`, `episodes`, `episode_length`,
+#: `learning_rate`, `action_std`, `clip_param`, `return_std`, `loss.entropy`, `loss.surrogate_agent_*` and the
+#: other losses.
+KEPT_METRICS_COLUMNS = ("iteration", "env_steps", "phase", "mean_return", "loss.value", "loss.surrogate",
+                        "teacher_weight", "loss.teacher")
+KEPT_METRICS_PREFIXES = ("shaped_return.", "eval_")
 #: The zip entries' time in a compacted checkpoint: fixed, so that the same checkpoint compacts to the same bytes.
 ZIP_TIME = (1980, 1, 1, 0, 0, 0)
+#: The pickle protocol of a compacted checkpoint's data.pkl (torch.save's default is 2; 4 stores the controller
+#: spec's many small tuples and strings in ~70% of the bytes).
+PICKLE_PROTOCOL = 4
+
+
+def kept_metrics_column(name: str) -> bool:
+    """Whether a kept run keeps the metrics.csv column `name` (`KEPT_METRICS_COLUMNS`)."""
+    return name in KEPT_METRICS_COLUMNS or name.startswith(KEPT_METRICS_PREFIXES)
+
+
+def thin_metrics(text: str) -> str:
+    """metrics.csv's text with only the kept columns (`kept_metrics_column`): every row, each kept cell's text as
+    it was logged (no number is re-formatted); thinning a thinned text changes nothing."""
+    lines = text.splitlines()
+    if not lines:
+        return text
+    header = lines[0].split(",")
+    keep = [i for i, name in enumerate(header) if kept_metrics_column(name)]
+    if len(keep) == len(header):
+        return text
+    rows = []
+    for line in lines:
+        cells = line.split(",")
+        rows.append(",".join(cells[i] for i in keep if i < len(cells)) if line else line)
+    return "\n".join(rows) + "\n"
 
 
 def compress_metrics(source: Path, target: Path) -> Path:
-    """`source` (a metrics.csv) gzip-compressed into `target`, atomically; byte-stable (no name or time in the
-    gzip header)."""
+    """`source` (a metrics.csv, or a kept run's metrics.csv.gz) thinned to the kept columns (`thin_metrics`) and
+    gzip-compressed into `target`, atomically; byte-stable (no name or time in the gzip header), so a kept
+    run's file kept again is written as it was."""
     import gzip
     import io
 
     from decentral.io import atomic_path
 
+    source = Path(source)
+    raw = gzip.decompress(source.read_bytes()) if source.suffix == ".gz" else source.read_bytes()
+    text = thin_metrics(raw.decode("utf-8"))
     buffer = io.BytesIO()
     with gzip.GzipFile(filename="", mode="wb", fileobj=buffer, compresslevel=9, mtime=0) as packed:
-        packed.write(Path(source).read_bytes())
+        packed.write(text.encode("utf-8"))
     with atomic_path(target) as tmp:
         tmp.write_bytes(buffer.getvalue())
     return Path(target)
 
 
+def _same(a, b) -> bool:
+    """Equal loaded checkpoints: the same keys, types and values, tensors equal in dtype, shape and every value."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, torch.Tensor):
+        return a.dtype == b.dtype and a.shape == b.shape and torch.equal(a, b)
+    if isinstance(a, dict):  # and a state dict's `_metadata`
+        return (list(a) == list(b) and all(_same(a[k], b[k]) for k in a)
+                and (type(a) is dict or _same(dict(vars(a)), dict(vars(b)))))
+    if isinstance(a, (list, tuple)):
+        return len(a) == len(b) and all(map(_same, a, b))
+    if isinstance(a, float) and a != a:
+        return b != b
+    try:
+        import numpy as np
+
+        if isinstance(a, np.ndarray):
+            return a.dtype == b.dtype and np.array_equal(a, b, equal_nan=a.dtype.kind == "f")
+    except ImportError:  # pragma: no cover - numpy comes with torch
+        pass
+    return bool(a == b)
+
+
+def _one_storage_per_dtype(payload: dict) -> dict:
+    """`payload` with its actor's tensors (`algorithm.actor_state_dict`) as views into one storage per dtype, in
+    their order: torch.save writes one zip record per storage, and a controller's ~45 small tensors as ~45
+    records cost ~5 KB of zip headers. Values, dtypes and shapes are unchanged (`load_state_dict` copies them
+    in); a payload already in this form comes out the same."""
+    algorithm = payload.get("algorithm")
+    actor = algorithm.get("actor_state_dict") if isinstance(algorithm, dict) else None
+    if not isinstance(actor, dict) or not all(isinstance(t, torch.Tensor) for t in actor.values()):
+        return payload
+    views: dict[str, torch.Tensor] = {}
+    for dtype in dict.fromkeys(t.dtype for t in actor.values()):
+        keys = [k for k, t in actor.items() if t.dtype == dtype]
+        flat = torch.cat([actor[k].detach().reshape(-1) for k in keys])
+        offset = 0
+        for k in keys:
+            size = actor[k].numel()
+            views[k] = flat[offset:offset + size].view(actor[k].shape)
+            offset += size
+    import copy
+
+    merged = copy.copy(actor)  # the same mapping type, and its attributes (a state dict's `_metadata`)
+    for k in actor:
+        merged[k] = views[k]
+    return {**payload, "algorithm": {**algorithm, "actor_state_dict": merged}}
+
+
 def compact_checkpoint(path: Path) -> Path:
-    """Rewrite the checkpoint at `path` with its zip records deflated (torch.save stores them uncompressed; a
-    stripped checkpoint shrinks to ~45%); `torch.load` reads either, record names and contents are unchanged (each
-    record's CRC is checked against the original before the file is replaced). Byte-stable: the same checkpoint
-    compacts to the same bytes, and compacting a compacted one changes nothing."""
+    """Rewrite the checkpoint at `path` smaller, with the same contents: re-serialised with pickle protocol
+    `PICKLE_PROTOCOL` (torch.save's default 2 spells out the controller spec's small tuples at length), the actor's
+    tensors in one storage per dtype (`_one_storage_per_dtype`) and every zip record deflated (torch.save stores
+    them uncompressed): a stripped checkpoint shrinks to ~30%. `torch.load`
+    reads it back equal (every key and value, every tensor's dtype, shape and values: checked before the file is
+    replaced). Byte-stable: the same checkpoint compacts to the same bytes, and compacting a compacted one
+    changes nothing."""
     import io
     import zipfile
 
     from decentral.io import atomic_path
 
     path = Path(path)
-    source = zipfile.ZipFile(path)
+    original = torch.load(path, map_location="cpu", weights_only=False)
+    pickled = io.BytesIO()
+    torch.save(_one_storage_per_dtype(original), pickled, pickle_protocol=PICKLE_PROTOCOL)  # records: archive/...
+    source = zipfile.ZipFile(io.BytesIO(pickled.getvalue()))
     buffer = io.BytesIO()
     with source, zipfile.ZipFile(buffer, "w") as packed:
         for record in source.infolist():
@@ -133,35 +234,52 @@ def compact_checkpoint(path: Path) -> Path:
             entry.compress_type = zipfile.ZIP_DEFLATED
             entry.external_attr = 0o644 << 16
             packed.writestr(entry, source.read(record), compresslevel=9)
-        originals = {r.filename: r.CRC for r in source.infolist()}
     with zipfile.ZipFile(io.BytesIO(buffer.getvalue())) as check:
-        if check.testzip() is not None or {r.filename: r.CRC for r in check.infolist()} != originals:
-            raise RuntimeError(f"compacting {path} changed a record")  # a bug, never a user error
-    with atomic_path(path) as tmp:
-        tmp.write_bytes(buffer.getvalue())
+        readable = check.testzip() is None
+    if not readable or not _same(torch.load(io.BytesIO(buffer.getvalue()), map_location="cpu",
+                                            weights_only=False), original):
+        raise RuntimeError(f"compacting {path} changed its contents")  # a bug, never a user error
+    if buffer.getvalue() != path.read_bytes():
+        with atomic_path(path) as tmp:
+            tmp.write_bytes(buffer.getvalue())
     return path
 
 
 def compact_run_folder(folder: Path) -> dict[str, tuple[int, int]]:
-    """A kept run folder written before `strip_run_folder` compressed (plain `metrics.csv`, stored checkpoints),
-    brought to today's form in place: `metrics.csv` -> `metrics.csv.gz` (its rows read back equal before the plain
-    file is removed) and every `checkpoints/*.pt` compacted. {file: (bytes before, bytes after)}."""
+    """A kept run folder written before `strip_run_folder` took today's form (a plain `metrics.csv`, or every
+    column of it compressed; checkpoints stored, or deflated with torch.save's pickle protocol), brought to that
+    form in place: its training curve -> a thinned `metrics.csv.gz` (`compress_metrics`; the kept columns read back
+    equal, every row, before the old file is removed) and every `checkpoints/*.pt` compacted
+    (`compact_checkpoint`). {file: (bytes before, bytes after)} of the files that changed."""
     import pandas as pd
+
+    from decentral.evaluation.training_evaluations import metrics_file
 
     folder = Path(folder)
     sizes: dict[str, tuple[int, int]] = {}
-    plain = folder / "metrics.csv"
-    if plain.is_file():
-        packed = compress_metrics(plain, folder / KEPT_METRICS)
-        if not pd.read_csv(packed).equals(pd.read_csv(plain)):
-            packed.unlink()
-            raise RuntimeError(f"{packed} does not read back as {plain}")  # a bug, never a user error
-        sizes["metrics.csv"] = (plain.stat().st_size, packed.stat().st_size)
-        plain.unlink()
+    source = metrics_file(folder)
+    if source is not None:
+        before = source.stat().st_size
+        staged = folder / f".{KEPT_METRICS}.thin"
+        compress_metrics(source, staged)
+        old, new = pd.read_csv(source), pd.read_csv(staged, compression="gzip")
+        if list(new.columns) != [c for c in old.columns if kept_metrics_column(c)] or not new.equals(
+                old[list(new.columns)]):
+            staged.unlink()
+            raise RuntimeError(f"{staged} does not read back as {source}'s kept columns")  # a bug, never a user error
+        kept = folder / KEPT_METRICS
+        if source == kept and staged.read_bytes() == kept.read_bytes():  # in today's form already
+            staged.unlink()
+        else:
+            staged.replace(kept)
+            if source != kept:
+                source.unlink()
+            sizes[source.name] = (before, kept.stat().st_size)
     for checkpoint in sorted((folder / "checkpoints").glob("*.pt")):
-        before = checkpoint.stat().st_size
+        before = checkpoint.read_bytes()
         compact_checkpoint(checkpoint)
-        sizes[f"checkpoints/{checkpoint.name}"] = (before, checkpoint.stat().st_size)
+        if checkpoint.read_bytes() != before:
+            sizes[f"checkpoints/{checkpoint.name}"] = (len(before), checkpoint.stat().st_size)
     return sizes
 
 

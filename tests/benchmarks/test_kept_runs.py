@@ -16,7 +16,8 @@ from benchmark_scripts import benchmark_script
 from decentral.assembly.checkpoint import save_checkpoint
 from decentral.errors import UserError
 from decentral.evaluation.training_evaluations import metrics_file, read_metrics
-from decentral.pretrained import compact_checkpoint, compact_run_folder, strip_run_folder
+from decentral.pretrained import (KEPT_METRICS, compact_checkpoint, compact_run_folder, kept_metrics_column,
+                                  strip_run_folder, thin_metrics)
 
 METRICS = "iteration,env_steps,mean_return,eval_return\n" + "".join(
     f"{i},{2048 * (i + 1)},{i * 1.5:.4f},{'' if i % 2 else i}\n" for i in range(200))
@@ -72,7 +73,7 @@ def test_a_folder_kept_before_is_converted_in_place_and_reads_the_same(tmp_path,
                        payload["algorithm"]["critic_state_dict"]["c"])
     script = benchmark_script("results/compact_kept_runs")
     assert script.main([str(tmp_path / "results")]) == 0  # nothing left to do
-    assert "0 kept run folders" in capsys.readouterr().out
+    assert "1 kept run folders, 0 converted" in capsys.readouterr().out
 
 
 def test_a_metrics_file_without_rows_or_readable_text_is_a_one_line_error(tmp_path):
@@ -88,3 +89,63 @@ def test_a_metrics_file_without_rows_or_readable_text_is_a_one_line_error(tmp_pa
     (tmp_path / "metrics.csv.gz").unlink()
     with pytest.raises(UserError, match="has no metrics.csv or metrics.csv.gz"):
         read_metrics(tmp_path)
+
+
+def test_a_kept_curve_keeps_only_the_read_columns_every_row_and_each_cell_as_logged(tmp_path):
+    text = ("iteration,env_steps,steps_per_s,mean_return,loss.entropy,shaped_return.hip_0,loss.value,eval_return,"
+            "eval_gait.alternating,teacher_weight\n" + "".join(
+                f"{i},{2048 * (i + 1)},2359.25,{i * 0.1234567:.6g},1.08818,-42.4549,62.4513,"
+                f"{'' if i % 50 else 21.6506},{'' if i % 50 else 0.0},0.99{i}\n" for i in range(120)))
+    thinned = thin_metrics(text)
+    assert thinned.splitlines()[0] == ("iteration,env_steps,mean_return,shaped_return.hip_0,loss.value,eval_return,"
+                                       "eval_gait.alternating,teacher_weight")
+    assert len(thinned.splitlines()) == 121 and thinned.splitlines()[51] == "50,104448,6.17284,-42.4549,62.4513," \
+        "21.6506,0.0,0.9950"
+    assert thin_metrics(thinned) == thinned
+    run = _run(tmp_path / "run")
+    (run / "metrics.csv").write_text(text)
+    kept = strip_run_folder(run, tmp_path / "kept")
+    assert gzip.decompress((kept / KEPT_METRICS).read_bytes()).decode() == thinned
+    # An old kept run with every column compressed is thinned in place, and then left alone.
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / "checkpoints").mkdir()
+    (old / KEPT_METRICS).write_bytes(gzip.compress(text.encode()))
+    assert set(compact_run_folder(old)) == {KEPT_METRICS}
+    assert gzip.decompress((old / KEPT_METRICS).read_bytes()).decode() == thinned
+    assert compact_run_folder(old) == {}
+
+
+def test_a_compacted_checkpoint_holds_the_actor_in_one_storage_per_dtype_and_loads_equal(tmp_path):
+    torch.manual_seed(0)
+    module = torch.nn.Sequential(torch.nn.Linear(12, 8), torch.nn.Linear(8, 4), torch.nn.BatchNorm1d(4))
+    state = module.state_dict()  # float tensors and BatchNorm's int64 count
+    path = tmp_path / "model_3.pt"
+    save_checkpoint(path, {"iteration": 3, "controller_spec": {"edges": [(i, i + 1, 0.5) for i in range(500)]},
+                           "algorithm": {"actor_state_dict": state}})
+    size = path.stat().st_size
+    compact_checkpoint(path)
+    assert path.stat().st_size < size / 2
+    with zipfile.ZipFile(path) as archive:
+        storages = [r.filename for r in archive.infolist() if "/data/" in r.filename]
+    assert len(storages) == 2  # float32 and int64
+    loaded = torch.load(path, weights_only=False)["algorithm"]["actor_state_dict"]
+    assert list(loaded) == list(state) and all(torch.equal(loaded[k], state[k]) for k in state)
+    assert all(loaded[k].dtype == state[k].dtype and loaded[k].shape == state[k].shape for k in state)
+    assert loaded._metadata == state._metadata
+    copy = torch.nn.Sequential(torch.nn.Linear(12, 8), torch.nn.Linear(8, 4), torch.nn.BatchNorm1d(4))
+    copy.load_state_dict(loaded)
+    assert all(torch.equal(a, b) for a, b in zip(copy.state_dict().values(), state.values()))
+    before = path.read_bytes()
+    compact_checkpoint(path)
+    assert path.read_bytes() == before
+
+
+def test_the_kept_runs_under_benchmarks_results_are_thinned():
+    results = Path(__file__).resolve().parents[2] / "benchmarks" / "results"
+    curves = sorted(p for p in results.rglob(KEPT_METRICS) if (p.parent / "checkpoints").is_dir())
+    assert len(curves) > 100
+    for curve in curves:
+        with gzip.open(curve, "rt") as file:
+            header = file.readline().strip().split(",")
+        assert all(map(kept_metrics_column, header)), (curve, [c for c in header if not kept_metrics_column(c)])

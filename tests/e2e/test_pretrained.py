@@ -47,13 +47,31 @@ def test_a_stripped_run_folder_keeps_what_re_makes_its_tables(tiny_run, tmp_path
     assert sorted(p.name for p in (kept / "checkpoints").iterdir()) == ["best.json", "best.pt", "model_2.pt"]
     import gzip
 
-    assert gzip.decompress((kept / "metrics.csv.gz").read_bytes()) == (tiny_run / "metrics.csv").read_bytes()
+    import pandas as pd
+
+    from decentral.pretrained import kept_metrics_column, thin_metrics
+
+    # The curve thinned to the columns its readers use (every row, each cell as logged): the losses per agent, the
+    # timings, the std are gone; the tables' and training.png's columns are there.
+    full = pd.read_csv(tiny_run / "metrics.csv")
+    thinned = pd.read_csv(kept / "metrics.csv.gz")
+    assert gzip.decompress((kept / "metrics.csv.gz").read_bytes()).decode() == thin_metrics(
+        (tiny_run / "metrics.csv").read_text())
+    assert list(thinned.columns) == [c for c in full.columns if kept_metrics_column(c)]
+    assert {"steps_per_s", "loss.entropy", "action_std"} <= set(full.columns) - set(thinned.columns)
+    assert {"iteration", "env_steps", "mean_return", "phase", "loss.value", "eval_return"} <= set(thinned.columns)
+    assert thinned.equals(full[thinned.columns])
     best = load_trained_policy(kept, "best")
     assert best.iteration == json.loads((kept / "checkpoints" / "best.json").read_text())["iteration"]
     assert load_trained_policy(kept, "latest").iteration == 2
     import torch
 
-    assert set(torch.load(kept / "checkpoints" / "model_2.pt", weights_only=False)["algorithm"]) == {"actor_state_dict"}
+    stripped = torch.load(kept / "checkpoints" / "model_2.pt", weights_only=False)
+    assert set(stripped["algorithm"]) == {"actor_state_dict"}
+    trained = torch.load(tiny_run / "checkpoints" / "model_2.pt", weights_only=False)["algorithm"]["actor_state_dict"]
+    actor = stripped["algorithm"]["actor_state_dict"]
+    assert list(actor) == list(trained) and all(torch.equal(actor[k], trained[k]) for k in trained)
+    assert actor._metadata == trained._metadata  # load_state_dict reads it
     # Kept again (a study re-made over its runs): the same bytes, so a re-made study changes no kept checkpoint.
     again = strip_run_folder(tiny_run, tmp_path / "again" / "seed_0")
     for name in ("best.pt", "model_2.pt"):
