@@ -12,8 +12,14 @@ a Markdown table (the first setting is the reference unless `--reference` names 
 `fresh_best.alternating`: the runs whose `best.pt` alternates against those whose does not); the groups then mix
 settings and seeds, so their difference is an observation across runs, not a controlled comparison.
 
+`--figures COL[,COL...]` tables only those figures (columns of `FIGURES`, e.g. `fresh_best.mean_return`; the
+training mean at the end is `final_training_mean`): only their columns are read and checked, so a column the table
+does not use may be empty (a `return_at_2000000` of runs that ended before 2M steps). Without it every figure the
+table has is used.
+
 Every figure cell the table uses must be a number: an empty, text or non-finite cell is a one-line error naming the
-file, line and column (dropping it would list a seed the statistics did not use). `--out` may replace the input
+file, line and column (dropping it would list a seed the statistics did not use; `--figures` leaves the column
+out instead). `--out` may replace the input
 file only by being another path: it is refused when it is the input itself, a folder or a file this script did not
 write; the table is written atomically.
 """
@@ -50,12 +56,39 @@ FIGURES = (("fresh_best.mean_return", "best.pt, standard evaluation", 1),
            ("fresh_best.hip_cross_hz", "hips pass each other (per s), best.pt", 2))
 
 
-def read_runs(path: Path) -> pd.DataFrame:
+FIGURE_COLUMNS = tuple(column for column, _, _ in FIGURES)
+#: The figure made from the table's last `return_at_<steps>` column rather than read from a column of its own.
+TRAINING_MEAN = "final_training_mean"
+
+
+def parse_figures(text: str) -> tuple[str, ...]:
+    """`--figures COL[,COL...]`: names of `FIGURES`, each once."""
+    names = tuple(name.strip() for name in text.split(","))
+    unknown = [name for name in names if name not in FIGURE_COLUMNS]
+    if unknown or not all(names):
+        raise UserError(f"--figures {text!r}: {'an empty name' if not all(names) else repr(unknown[0])} is not a "
+                        f"figure of this table; the figures: {', '.join(FIGURE_COLUMNS)}")
+    if len(set(names)) != len(names):
+        raise UserError(f"--figures {text!r} names a figure twice")
+    return names
+
+
+def read_runs(path: Path, figures: tuple[str, ...] | None = None) -> pd.DataFrame:
     """The per-run table, every figure cell a finite number (`decentral.evaluation.study_runs`: a one-line error
-    names the file, line and column of one that is not), with `final_training_mean` added."""
-    table = read_study_runs(path, (FIGURES[0][0],), tuple(column for column, _, _ in FIGURES[1:]))
+    names the file, line and column of one that is not), with `final_training_mean` added. `figures` (of
+    `FIGURE_COLUMNS`): only those are read, each required; None: the first figure required, every other one the
+    table has."""
+    if figures is None:
+        required, optional = (FIGURE_COLUMNS[0],), tuple(c for c in FIGURE_COLUMNS[1:] if c != TRAINING_MEAN)
+    else:
+        required, optional = tuple(c for c in figures if c != TRAINING_MEAN), ()
+    table = read_study_runs(path, required, optional)
+    if figures is not None and TRAINING_MEAN not in figures:
+        return table
     # The training mean at the end is the last `return_at_<steps>` column (learning.py's --at).
     at = sorted((c for c in table.columns if c.startswith("return_at_")), key=lambda c: int(c.split("_")[-1]))
+    if not at and figures is not None:
+        raise UserError(f"{path} has no return_at_<steps> column for {TRAINING_MEAN} (benchmarks/learning.py --at)")
     if at:
         table["final_training_mean"] = finite_column(table, at[-1], path, " (the training mean at the end, the last "
                                                                        "--at of benchmarks/learning.py)")
@@ -94,9 +127,11 @@ def group_runs(table: pd.DataFrame, column: str) -> pd.DataFrame:
     return grouped
 
 
-def comparison_table(table: pd.DataFrame, reference: str | None = None, by_seed: bool = True) -> str:
+def comparison_table(table: pd.DataFrame, reference: str | None = None, by_seed: bool = True,
+                     figures: tuple[str, ...] | None = None) -> str:
     """`by_seed`: each setting's runs are its seeds (the study's table); otherwise a group's runs are listed by
-    count (`--group-by`: a group mixes settings, so its seeds repeat)."""
+    count (`--group-by`: a group mixes settings, so its seeds repeat). `figures`: only those rows (None: every
+    figure the table has), in `FIGURES`' order."""
     settings = list(dict.fromkeys(table["setting"]))
     reference = reference or settings[0]
     if reference not in settings:
@@ -114,7 +149,7 @@ def comparison_table(table: pd.DataFrame, reference: str | None = None, by_seed:
              "| p (permutation) |",
              "|---|---|---|---|---|---|---|"]
     for column, label, decimals in FIGURES:
-        if column not in table.columns:
+        if column not in table.columns or (figures is not None and column not in figures):
             continue
         base = by_setting[reference][column].to_numpy(np.float64)
         for setting in settings:
@@ -141,13 +176,16 @@ def _main(argv: list[str]) -> int:
     parser.add_argument("--reference", help="the setting the others are compared with (default: the first; with "
                         "--group-by, `<column> = <value>`)")
     parser.add_argument("--group-by", metavar="COLUMN", help="compare groups of runs by this column, not by setting")
+    parser.add_argument("--figures", metavar="COL[,COL...]", type=parse_figures,
+                        help=f"table only these figures (of {', '.join(FIGURE_COLUMNS)}); only their columns are "
+                             "read and checked (default: every figure the table has)")
     args = parser.parse_args(argv)
     # Before anything is read: --out is not the input, not a folder, not a file of another kind.
     check_output_file(args.out, "--out", is_own=_is_own_table, inputs=(args.runs,))
-    table = read_runs(args.runs)
+    table = read_runs(args.runs, args.figures)
     if args.group_by:
         table = group_runs(table, args.group_by)
-    text = comparison_table(table, args.reference, by_seed=not args.group_by)
+    text = comparison_table(table, args.reference, by_seed=not args.group_by, figures=args.figures)
     atomic_write_text(args.out, text)
     print(text, end="")
     return 0

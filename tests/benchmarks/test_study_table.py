@@ -152,3 +152,29 @@ def test_a_large_table_draws_its_permutations_seeded_in_bounded_memory(tmp_path)
     assert out.read_text() == first  # seeded: the same p again
     # ~5 GB before the resamples were batched; the whole test process stays far below that.
     assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss < 2_000_000  # KB
+
+
+def test_figures_reads_only_the_named_columns_so_an_unused_empty_one_is_no_error(tmp_path, capsys):
+    runs = pd.read_csv(_runs(tmp_path))
+    runs["fresh_best.fall_rate"] = [0.1] * 10
+    runs["return_at_2000000"] = [20.0] * 8 + [None, None]  # two runs ended before 2M steps
+    runs.to_csv(tmp_path / "short.csv", index=False)
+    module = benchmark_script("study_table")
+    out = tmp_path / "table.md"
+    # Every figure (the default): the training mean at the end is the empty return_at_2000000, refused.
+    assert module.main([str(tmp_path / "short.csv"), "--out", str(out)]) == 2
+    assert "line 10 (setting 'none', seed 3), column return_at_2000000" in capsys.readouterr().err
+    assert module.main([str(tmp_path / "short.csv"), "--out", str(out),
+                        "--figures", "fresh_best.mean_return,fresh_best.fall_rate"]) == 0
+    text = out.read_text()
+    assert "| best.pt, standard evaluation |" in text and "| falls per episode, best.pt |" in text
+    assert "training mean" not in text and "generator seeded 0" in text.splitlines()[0]
+    # A named figure is still checked, and a name outside the table's figures is refused.
+    runs.loc[3, "fresh_best.fall_rate"] = float("inf")
+    runs.to_csv(tmp_path / "short.csv", index=False)
+    assert module.main([str(tmp_path / "short.csv"), "--out", str(out), "--figures", "fresh_best.fall_rate"]) == 2
+    err = capsys.readouterr().err
+    assert "line 5 (setting 'full', seed 3), column fresh_best.fall_rate" in err and "not a finite number" in err
+    assert module.main([str(tmp_path / "short.csv"), "--out", str(out), "--figures", "return_at_500000"]) == 2
+    err = capsys.readouterr().err
+    assert "'return_at_500000' is not a figure of this table" in err and len(err.strip().splitlines()) == 1
