@@ -27,9 +27,13 @@ import numpy as np
 from . import gait_terms
 from . import rewards as R
 from .body import Body, BodyRanges, make_walker, resolve_body_ranges, seen
+from .lidar import TerrainLidar
 from .parallel import DEFAULT_MAX_CYCLES, resolve_reference
 from .reference import ReferenceGait
 from .spec import AGENTS, GYM_OBS_DIM, HULL_VX, JOINT_ANGLE, JOINT_SPEED, JointWalkerSpec
+
+
+LIDAR_START = GYM_OBS_DIM - 10  # gym's observation ends with the ten lidar fractions
 
 
 class WalkerBatch:
@@ -46,8 +50,12 @@ class WalkerBatch:
         self.max_cycles = int(max_cycles)
         self.perturbed = body is not None and not body.is_native
         # Without ray casts (an evaluation whose actors read no lidar: the critic, which does, is not run) the
-        # walkers report NaN lidar, in the clean observations and in what the networks see.
-        self.envs = [make_walker(body or BodyRanges(), hardcore=hardcore, lidar_rays=lidar_rays) for _ in range(n)]
+        # walkers report NaN lidar, in the clean observations and in what the networks see. On the ordinary terrain
+        # of native bodies the rays are cast for the whole batch at once instead (`TerrainLidar`: bitwise Box2D's
+        # fractions, at a tenth of the cost): the walkers skip theirs and the batch fills the lidar in.
+        self.lidar = TerrainLidar(n) if lidar_rays and not hardcore and not self.perturbed else None
+        walker_rays = lidar_rays and self.lidar is None
+        self.envs = [make_walker(body or BodyRanges(), hardcore=hardcore, lidar_rays=walker_rays) for _ in range(n)]
         self.steps = np.zeros(n, dtype=np.int64)
         self.returns = np.zeros(n, dtype=np.float64)
         self._last = np.zeros((n, GYM_OBS_DIM), dtype=np.float32)  # each walker's current observation, for
@@ -65,6 +73,8 @@ class WalkerBatch:
             obs[j] = env.reset(seed=seed)[0] if body is None else env.reset(seed=seed, body=body)[0]
             if self.perturbed:
                 shown[j] = seen(env, obs[j])
+        if self.lidar is not None:
+            self._cast_rays(obs, np.arange(self.n), reset=True)
         self.steps[:] = 0
         self.returns[:] = 0.0
         self._last, self._last_seen = obs, shown
@@ -108,6 +118,8 @@ class WalkerBatch:
             fell[j] = env.game_over or x < 0
             if self.perturbed:
                 stepped_seen[j] = seen(env, obs)
+        if self.lidar is not None:
+            self._cast_rays(stepped, np.arange(n) if active is None else np.flatnonzero(active))
         self.steps += 1 if active is None else np.asarray(active, dtype=np.int64)
         self.returns += native
         stepped_steps = self.steps.copy()
@@ -132,6 +144,8 @@ class WalkerBatch:
                 next_obs[j] = self.envs[j].reset()[0]
                 if self.perturbed:
                     next_seen[j] = seen(self.envs[j], next_obs[j])
+            if self.lidar is not None:
+                self._cast_rays(next_obs, finished, reset=True)
             self.steps[finished] = 0
             self.returns[finished] = 0.0
         self._last, self._last_seen = next_obs, next_seen
@@ -151,6 +165,17 @@ class WalkerBatch:
             fell,
             episode_body,
         )
+
+    def _cast_rays(self, obs: np.ndarray, walkers: np.ndarray, reset: bool = False) -> None:
+        """Fill the lidar entries of `obs` rows `walkers` from their hulls' positions (`TerrainLidar`); after a reset
+        their new terrains are loaded first."""
+        if walkers.size == 0:
+            return
+        if reset:
+            for j in walkers:
+                self.lidar.load(int(j), self.envs[j])
+        position = np.array([tuple(self.envs[j].hull.position) for j in walkers], dtype=np.float32)
+        obs[walkers, LIDAR_START:] = self.lidar.fractions(position, walkers)
 
     def close(self) -> None:
         for env in self.envs:
