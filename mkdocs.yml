@@ -106,5 +106,6 @@ nav:
           - decentral.runners: reference/api/runners.md
           - decentral.evaluation: reference/api/evaluation.md
           - decentral.ablation: reference/api/ablation.md
+          - decentral.statistics: reference/api/statistics.md
           - decentral.config: reference/api/config.md
           - envs.joint_walker: reference/api/joint_walker.md
