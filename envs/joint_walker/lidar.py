@@ -32,12 +32,13 @@ from gymnasium.envs.box2d.bipedal_walker import LIDAR_RANGE, TERRAIN_LENGTH, TER
 RAY_DX = np.array([math.sin(1.5 * i / 10.0) * LIDAR_RANGE for i in range(10)])
 RAY_DY = np.array([math.cos(1.5 * i / 10.0) * LIDAR_RANGE for i in range(10)])
 EDGES = TERRAIN_LENGTH - 1
-#: Edges looked at per walker: from one edge behind the hull's to past the farthest ray's reach (dx <= 5.2, i.e.
+#: Edges looked at per walker: from two edges behind the hull's to past the farthest ray's reach (dx <= 5.2, i.e.
 #: 11.2 edges), with a margin of two edges for rounding at the window's ends.
 WINDOW = int(math.ceil(RAY_DX.max() / TERRAIN_STEP)) + 4
 
 _F = np.float32
 _ZERO, _ONE = _F(0.0), _F(1.0)
+_OFFSETS = np.arange(WINDOW)
 
 
 class TerrainLidar:
@@ -45,10 +46,9 @@ class TerrainLidar:
     then `fractions` of the hulls' positions after every physics step."""
 
     def __init__(self, n: int) -> None:
-        self.v1 = np.zeros((n, EDGES, 2), dtype=_F)
-        self.e = np.zeros((n, EDGES, 2), dtype=_F)
-        self.normal = np.zeros((n, EDGES, 2), dtype=_F)
-        self.ee = np.ones((n, EDGES), dtype=_F)
+        # Per walker and edge, one row: v1.x, v1.y, e.x, e.y, n.x, n.y, dot(e, e) (one gather per step, not seven).
+        self.edges = np.zeros((n, EDGES, 7), dtype=_F)
+        self.edges[..., 6] = 1.0
 
     def load(self, j: int, walker) -> None:
         """Walker `j`'s terrain edges, as gymnasium built them (`terrain_x`, `terrain_y` as float32 vertices)."""
@@ -56,14 +56,11 @@ class TerrainLidar:
         y = np.asarray(walker.terrain_y, dtype=_F)
         if x.shape != (TERRAIN_LENGTH,) or y.shape != (TERRAIN_LENGTH,):
             raise ValueError(f"walker {j}'s terrain has {x.shape[0]} points, expected {TERRAIN_LENGTH}")
-        v1 = np.stack([x[:-1], y[:-1]], axis=-1)
-        e = np.stack([x[1:], y[1:]], axis=-1) - v1
-        nx, ny = e[:, 1], -e[:, 0]
+        ex, ey = x[1:] - x[:-1], y[1:] - y[:-1]
+        nx, ny = ey, -ex
         length = np.sqrt(nx * nx + ny * ny)  # b2Vec2::Normalize: edges are ~0.47 long, far above b2_epsilon
         inv = _ONE / length
-        self.v1[j], self.e[j] = v1, e
-        self.normal[j] = np.stack([nx * inv, ny * inv], axis=-1)
-        self.ee[j] = e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1]
+        self.edges[j] = np.stack([x[:-1], y[:-1], ex, ey, nx * inv, ny * inv, ex * ex + ey * ey], axis=-1)
 
     def fractions(self, position: np.ndarray, walkers: np.ndarray | None = None) -> np.ndarray:
         """(m, 10) float32 fractions for hull positions `position` (m, 2) float32 of walkers `walkers` (m,)
@@ -71,27 +68,21 @@ class TerrainLidar:
         position = np.asarray(position, dtype=_F)
         m = position.shape[0]
         walkers = np.arange(m) if walkers is None else np.asarray(walkers)
-        x0, y0 = position[:, 0], position[:, 1]
-        p2x = (x0.astype(np.float64)[:, None] + RAY_DX).astype(_F)  # (m, 10): Python's double sum, then b2Vec2
-        p2y = (y0.astype(np.float64)[:, None] - RAY_DY).astype(_F)
-        dx, dy = p2x - x0[:, None], p2y - y0[:, None]
-        start = np.clip(np.floor(x0.astype(np.float64) / TERRAIN_STEP).astype(np.int64) - 1, 0, EDGES - WINDOW)
-        edges = start[:, None] + np.arange(WINDOW)  # (m, W)
-        rows = walkers[:, None]
-        v1, e, normal, ee = self.v1[rows, edges], self.e[rows, edges], self.normal[rows, edges], self.ee[rows, edges]
-        nx, ny = normal[..., 0][:, None, :], normal[..., 1][:, None, :]  # (m, 1, W)
-        v1x, v1y = v1[..., 0][:, None, :], v1[..., 1][:, None, :]
-        numerator = nx * (v1x - x0[:, None, None]) + ny * (v1y - y0[:, None, None])  # (m, 1, W)
-        ddx, ddy = dx[:, :, None], dy[:, :, None]  # (m, 10, 1)
+        x0, y0 = position[:, 0:1], position[:, 1:2]  # (m, 1)
+        p2x = (x0.astype(np.float64) + RAY_DX).astype(_F)  # (m, 10): Python's double sum, then b2Vec2's float
+        p2y = (y0.astype(np.float64) - RAY_DY).astype(_F)
+        ddx, ddy = (p2x - x0)[:, :, None], (p2y - y0)[:, :, None]  # (m, 10, 1)
+        start = np.minimum(np.maximum((x0[:, 0] / _F(TERRAIN_STEP)).astype(np.int64) - 2, 0), EDGES - WINDOW)
+        g = self.edges[walkers[:, None], start[:, None] + _OFFSETS][:, None]  # (m, 1, W, 7)
+        v1x, v1y, ex, ey, nx, ny, ee = (g[..., i] for i in range(7))
+        x0, y0 = x0[:, :, None], y0[:, :, None]  # (m, 1, 1)
+        numerator = nx * (v1x - x0) + ny * (v1y - y0)  # (m, 1, W)
         denominator = nx * ddx + ny * ddy  # (m, 10, W)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = numerator / denominator
-            hit = (denominator != _ZERO) & (t >= _ZERO) & (t <= _ONE)
-            qx = x0[:, None, None] + t * ddx
-            qy = y0[:, None, None] + t * ddy
-            s = ((qx - v1x) * e[..., 0][:, None, :] + (qy - v1y) * e[..., 1][:, None, :]) / ee[:, None, :]
+        usable = denominator != _ZERO
+        t = np.divide(numerator, denominator, out=np.full(denominator.shape, -_ONE, dtype=_F), where=usable)
+        hit = (t >= _ZERO) & (t <= _ONE)
+        s = ((x0 + t * ddx - v1x) * ex + (y0 + t * ddy - v1y) * ey) / ee
         hit &= (s >= _ZERO) & (s <= _ONE)
         return np.where(hit, t, _ONE).min(axis=-1)
-
 
 __all__ = ["EDGES", "RAY_DX", "RAY_DY", "TerrainLidar", "WINDOW"]

@@ -102,6 +102,7 @@ class WalkerBatch:
         native = np.empty(n, dtype=np.float64)
         terminated = np.empty(n, dtype=bool)
         hull_x = np.empty(n, dtype=np.float64)
+        hull_y = np.empty(n, dtype=np.float64)  # for the batched lidar
         fell = np.empty(n, dtype=bool)
         for j, env in enumerate(self.envs):
             if active is not None and not active[j]:
@@ -113,13 +114,16 @@ class WalkerBatch:
             stepped[j] = obs
             native[j] = reward
             terminated[j] = term
-            x = env.hull.position.x
+            position = env.hull.position
+            x = position.x
             hull_x[j] = x
+            hull_y[j] = position.y
             fell[j] = env.game_over or x < 0
             if self.perturbed:
                 stepped_seen[j] = seen(env, obs)
         if self.lidar is not None:
-            self._cast_rays(stepped, np.arange(n) if active is None else np.flatnonzero(active))
+            stepping = np.arange(n) if active is None else np.flatnonzero(active)
+            self._cast_rays(stepped, stepping, np.stack([hull_x[stepping], hull_y[stepping]], axis=-1))
         self.steps += 1 if active is None else np.asarray(active, dtype=np.int64)
         self.returns += native
         stepped_steps = self.steps.copy()
@@ -166,16 +170,18 @@ class WalkerBatch:
             episode_body,
         )
 
-    def _cast_rays(self, obs: np.ndarray, walkers: np.ndarray, reset: bool = False) -> None:
-        """Fill the lidar entries of `obs` rows `walkers` from their hulls' positions (`TerrainLidar`); after a reset
-        their new terrains are loaded first."""
+    def _cast_rays(self, obs: np.ndarray, walkers: np.ndarray, position: np.ndarray | None = None,
+                   reset: bool = False) -> None:
+        """Fill the lidar entries of `obs` rows `walkers` from their hulls' positions (`position`, else read from the
+        walkers) with `TerrainLidar`; after a reset their new terrains are loaded first."""
         if walkers.size == 0:
             return
         if reset:
             for j in walkers:
                 self.lidar.load(int(j), self.envs[j])
-        position = np.array([tuple(self.envs[j].hull.position) for j in walkers], dtype=np.float32)
-        obs[walkers, LIDAR_START:] = self.lidar.fractions(position, walkers)
+        if position is None:
+            position = [tuple(self.envs[j].hull.position) for j in walkers]
+        obs[walkers, LIDAR_START:] = self.lidar.fractions(np.asarray(position, dtype=np.float32), walkers)
 
     def close(self) -> None:
         for env in self.envs:
