@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import pandas as pd
@@ -106,9 +105,7 @@ def test_weights_follow_the_truncated_lognormal_and_the_ks_check_can_fail():
 
 
 def test_default_sizes_fit_two_cpu_training():
-    start = time.perf_counter()
-    connectome = synthetic_connectome(seed=0, legs=2)
-    assert time.perf_counter() - start < 2.0
+    connectome = synthetic_connectome(seed=0, legs=2)  # its build time is benchmarks/connectome_scale.py's
     summary = select_walker_wiring(connectome, {0: "LegNpT1_L", 1: "LegNpT1_R"}).summary()
     for name, joint in summary["joints"].items():
         assert 25 <= joint["neurons"] <= 80, (name, joint["neurons"])
@@ -117,9 +114,7 @@ def test_default_sizes_fit_two_cpu_training():
 
 
 def test_six_legs():
-    start = time.perf_counter()
-    connectome = synthetic_connectome(seed=0, legs=6)
-    assert time.perf_counter() - start < 3.0
+    connectome = synthetic_connectome(seed=0, legs=6)  # its build time is benchmarks/connectome_scale.py's
     assert connectome.leg_neuropils() == [f"LegNpT{s}_{side}" for s in (1, 2, 3) for side in "LR"]
     neurons = connectome.neurons
     interleg = neurons[neurons["is_interleg"]]

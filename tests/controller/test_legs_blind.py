@@ -50,7 +50,9 @@ def test_the_local_config_and_its_ablation_build_every_variant():
                          ids=["full", "no_coordination", "rewired", "mlp_per_joint", "mlp"])
 def test_every_controller_acts_and_every_lesion_applies_at_k0(sets):
     torch.manual_seed(0)
-    config = load_config(CONFIGS / "local.yaml", sets + ["env.max_cycles=40"])
+    # The MLP baseline sees the whole walker observation: it refuses a neighbourhood (k = 0) it would ignore.
+    overrides = ["env.neighbourhood_k=1"] if sets == ["brain.controller=mlp"] else []
+    config = load_config(CONFIGS / "local.yaml", sets + overrides + ["env.max_cycles=40"])
     spec = controller_spec_for(config)
     actor = assemble(config, spec).build_actor()
     policy = TrainedPolicy(config=config, actor=actor, multi_agent=spec is not None,
