@@ -65,6 +65,7 @@ def validate(config: Config, source: str) -> None:
     if chunk < 0 or (chunk and config.ppo.num_steps_per_env % chunk):
         raise UserError(f"`ppo.bptt_chunk_length` in {source} must be 0 (whole trajectories) or divide "
                         f"`ppo.num_steps_per_env` ({config.ppo.num_steps_per_env}), got {chunk}")
+    check_keys_the_controller_reads(config, source)
     variants = registered_names("brain.coordination")
     if config.brain.coordination not in variants:
         raise UserError(f"`brain.coordination` in {source} expects one of {', '.join(variants)}, "
@@ -82,7 +83,6 @@ def validate(config: Config, source: str) -> None:
     check_schedule_fits_controller(config, source)
     check_bilateral(config, source)
     check_symmetry(config, source)
-    check_keys_the_controller_reads(config, source)  # after check_symmetry: its message is the more specific
     check_annealing(config, source)
     if config.ppo.teacher_coef > 0 and registered_entry("brain.controller", config.brain.controller).single_agent:
         raise UserError(f"`ppo.teacher_coef` in {source} needs a per-joint controller (the cloning term is part of "

@@ -78,7 +78,8 @@ def test_the_batch_is_followed_by_its_mirror():
     (["brain.controller=decentral", "schedule.phases=[{start_iteration: 0, learn: [all]}]"],
      "needs the single-agent MLP"),
     (["env.include_phase_in_state=true"], "needs `env.include_phase_in_state: false`"),
-    (["env.include_phase_in_obs=true"], "needs `env.include_phase_in_obs: false`"),
+    # The MLP baseline does not read the agents' clock at all: refused as an ignored key, before the symmetry.
+    (["env.include_phase_in_obs=true"], "`env.include_phase_in_obs` .* does not read it"),
     (["ppo.symmetry=mirror"], "ppo.symmetry"),
     (["ppo.symmetry=mirror_loss", "ppo.mirror_loss_coef=-1"], "ppo.mirror_loss_coef"),
 ])

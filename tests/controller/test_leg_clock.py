@@ -91,7 +91,7 @@ def test_the_leg_clock_config_builds_the_bilateral_controller_with_shifted_clock
     (["env.leg_phase_offset=0.5"], "env.include_phase_in_obs"),
     (["env.include_phase_in_obs=true", "env.leg_phase_offset=1.0"], "env.leg_phase_offset"),
     (["env.include_phase_in_obs=true", "env.leg_phase_offset=0.5", "brain.controller=mlp", "ppo.symmetry=augmentation"],
-     "ppo.symmetry"),
+     "does not read it"),  # the MLP baseline reads no clock: refused as an ignored key, before the symmetry
 ])
 def test_a_clock_without_its_inputs_or_with_the_symmetry_is_a_one_line_error(sets, expected):
     with pytest.raises(UserError, match=expected):

@@ -156,7 +156,7 @@ def test_a_run_shorter_than_its_schedule_says_so(trained):
 def test_unreached_phase_note(tmp_path, capsys):
     assert main(["train", "--run-dir", str(tmp_path / "r"), *TINY, "--set", "run.iterations=1"]) == 0
     err = capsys.readouterr().err
-    assert "schedule phase(s) 1 start at iteration 20, at or after the last of 1 iterations" in err
+    assert "warning: schedule phase 1 starts at iteration 20, at or after the last of 1 iteration" in err
 
 
 def test_connectome_synth_does_not_overwrite_tables(tmp_path, capsys):
