@@ -85,10 +85,22 @@ def strip_run_folder(run_dir: Path, target: Path) -> Path:
         if checkpoint.is_file():
             compact_checkpoint(strip_checkpoint(checkpoint, staging / "checkpoints" / checkpoint.name))
     if (run_dir / "fresh_eval").is_dir():
-        shutil.copytree(run_dir / "fresh_eval", staging / "fresh_eval")
+        # The cached evaluations of the two kept checkpoints; those of checkpoints not kept (a best.pt replaced by
+        # a later one, the final checkpoint of a run continued since) describe nothing in the kept folder.
+        kept = (f"{final.stem}_", f"best_{_best_iteration(run_dir)}_")
+        shutil.copytree(run_dir / "fresh_eval", staging / "fresh_eval",
+                        ignore=lambda _, names: [n for n in names if not n.startswith(kept)])
     shutil.rmtree(target, ignore_errors=True)
     staging.rename(target)
     return target
+
+
+def _best_iteration(run_dir: Path) -> int | None:
+    """The iteration of the run's `checkpoints/best.pt` (its `best.json`), None without one."""
+    try:
+        return int(json.loads((run_dir / "checkpoints" / "best.json").read_text())["iteration"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
 
 
 #: A kept run folder's training curve (`strip_run_folder`).

@@ -149,3 +149,15 @@ def test_the_kept_runs_under_benchmarks_results_are_thinned():
         with gzip.open(curve, "rt") as file:
             header = file.readline().strip().split(",")
         assert all(map(kept_metrics_column, header)), (curve, [c for c in header if not kept_metrics_column(c)])
+
+
+def test_a_kept_run_keeps_the_cached_evaluations_of_its_kept_checkpoints_only(tmp_path):
+    run = _run(tmp_path / "run")
+    (run / "checkpoints" / "best.json").write_text('{"iteration": 150, "mean_return": 1.0}')
+    (run / "fresh_eval").mkdir()
+    names = ["best_150_7000000_100_gait2.json", "model_199_199_7000000_100_gait2.json",  # the kept checkpoints'
+             "best_100_7000000_100_gait2.json", "model_120_120_7000000_100_gait2.json"]  # an earlier best, a final
+    for name in names:
+        (run / "fresh_eval" / name).write_text("{}")
+    kept = strip_run_folder(run, tmp_path / "kept" / "seed_0")
+    assert sorted(p.name for p in (kept / "fresh_eval").iterdir()) == sorted(names[:2])
