@@ -188,6 +188,18 @@ class WalkerBatch:
             env.close()
 
 
+def _answer(batch: WalkerBatch, command: str, payload):
+    """A share's answer to ("step", actions or (actions, active)) or ("reset", [(seed, body), ...]), in a worker
+    process or in this one."""
+    if command == "step":
+        actions, active = payload if isinstance(payload, tuple) else (payload, None)
+        return batch.step(actions, active)
+    if command == "reset":
+        seeds, bodies = zip(*payload)
+        return batch.reset(seeds, None if all(b is None for b in bodies) else bodies)
+    raise ValueError(f"unknown command {command!r}")
+
+
 def _worker(conn, n: int, hardcore: bool, max_cycles: int, body: BodyRanges | None, lidar_rays: bool = True,
             auto_reset: bool = True) -> None:
     """Worker process loop: owns a WalkerBatch, answers ("reset", seeds) / ("step", actions) / ("close", None)."""
@@ -195,16 +207,9 @@ def _worker(conn, n: int, hardcore: bool, max_cycles: int, body: BodyRanges | No
     try:
         while True:
             cmd, payload = conn.recv()
-            if cmd == "step":
-                actions, active = payload if isinstance(payload, tuple) else (payload, None)
-                conn.send(batch.step(actions, active))
-            elif cmd == "reset":
-                seeds, bodies = zip(*payload)
-                conn.send(batch.reset(seeds, None if all(b is None for b in bodies) else bodies))
-            elif cmd == "close":
+            if cmd == "close":
                 break
-            else:
-                raise ValueError(f"unknown command {cmd!r}")
+            conn.send(_answer(batch, cmd, payload))
     except (EOFError, KeyboardInterrupt):
         pass
     finally:
@@ -510,11 +515,7 @@ class JointWalkerVecEnv:
             remote.send(command, parts[0] if len(parts) == 1 else parts)
             start += remote.n
         mine = tuple(column[: self._local.n] for column in columns)
-        if command == "step":
-            local = self._local.step(*mine) if len(mine) > 1 else self._local.step(mine[0])
-        else:  # "reset": (seed, body) pairs, as the workers get them
-            seeds, bodies = zip(*mine[0])
-            local = self._local.reset(seeds, None if all(b is None for b in bodies) else bodies)
+        local = _answer(self._local, command, mine[0] if len(mine) == 1 else mine)
         return [local] + [remote.recv() for remote in self._remotes]
 
     @property
